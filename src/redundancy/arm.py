@@ -162,9 +162,19 @@ class PlanarArm:
     # ------------------------------------------------------------------ forward kinematics
     def forward(self, q: object) -> np.ndarray:
         """Tool point ``(X, Y)`` [m] of one configuration (eq. 3.26-3.27 for the thesis arm)."""
-        q = self.check_configuration(q)
+        return self._forward(self.check_configuration(q))
+
+    def _forward(self, q: np.ndarray) -> np.ndarray:
+        """:meth:`forward` without input checks, for resolver hot paths."""
+        if self._rrp:
+            t1, t2, d = q.tolist()
+            l1, l2, l3 = self._length
+            r = l2 + l3 + d
+            return np.array(
+                [l1 * math.cos(t1) + r * math.cos(t1 + t2), l1 * math.sin(t1) + r * math.sin(t1 + t2)]
+            )
         angle = x = y = 0.0
-        for qi, revolute, length in zip(q, self._revolute, self._length):
+        for qi, revolute, length in zip(q.tolist(), self._revolute, self._length):
             if revolute:
                 angle += qi
                 reach = length

@@ -1,0 +1,97 @@
+"""What a resolver returns: the joint velocity, a status the caller can act on, and diagnostics."""
+
+from __future__ import annotations
+
+import enum
+from typing import NamedTuple
+
+import numpy as np
+
+__all__ = ["ActiveLimit", "Resolution", "Status"]
+
+
+class Status(enum.Enum):
+    """Outcome of one resolution step.
+
+    Attributes:
+        MET: The task velocity is met and no limit is active.
+        LIMITED: The task is met, but with at least one limit active (the redundancy absorbed it).
+        TASK_RELAXED: The limits (or damping, or a singularity) prevent meeting the task; the
+            task was relaxed, never the limits.
+        FAILED: No solution was found; ``qdot`` is the safe answer, zero velocity.
+    """
+
+    MET = "met"
+    LIMITED = "limited"
+    TASK_RELAXED = "task_relaxed"
+    FAILED = "failed"
+
+
+class ActiveLimit(NamedTuple):
+    """One limit row at (or within ``active_tolerance`` of) its bound at the solution.
+
+    Attributes:
+        name: The limit's name, e.g. ``"joint_position"``.
+        index: Joint index for per-joint limits, row index for row limits.
+        margin: ``h - g^T qdot`` >= 0 (up to round-off), in the row's unit.
+    """
+
+    name: str
+    index: int
+    margin: float
+
+
+class Resolution:
+    """Result of one resolution step (treat as read-only).
+
+    Attributes:
+        qdot: ``(n,)`` joint velocity [rad/s, m/s]; finite always, zero when ``FAILED``.
+        status: A :class:`Status`.
+        task_residual: ``||J qdot - xdot||`` [m/s] (for position-level methods, the tool-point
+            error of the step divided by ``dt``).
+        active_limits: The active limit rows with their margins.
+        build_time: Time spent forming the Jacobian, rows and cost [s].
+        solve_time: Time spent in the solver [s].
+        iterations: Active-set changes (QP methods), 0 otherwise.
+    """
+
+    __slots__ = (
+        "qdot",
+        "status",
+        "task_residual",
+        "active_limits",
+        "build_time",
+        "solve_time",
+        "iterations",
+    )
+
+    def __init__(
+        self,
+        qdot: np.ndarray,
+        status: Status,
+        task_residual: float,
+        active_limits: tuple[ActiveLimit, ...] = (),
+        build_time: float = 0.0,
+        solve_time: float = 0.0,
+        iterations: int = 0,
+    ) -> None:
+        self.qdot = qdot
+        self.status = status
+        self.task_residual = task_residual
+        self.active_limits = active_limits
+        self.build_time = build_time
+        self.solve_time = solve_time
+        self.iterations = iterations
+
+    def __repr__(self) -> str:
+        names = sorted({a.name for a in self.active_limits})
+        return (
+            f"Resolution(qdot={np.array2string(self.qdot, precision=6)}, "
+            f"status={self.status.name}, "
+            f"task_residual={self.task_residual:.3g}, active_limits={names})"
+        )
+
+    @property
+    def ok(self) -> bool:
+        """True unless the step failed."""
+        return self.status is not Status.FAILED

@@ -1,0 +1,203 @@
+"""Tests of redundancy.limits: each limit's rows against an independent evaluation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import redundancy as rd
+from redundancy.errors import InvalidInputError
+from redundancy.limits import (
+    BoxLimit,
+    Constraint,
+    CylinderStrokeLimit,
+    JointDamperLimit,
+    JointPositionLimit,
+    JointVelocityLimit,
+    PumpFlowLimit,
+    ValveFlowLimit,
+    default_limits,
+)
+
+DT = 0.01
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return rd.thesis_arm()
+
+
+@pytest.fixture(scope="module")
+def cylinders():
+    return rd.thesis_cylinders()
+
+
+def _inside(constraint: Constraint, qdot: np.ndarray, tol: float = 1e-12) -> bool:
+    return bool(np.all(constraint.G @ qdot <= constraint.h + tol))
+
+
+def test_joint_position_rows_are_the_box_after_one_step(arm):
+    lim = JointPositionLimit(arm.lower, arm.upper)
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        q = rng.uniform(arm.lower, arm.upper)
+        qdot = rng.normal(scale=5.0, size=3)
+        inside = bool(
+            np.all(q + qdot * DT >= arm.lower - 1e-12)
+            and np.all(q + qdot * DT <= arm.upper + 1e-12)
+        )
+        assert _inside(lim.rows(q, DT), qdot) == inside
+
+
+def test_joint_position_gain_scales_the_remaining_distance(arm):
+    lim = JointPositionLimit(arm.lower, arm.upper, gain=0.5)
+    q = arm.middle
+    lo, hi = lim.bounds(q, DT)
+    np.testing.assert_allclose(hi, 0.5 * (arm.upper - q) / DT)
+    np.testing.assert_allclose(lo, 0.5 * (arm.lower - q) / DT)
+
+
+def test_position_outside_recovers_toward_the_box_at_the_capped_rate(arm):
+    recovery = 0.1 * arm.velocity_limit
+    lim = JointPositionLimit(arm.lower, arm.upper, recovery=recovery)
+    q = arm.upper + np.array([0.2, 0.2, 0.05])  # far above every upper limit
+    lo, hi = lim.bounds(q, DT)
+    np.testing.assert_allclose(hi, -recovery)  # must move back down, but no faster than asked
+    assert np.all(lo <= hi)
+    # and it never contradicts the velocity limit
+    vlo, vhi = JointVelocityLimit(arm.velocity_limit).bounds(q, DT)
+    assert np.all(np.maximum(lo, vlo) <= np.minimum(hi, vhi))
+
+
+def test_velocity_limit_rows(arm):
+    lim = JointVelocityLimit(arm.velocity_limit)
+    c = lim.rows(arm.middle, DT)
+    assert c.G.shape == (6, 3)
+    assert _inside(c, arm.velocity_limit) and not _inside(c, arm.velocity_limit * 1.001)
+    with pytest.raises(InvalidInputError):
+        JointVelocityLimit([1.0, 0.0, 1.0])
+
+
+def test_stroke_limit_matches_the_cylinder_extensions(arm, cylinders):
+    lim = CylinderStrokeLimit(cylinders)
+    rng = np.random.default_rng(2)
+    for _ in range(50):
+        q = rng.uniform(cylinders.joint_lower + 1e-3, cylinders.joint_upper - 1e-3)
+        lo, hi = lim.bounds(q, DT)
+        for i in range(3):
+            for bound, end in ((hi[i], "upper"), (lo[i], "lower")):
+                q_end = q.copy()
+                q_end[i] += bound * DT
+                x = cylinders.extensions(q_end)[i]  # independent: the cosine-rule geometry
+                assert min(abs(x), abs(x - cylinders.stroke[i])) < 1e-9, (i, end, x)
+
+
+def test_stroke_governs_delta(arm, cylinders):
+    # delta: 0.05..0.35 m joint range but 0.10..0.30 m of stroke
+    q = np.array([arm.middle[0], arm.middle[1], 0.299])
+    _, hi_joint = JointPositionLimit(arm.lower, arm.upper).bounds(q, DT)
+    _, hi_stroke = CylinderStrokeLimit(cylinders).bounds(q, DT)
+    assert hi_stroke[2] == pytest.approx(0.001 / DT)
+    assert hi_stroke[2] < hi_joint[2]
+
+
+def test_valve_limit_against_actuator_flows(arm, cylinders):
+    lim = ValveFlowLimit(cylinders)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        q = rng.uniform(arm.lower, arm.upper)
+        lo, hi = lim.bounds(q, DT)
+        flows = cylinders.valve_flows(q, hi)  # independent: CylinderSet's own flow formula
+        np.testing.assert_allclose(np.abs(flows), cylinders.supply.valve_no_load_flow, rtol=1e-12)
+        np.testing.assert_allclose(lo, -hi)
+
+
+def test_pump_rows_equal_the_convex_pump_flow(arm, cylinders):
+    lim = PumpFlowLimit(cylinders)
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        q = rng.uniform(arm.lower, arm.upper)
+        qdot = rng.normal(scale=0.3, size=3)
+        c = lim.rows(q, DT)
+        assert c.G.shape == (8, 3)
+        expected = cylinders.pump_flow(q, qdot) / cylinders.supply.pump_flow
+        assert np.max(c.G @ qdot) == pytest.approx(expected, rel=1e-12, abs=1e-15)
+        assert lim.fraction(q.tolist(), qdot.tolist()) == pytest.approx(
+            expected, rel=1e-12, abs=1e-15
+        )
+
+
+def test_pump_budget_option(cylinders):
+    lim = PumpFlowLimit(cylinders, budget=cylinders.supply.pump_flow / 2)
+    q = np.array([1.5, -1.5, 0.2])
+    qdot = np.array([0.1, 0.0, 0.0])
+    full = PumpFlowLimit(cylinders).fraction(q.tolist(), qdot.tolist())
+    assert lim.fraction(q.tolist(), qdot.tolist()) == pytest.approx(2 * full)
+    with pytest.raises(InvalidInputError):
+        PumpFlowLimit(cylinders, budget=0.0)
+
+
+def test_damper_both_sides(arm):
+    lim = JointDamperLimit(arm.lower, arm.upper, gain=arm.velocity_limit, recovery=0.05)
+    span = arm.upper - arm.lower
+    lo, hi = lim.bounds(arm.middle, DT)  # far from both limits: inactive
+    assert np.all(np.isinf(lo)) and np.all(np.isinf(hi))
+    assert lim.rows(arm.middle, DT).inactive
+    # halfway through the upper influence zone: half the approach speed (ds = 1 %, di = 10 %)
+    q = arm.upper - 0.055 * span
+    lo, hi = lim.bounds(q, DT)
+    np.testing.assert_allclose(hi, arm.velocity_limit * (0.055 - 0.01) / (0.1 - 0.01))
+    assert np.all(np.isinf(lo))
+    q = arm.lower + 0.055 * span  # the lower side too (NEO keeps only one)
+    lo, hi = lim.bounds(q, DT)
+    np.testing.assert_allclose(lo, -arm.velocity_limit * (0.055 - 0.01) / (0.1 - 0.01))
+    q = arm.upper - 0.001 * span  # inside the safety distance: move away, capped
+    _, hi = lim.bounds(q, DT)
+    assert np.all(hi < 0) and np.all(hi >= -0.05)
+    with pytest.raises(InvalidInputError):
+        JointDamperLimit(arm.lower, arm.upper, gain=1.0, influence=0.1, safety=0.2)
+
+
+def test_batch_bounds_equal_single(arm, cylinders):
+    rng = np.random.default_rng(5)
+    Q = rng.uniform(arm.lower - 0.05, arm.upper + 0.05, size=(40, 3))
+    for lim in default_limits(arm, cylinders, damper=True):
+        if isinstance(lim, BoxLimit):
+            lo, hi = lim._bounds_batch(Q, DT)
+            ref = [lim.bounds(q, DT) for q in Q]
+            np.testing.assert_allclose(lo, [r[0] for r in ref])
+            np.testing.assert_allclose(hi, [r[1] for r in ref])
+        else:
+            G, h = lim._rows_batch(Q, DT)
+            np.testing.assert_allclose(G, [lim.rows(q, DT).G for q in Q])
+
+
+def test_default_limits(arm, cylinders):
+    names = [lim.name for lim in default_limits(arm, cylinders)]
+    assert names == [
+        "joint_position",
+        "joint_velocity",
+        "cylinder_stroke",
+        "valve_flow",
+        "pump_flow",
+    ]
+    assert [lim.name for lim in default_limits(arm)] == ["joint_position", "joint_velocity"]
+    assert default_limits(arm, cylinders, damper=True)[-1].name == "joint_damper"
+
+
+@pytest.mark.parametrize(
+    "q, dt",
+    [([0.0, 0.0], DT), ([np.nan, 0.0, 0.1], DT), ([1.0, -1.0, 0.1], 0.0), ([1.0, -1.0, 0.1], -1.0)],
+)
+def test_bad_inputs(arm, q, dt):
+    with pytest.raises(InvalidInputError):
+        JointPositionLimit(arm.lower, arm.upper).rows(q, dt)
+
+
+def test_bad_construction(arm):
+    with pytest.raises(InvalidInputError):
+        JointPositionLimit(arm.upper, arm.lower)
+    with pytest.raises(InvalidInputError):
+        JointPositionLimit(arm.lower, arm.upper, gain=1.5)
+    with pytest.raises(InvalidInputError):
+        JointPositionLimit(arm.lower, arm.upper, recovery=-1.0)

@@ -1,0 +1,29 @@
+"""Attitude, heave and heave prediction from an IMU.
+
+* :class:`ComplementaryFilter`: roll and pitch from gyro and accelerometer (thesis eq. 4.2-4.4),
+  with gyro-bias estimation and Euler kinematics for use in a seaway.
+* :func:`vertical_acceleration`: world-vertical acceleration from specific force and attitude.
+* :class:`SpringDamperHeave`: the thesis spring-damper heave estimator (sec. 4.2), the baseline.
+* :class:`HighPassHeave`: double integration with a Butterworth high-pass.
+* :class:`HeaveEstimator`: Kalman filter on an adaptive wave model with a bias state (the best).
+* :class:`HeavePredictor`: heave (or pitch) over a horizon from an on-line autoregressive model.
+
+Every estimator has a streaming ``update`` and a batch ``run`` that give the same numbers;
+non-finite samples (dropouts) are bridged and flagged instead of entering the state.
+"""
+
+from .baseline import HighPassHeave, SpringDamperHeave
+from .complementary import ComplementaryFilter, accelerometer_attitude, vertical_acceleration
+from .heave import HeaveEstimator, wave_component
+from .predictor import HeavePredictor
+
+__all__ = [
+    "ComplementaryFilter",
+    "HeaveEstimator",
+    "HeavePredictor",
+    "HighPassHeave",
+    "SpringDamperHeave",
+    "accelerometer_attitude",
+    "vertical_acceleration",
+    "wave_component",
+]

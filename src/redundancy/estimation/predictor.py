@@ -1,0 +1,209 @@
+"""Heave (or pitch) predicted over a horizon by an on-line autoregressive model.
+
+The signal, sampled every ``decimation`` samples (10 Hz by default), is fitted by
+an order-``p`` autoregressive model whose coefficients follow the sea by recursive least squares
+with exponential forgetting:
+
+.. math:: y_k = \\sum_{i=1}^{p} a_i y_{k-i} + e_k, \\qquad
+    \\hat a \\leftarrow \\hat a + \\frac{P \\varphi}{\\lambda + \\varphi^T P \\varphi} e_k
+
+The forecast iterates the model on the coarse grid from the newest coarse sample and is
+interpolated (cubic Lagrange) to the horizon ``t + dt .. t + H dt``; the misfit of the newest (off-grid) sample
+is blended out over one coarse step (cubic interpolation between coarse samples). A wave record is a narrow-band sum of
+harmonics, which an AR model of a few wave periods' memory predicts well; unlike a fixed bank of
+oscillators it needs no frequency grid and adapts to whatever spectrum the sea has. The same
+class predicts pitch when fed pitch samples.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._checks import as_number, as_signal, check_dt, reject_unknown
+from .._validation import as_scalar
+from ..errors import InvalidInputError
+
+__all__ = ["HeavePredictor"]
+
+_VALID = ("decimation", "dt", "forgetting", "horizon_steps", "order", "regularisation")
+
+
+def _positive_int(name: str, value: object, low: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+        raise InvalidInputError(name, f"expected an integer >= {low}, got {value!r}")
+    return int(value)
+
+
+class HeavePredictor:
+    """Streaming predictor of a wave-driven signal (heave [m] or pitch [rad]).
+
+    Args:
+        dt: Sample period of the input [s].
+        horizon_steps: Number of future samples predicted, ``t + dt .. t + horizon_steps dt``.
+        decimation: Input samples per model sample; by default the nearest to 0.1 s.
+        order: Autoregressive order ``p`` (model samples of memory).
+        forgetting: RLS forgetting factor ``lambda`` per model sample (memory
+            ``decimation dt / (1 - lambda)`` [s]).
+        regularisation: Initial ``P = I / regularisation`` of the RLS, relative to the
+            signal's first samples' mean square [-].
+
+    Raises:
+        InvalidInputError: A parameter out of range.
+        UnknownOptionError: Unknown keyword arguments.
+
+    Attributes:
+        bridged: Whether the last sample was a dropout (NaN), replaced by the model's forecast.
+        bridged_count: Number of bridged samples.
+        coefficients: ``(p,)`` current AR coefficients ``a_1 .. a_p``.
+    """
+
+    def __init__(
+        self,
+        dt: float,
+        horizon_steps: int,
+        *,
+        decimation: int | None = None,
+        order: int = 32,
+        forgetting: float = 0.999,
+        regularisation: float = 1e-3,
+        **unknown: object,
+    ) -> None:
+        reject_unknown("HeavePredictor", unknown, _VALID)
+        self.dt = check_dt(dt)
+        self.horizon_steps = _positive_int("horizon_steps", horizon_steps)
+        if decimation is None:
+            decimation = max(1, int(round(0.1 / self.dt)))
+        self.decimation = _positive_int("decimation", decimation)
+        self.order = _positive_int("order", order, 2)
+        self.forgetting = as_scalar("forgetting", forgetting, positive=True, high=1.0)
+        self.regularisation = as_scalar("regularisation", regularisation, positive=True)
+        # coarse steps needed to cover the horizon from a coarse sample up to d - 1 samples old
+        self._coarse_steps = (self.horizon_steps + self.decimation - 1) // self.decimation + 1
+        steps = np.arange(1, self.horizon_steps + 1, dtype=float)
+        self._blend = np.exp(-steps / self.decimation)
+        # cubic Lagrange interpolation on the coarse grid, precomputed for every phase:
+        # forecast array index j holds coarse time j - 1 (index 0 is the sample before the newest)
+        self._taps = []
+        for phase in range(self.decimation):
+            u = np.concatenate([[phase], phase + steps]) / self.decimation
+            i = np.floor(u).astype(int)
+            t = u - i
+            index = np.clip(i[:, None] + np.arange(4)[None, :], 0, self._coarse_steps + 1)
+            weights = np.column_stack(
+                [
+                    -t * (t - 1) * (t - 2) / 6,
+                    (t + 1) * (t - 1) * (t - 2) / 2,
+                    -(t + 1) * t * (t - 2) / 2,
+                    (t + 1) * t * (t - 1) / 6,
+                ]
+            )
+            self._taps.append((index, weights))
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the model and the history."""
+        p = self.order
+        self._history = np.zeros(p)  # newest first
+        self._filled = 0
+        self._theta = np.zeros(p)
+        self._cov = None
+        self._phase = 0  # input samples since the newest coarse sample
+        self._forecast = None
+        self._last = 0.0
+        self.bridged = False
+        self.bridged_count = 0
+
+    @property
+    def coefficients(self) -> np.ndarray:
+        """``(p,)`` current autoregressive coefficients."""
+        return self._theta.copy()
+
+    def update(self, sample: float) -> None:
+        """Take in the newest sample of the signal (NaN marks a dropout).
+
+        Args:
+            sample: Heave [m] (or pitch [rad]) at the current time.
+        """
+        y = as_number("sample", sample)
+        if math.isfinite(y):
+            self.bridged = False
+        else:
+            self.bridged = True
+            self.bridged_count += 1
+        self._phase += 1
+        if self._phase < self.decimation:
+            if not self.bridged:
+                self._last = y
+            return
+        self._phase = 0
+        self._forecast = None
+        history = self._history
+        if self.bridged:
+            y = float(self._theta @ history) if self._filled >= self.order else self._last
+        elif self._filled >= self.order:
+            self._learn(history, y)
+        history[1:] = history[:-1]
+        history[0] = y
+        self._filled += 1
+        self._last = y
+
+    def _learn(self, phi: np.ndarray, y: float) -> None:
+        """One recursive-least-squares step on regressor ``phi`` and target ``y``."""
+        if self._cov is None:
+            scale = float(phi @ phi) / phi.size
+            self._cov = np.eye(phi.size) / (self.regularisation * max(scale, 1e-12))
+        cov = self._cov
+        g = cov @ phi  # P is symmetric, so phi^T P = g^T
+        denominator = self.forgetting + float(phi @ g)
+        self._theta += g * ((y - float(self._theta @ phi)) / denominator)
+        cov -= np.outer(g, g / denominator)
+        cov *= 1.0 / self.forgetting
+
+    def predict(self) -> np.ndarray:
+        """``(horizon_steps,)`` predicted signal at ``t + dt, ..., t + horizon_steps dt``."""
+        if self._forecast is None:
+            coarse = np.empty(self._coarse_steps + 2)
+            coarse[0] = self._history[1]
+            coarse[1] = self._history[0]
+            if self._filled >= self.order:
+                window = self._history.tolist()
+                theta = self._theta.tolist()
+                for k in range(2, coarse.size):
+                    value = sum(a * w for a, w in zip(theta, window))
+                    window.insert(0, value)
+                    window.pop()
+                    coarse[k] = value
+            else:
+                coarse[2:] = self._history[0]
+            self._forecast = coarse
+        index, weights = self._taps[self._phase]
+        values = (self._forecast[index] * weights).sum(axis=1)
+        prediction = values[1:]
+        if self._phase:
+            # the newest sample is off the coarse grid: blend its misfit out over the horizon
+            prediction = prediction + (self._last - values[0]) * self._blend
+        return prediction
+
+    def run(self, samples: object) -> np.ndarray:
+        """Feed a whole record and return the prediction after each sample.
+
+        Args:
+            samples: ``(N,)`` signal (NaN marks dropouts).
+
+        Returns:
+            ``(N, horizon_steps)``; row ``k`` predicts samples ``k + 1 .. k + horizon_steps``.
+        """
+        y = as_signal("samples", samples)
+        out = np.empty((y.shape[0], self.horizon_steps))
+        for k, value in enumerate(y.tolist()):
+            self.update(value)
+            out[k] = self.predict()
+        return out
+
+    def __repr__(self) -> str:
+        return (
+            f"HeavePredictor(dt={self.dt}, horizon_steps={self.horizon_steps}, "
+            f"decimation={self.decimation}, order={self.order}, forgetting={self.forgetting})"
+        )

@@ -1,0 +1,98 @@
+"""Tests of the heave predictor: exact on a sinusoid, error growing with horizon, dropouts."""
+
+import math
+
+import numpy as np
+import pytest
+
+from redundancy.errors import InvalidInputError, UnknownOptionError
+from redundancy.estimation import HeavePredictor
+from redundancy.motion import platform_motion
+
+DT = 0.01
+
+
+def horizon_errors(predictions, signal, horizons, start):
+    """Normalised RMS error of the h-step predictions for each h in horizons [samples]."""
+    out = []
+    for h in horizons:
+        pred = predictions[start : len(signal) - h, h - 1]
+        true = signal[start + h :]
+        out.append(np.sqrt(np.mean((pred - true) ** 2)) / signal[start:].std())
+    return np.array(out)
+
+
+def test_predicts_a_sinusoid_a_second_ahead():
+    t = np.arange(0.0, 120.0, DT)
+    y = 0.1 * np.sin(2 * math.pi * 0.4 * t + 0.3) + 0.04 * np.sin(2 * math.pi * 0.7 * t)
+    pred = HeavePredictor(DT, 100).run(y)
+    err = horizon_errors(pred, y, [10, 50, 100], int(60 / DT))
+    assert err[0] < 0.01
+    assert np.all(err < 0.04)
+
+
+@pytest.fixture(scope="module")
+def moderate_heave():
+    t = np.arange(0.0, 420.0, DT)
+    z = platform_motion("moderate", seed=5, duration=t[-1]).heave(t)
+    return z - z.mean()
+
+
+def test_error_grows_with_horizon_on_the_moderate_sea(moderate_heave):
+    horizons = [10, 50, 100, 200, 300]
+    pred = HeavePredictor(DT, 300).run(moderate_heave)
+    err = horizon_errors(pred, moderate_heave, horizons, int(120 / DT))
+    assert np.all(np.diff(err) > 0)
+    assert err[0] < 0.1
+    # an optimal linear predictor of this JONSWAP spectrum has about 0.22 at 0.5 s
+    assert err[1] < 0.25
+    assert err[-1] < 1.1
+
+
+def test_dropouts_are_bridged_and_flagged(moderate_heave):
+    y = moderate_heave[:20000].copy()
+    y[15000:15050] = np.nan
+    p = HeavePredictor(DT, 50)
+    flags = []
+    for value in y:
+        p.update(value)
+        flags.append(p.bridged)
+        assert np.all(np.isfinite(p.predict()))
+    np.testing.assert_array_equal(flags, np.isnan(y))
+    assert p.bridged_count == 50
+    # after the gap it predicts as well as one that saw no gap
+    clean = HeavePredictor(DT, 50)
+    for value in moderate_heave[:20000]:
+        clean.update(value)
+    assert np.abs(p.predict() - clean.predict()).max() < 0.2 * moderate_heave.std()
+
+
+def test_shape_and_run_match_the_streaming_interface():
+    y = np.sin(np.arange(500) * DT)
+    p = HeavePredictor(DT, 7)
+    p.update(0.1)
+    assert p.predict().shape == (7,)
+    a = HeavePredictor(DT, 7).run(y)
+    b = HeavePredictor(DT, 7)
+    rows = []
+    for value in y:
+        b.update(value)
+        rows.append(b.predict())
+    np.testing.assert_allclose(a, rows, atol=1e-12)
+
+
+def test_invalid_inputs_raise_typed_errors():
+    with pytest.raises(InvalidInputError):
+        HeavePredictor(0.0, 10)
+    with pytest.raises(InvalidInputError):
+        HeavePredictor(DT, 0)
+    with pytest.raises(InvalidInputError):
+        HeavePredictor(DT, 10, order=1)
+    with pytest.raises(InvalidInputError):
+        HeavePredictor(DT, 10, forgetting=1.5)
+    with pytest.raises(UnknownOptionError):
+        HeavePredictor(DT, 10, lookahead=3)
+    with pytest.raises(InvalidInputError):
+        HeavePredictor(DT, 10).update("x")
+    with pytest.raises(InvalidInputError):
+        HeavePredictor(DT, 10).run(np.zeros((3, 3)))

@@ -1,0 +1,217 @@
+"""Run a list of scenarios locally (processes) or on a Dask cluster, resumably.
+
+Every finished episode is saved to the :class:`~redundancy.bench.store.ResultsStore` the moment
+it completes; a rerun over the same directory skips the stored ones, so a sweep killed at any
+moment loses no finished episode and a rerun completes it with no duplicate or missing row.
+Both executors call the same episode function on the same scenarios, and an episode is
+deterministic, so they produce the same table (timing columns aside).
+"""
+
+from __future__ import annotations
+
+import os
+import time as _time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .._validation import check_choice
+from ..errors import InvalidInputError, RedundancyError
+from ..sim import METRIC_NAMES, Scenario, run_episode
+from .store import ResultsStore
+
+__all__ = [
+    "COLUMNS",
+    "EXECUTORS",
+    "SweepReport",
+    "episode_row",
+    "run_sweep",
+]
+
+EXECUTORS: tuple[str, ...] = ("local", "dask")
+"""Where a sweep can run."""
+
+SCENARIO_COLUMNS: tuple[str, ...] = tuple(Scenario.__dataclass_fields__)
+COLUMNS: tuple[str, ...] = (*SCENARIO_COLUMNS, *METRIC_NAMES, "wall_time_s", "error")
+"""Columns of ``results.csv``: the scenario, the metrics, the episode's wall time, any error."""
+
+TIMING_COLUMNS: tuple[str, ...] = (
+    "solve_us_median",
+    "solve_us_p99",
+    "realtime_factor",
+    "wall_time_s",
+)
+"""Columns that depend on the machine's speed rather than on the scenario."""
+
+
+def episode_row(scenario: Scenario) -> dict[str, Any]:
+    """Run one episode and return its ``results.csv`` row.
+
+    An episode that fails with a :class:`~redundancy.errors.RedundancyError` (e.g. the plant's
+    integration diverges) still yields a row, with ``nan`` metrics and the error text, so one
+    bad episode does not stop a sweep.
+    """
+    start = _time.perf_counter()
+    try:
+        result = run_episode(scenario)
+        row = result.row()
+        row["error"] = ""
+    except RedundancyError as exc:
+        row = {**scenario.as_dict(), **{m: float("nan") for m in METRIC_NAMES}}
+        row["error"] = f"{type(exc).__name__}: {exc}"
+    row["wall_time_s"] = _time.perf_counter() - start
+    return row
+
+
+@dataclass(frozen=True)
+class SweepReport:
+    """What a sweep did.
+
+    Attributes:
+        rows: The rows of every scenario of the sweep, in scenario order.
+        ran: Episodes run in this call.
+        skipped: Episodes found already stored and skipped.
+        elapsed: Wall time of this call [s].
+        workers: Worker processes (or Dask workers) used.
+        csv_path: Path of ``results.csv``.
+    """
+
+    rows: list[dict[str, Any]]
+    ran: int
+    skipped: int
+    elapsed: float
+    workers: int
+    csv_path: Path
+
+
+def _progress(total: int, enabled: bool, desc: str) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(total=total, disable=not enabled, desc=desc, unit="episode", leave=True)
+
+
+def run_sweep(
+    scenarios: Sequence[Scenario],
+    out: str | os.PathLike[str],
+    *,
+    executor: str = "local",
+    workers: int | None = None,
+    scheduler: str | None = None,
+    processes: bool = True,
+    progress: bool = True,
+    episode: Callable[[Scenario], dict[str, Any]] = episode_row,
+) -> SweepReport:
+    """Run every scenario not already stored in ``out`` and write ``out/results.csv``.
+
+    Args:
+        scenarios: The sweep.
+        out: Output directory (the results store).
+        executor: ``"local"`` (a process pool; ``workers=1`` runs in this process) or
+            ``"dask"`` (the cluster at ``scheduler``, or a local cluster).
+        workers: Parallel workers (default: the CPU count).
+        scheduler: Address of a running Dask scheduler (``"tcp://host:8786"``).
+        processes: For a local Dask cluster: worker processes (``True``) or threads.
+        progress: Show a progress bar.
+        episode: The function that runs one scenario (a top-level function, so that it can be
+            sent to worker processes).
+
+    Returns:
+        The sweep's report, with the rows in scenario order.
+
+    Raises:
+        UnknownChoiceError: Unknown executor.
+        InvalidInputError: ``scheduler`` given with the local executor, bad ``workers``, or
+            duplicate scenarios.
+    """
+    check_choice("executor", executor, EXECUTORS)
+    if scheduler is not None and executor != "dask":
+        raise InvalidInputError("scheduler", "a scheduler address needs --executor dask")
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if not isinstance(workers, int) or workers < 1:
+        raise InvalidInputError("workers", f"expected a positive integer, got {workers!r}")
+    keys = [s.key for s in scenarios]
+    if len(set(keys)) != len(keys):
+        raise InvalidInputError("scenarios", "the sweep lists the same scenario twice")
+    store = ResultsStore(out)
+    done = store.done_keys()
+    todo = [s for s in scenarios if s.key not in done]
+    start = _time.perf_counter()
+    bar = _progress(len(scenarios), progress, "episodes")
+    bar.update(len(scenarios) - len(todo))
+
+    def finished(scenario: Scenario, row: dict[str, Any]) -> None:
+        store.save(scenario.key, row)
+        bar.update(1)
+
+    try:
+        if not todo:
+            pass
+        elif executor == "local" and (workers == 1 or len(todo) == 1):
+            for scenario in todo:
+                finished(scenario, episode(scenario))
+        elif executor == "local":
+            with ProcessPoolExecutor(max_workers=min(workers, len(todo))) as pool:
+                futures = {pool.submit(episode, s): s for s in todo}
+                try:
+                    for future in as_completed(futures):
+                        finished(futures[future], future.result())
+                except BaseException:
+                    for future in futures:
+                        future.cancel()
+                    raise
+        else:
+            workers = _run_dask(todo, episode, finished, workers, scheduler, processes)
+    finally:
+        bar.close()
+        rows = store.rows(keys)
+        store.write_csv(rows, COLUMNS)
+    return SweepReport(
+        rows=rows,
+        ran=len(todo),
+        skipped=len(scenarios) - len(todo),
+        elapsed=_time.perf_counter() - start,
+        workers=workers,
+        csv_path=store.csv_path,
+    )
+
+
+def _run_dask(
+    todo: Sequence[Scenario],
+    episode: Callable[[Scenario], dict[str, Any]],
+    finished: Callable[[Scenario, dict[str, Any]], None],
+    workers: int,
+    scheduler: str | None,
+    processes: bool,
+) -> int:
+    from distributed import Client, LocalCluster
+    from distributed import as_completed as dask_completed
+
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=processes,
+            dashboard_address=None,
+        )
+        client = Client(cluster)
+    else:
+        client = Client(scheduler)
+    try:
+        n_workers = len(client.scheduler_info().get("workers", {})) or workers
+        futures = client.map(episode, list(todo), pure=False)
+        by_key = {f.key: s for f, s in zip(futures, todo, strict=True)}
+        try:
+            for future in dask_completed(futures):
+                finished(by_key[future.key], future.result())
+        except BaseException:
+            client.cancel(futures)
+            raise
+        return n_workers
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

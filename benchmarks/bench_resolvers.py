@@ -177,7 +177,9 @@ def main() -> None:
         rows.append(pink_row)
     except ImportError as exc:
         print(f"pink not available: {exc}")
+    compiled = make_resolver("qp-pinv", ARM)._kernel is not None
     print(f"per-step time through make_resolver(...).step, paths {paths}, {args.steps} steps each")
+    print(f"compiled task-exact kernel (qp-pinv, qp-condition on exact): {compiled}")
     print(
         f"{'method':<14}{'backend':<18}{'median us':>10}{'p99 us':>10}"
         f"{'rms err mm':>12}{'steps out':>10}"

@@ -5,9 +5,10 @@ All backends solve the same strictly convex dense QP in the joint velocity ``x``
 .. math::
 
     \\min_x \\tfrac12 x^T H x + f^T x \\quad \\text{s.t.}\\quad G x \\le h,\\;
-    lb \\le x \\le ub ,
+    A x = b,\\; lb \\le x \\le ub ,
 
-with ``H`` positive definite, ``lb``/``ub`` possibly ``-inf``/``+inf``.
+with ``H`` positive definite, ``lb``/``ub`` possibly ``-inf``/``+inf`` and the equality rows
+``A x = b`` optional (the resolvers pass the task ``J x = xdot`` there to meet it exactly).
 """
 
 from __future__ import annotations
@@ -48,8 +49,14 @@ class Backend(ABC):
         h: np.ndarray,
         lb: np.ndarray,
         ub: np.ndarray,
+        A: np.ndarray | None = None,
+        b: np.ndarray | None = None,
     ) -> QPResult:
-        """Solve the QP of the module docstring; never raises on solver failure."""
+        """Solve the QP of the module docstring; never raises on solver failure.
+
+        ``A``/``b`` (equality rows) may be ``None``; an infeasible problem gives
+        ``found=False``.
+        """
 
     def reset(self) -> None:  # noqa: B027  (optional hook: stateless backends keep it empty)
         """Forget any warm-start information."""

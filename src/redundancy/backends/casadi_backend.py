@@ -61,13 +61,20 @@ class CasadiBackend(Backend):
         spec = {"h": ca.Sparsity.dense(n, n), "a": ca.Sparsity.dense(m, n)}
         return ca.conic("redundancy_qp", self.plugin, spec, options)
 
-    def solve(self, H, f, G, h, lb, ub) -> QPResult:  # noqa: D102
-        n, m = f.shape[0], h.shape[0]
+    def solve(self, H, f, G, h, lb, ub, A=None, b=None) -> QPResult:  # noqa: D102
+        n = f.shape[0]
+        rows = G if h.shape[0] else np.zeros((0, n))
+        lower = np.full(h.shape[0], -np.inf)
+        upper = h
+        if A is not None and A.shape[0]:  # equality rows: lba = uba
+            rows = np.vstack([rows, A])
+            lower = np.concatenate([lower, b])
+            upper = np.concatenate([upper, b])
+        m = rows.shape[0]
         try:
             if self._solver is None or self._shape != (n, m):
                 self._solver, self._shape = self._build(n, m), (n, m)
-            A = G if m else np.zeros((0, n))
-            out = self._solver(h=H, g=f, a=A, lba=np.full(m, -np.inf), uba=h, lbx=lb, ubx=ub)
+            out = self._solver(h=H, g=f, a=rows, lba=lower, uba=upper, lbx=lb, ubx=ub)
             x = np.asarray(out["x"], dtype=float).ravel()
             ok = bool(self._solver.stats()["success"])
         except Exception:  # CasADi raises RuntimeError subclasses on solver errors

@@ -33,9 +33,18 @@ FEASIBILITY_TOL = 1e-10
 
 
 def solve_qp(
-    Hinv: np.ndarray, x0: np.ndarray, G: np.ndarray, h: np.ndarray, max_iter: int = 50
+    Hinv: np.ndarray,
+    x0: np.ndarray,
+    G: np.ndarray,
+    h: np.ndarray,
+    max_iter: int = 50,
+    A: np.ndarray | None = None,
+    b: np.ndarray | None = None,
 ) -> QPResult:
-    """Solve ``min 1/2 x^T H x + f^T x  s.t.  G x <= h`` given ``H^{-1}`` and ``x0 = -H^{-1} f``.
+    """Solve ``min 1/2 x^T H x + f^T x  s.t.  G x <= h, A x = b`` given ``H^{-1}``, ``-H^{-1} f``.
+
+    Equality rows start in the active set (the equality-constrained minimum is the dual
+    method's starting point) and are never dropped; their multipliers are free in sign.
 
     Args:
         Hinv: ``(n, n)`` inverse of the positive definite Hessian.
@@ -43,18 +52,32 @@ def solve_qp(
         G: ``(m, n)`` rows.
         h: ``(m,)`` right-hand sides.
         max_iter: Largest number of active-set changes.
+        A: Optional ``(k, n)`` equality rows, full row rank.
+        b: Their ``(k,)`` right-hand sides.
 
     Returns:
-        The optimum, or ``found=False`` with zeros when the rows are infeasible or the
-        iteration limit is hit.
+        The optimum, or ``found=False`` with zeros when the rows are infeasible (or the
+        equality rows rank-deficient) or the iteration limit is hit.
     """
     n = x0.shape[0]
     x = x0.copy()
-    if G.shape[0] == 0:
-        return QPResult(x, True, 0)
-    tol = FEASIBILITY_TOL * (1.0 + np.abs(h))
+    me = 0 if A is None or A.shape[0] == 0 else A.shape[0]
     active: list[int] = []
     u = np.zeros(0)
+    if me:
+        A = np.asarray(A, dtype=float)
+        HA = A @ Hinv
+        M = HA @ A.T
+        if not np.all(np.isfinite(M)) or np.linalg.cond(M) > 1e12:
+            return failed(n)
+        u = np.linalg.solve(M, A @ x - b)
+        x = x - u @ HA
+        G = np.vstack([A, G]) if G.shape[0] else A
+        h = np.concatenate([b, h]) if h.shape[0] else np.asarray(b, dtype=float)
+        active = list(range(me))
+    if G.shape[0] == me:
+        return QPResult(x, True, 0)
+    tol = FEASIBILITY_TOL * (1.0 + np.abs(h))
     HG = G @ Hinv  # rows g_j^T H^{-1}
     iterations = 0
     while True:
@@ -86,7 +109,7 @@ def solve_qp(
             step_full = s[p] / curvature if curvature > 1e-14 * float(gp @ hp) else np.inf
             step_part = np.inf
             k = -1
-            for j in range(len(active)):
+            for j in range(me, len(active)):
                 if r[j] > 1e-14:
                     t = u[j] / r[j]
                     if t < step_part:
@@ -359,7 +382,7 @@ class ExactBackend(Backend):
 
     name = "exact"
 
-    def solve(self, H, f, G, h, lb, ub) -> QPResult:  # noqa: D102
+    def solve(self, H, f, G, h, lb, ub, A=None, b=None) -> QPResult:  # noqa: D102
         Hinv = np.linalg.inv(H)
         rows, rhs = stack_bounds(G, h, lb, ub)
-        return solve_qp(Hinv, -Hinv @ f, rows, rhs)
+        return solve_qp(Hinv, -Hinv @ f, rows, rhs, A=A, b=b)

@@ -39,8 +39,9 @@ class QpsolversBackend(Backend):
         elif solver == "proxqp":
             self._settings = {"eps_abs": 1e-9, "eps_rel": 0.0}
 
-    def solve(self, H, f, G, h, lb, ub) -> QPResult:  # noqa: D102
+    def solve(self, H, f, G, h, lb, ub, A=None, b=None) -> QPResult:  # noqa: D102
         n = f.shape[0]
+        eq = A is not None and A.shape[0] > 0
         if (
             self.solver in self._qpsolvers.sparse_solvers
             and self.solver not in self._qpsolvers.dense_solvers
@@ -48,11 +49,15 @@ class QpsolversBackend(Backend):
             from scipy import sparse
 
             H, G = sparse.csc_matrix(H), sparse.csc_matrix(G)
+            if eq:
+                A = sparse.csc_matrix(A)
         problem = self._qpsolvers.Problem(
             H,
             f,
             G if h.shape[0] else None,
             h if h.shape[0] else None,
+            A if eq else None,
+            np.asarray(b, dtype=float) if eq else None,
             lb=np.where(np.isfinite(lb), lb, -1e20),
             ub=np.where(np.isfinite(ub), ub, 1e20),
         )

@@ -4,8 +4,9 @@ Every problem of the batch is the one :meth:`Resolver.step` would solve, formed 
 operations over the batch; the QP methods go through the vectorised exact dual active-set
 solver (:func:`redundancy.backends.exact.solve_batch`), which only iterates on the problems
 whose unconstrained optimum violates a limit. The results agree with the single-problem path
-to round-off. ``condition`` is a sequence of scalar geometric decisions and is evaluated
-problem by problem.
+to round-off. ``condition`` (a sequence of scalar geometric decisions) and the task-exact
+``qp-pinv`` and ``qp-condition`` (a closed-form line step with clipping on the thesis arm) are
+evaluated problem by problem through the single path.
 """
 
 from __future__ import annotations
@@ -77,6 +78,23 @@ def resolve_batch(
     dt = as_scalar("dt", dt, positive=True)
     B = Q.shape[0]
     kind = resolver.spec.kind
+    kernel = resolver._kernel
+    if kernel is not None:
+        # The compiled task-exact step over the batch; the rare rest through the single path.
+        X, code = kernel.batch(Q, XDOT, dt)
+        status = np.array([Status.MET, Status.FAILED, Status.LIMITED], dtype=object)[code]
+        for i in np.flatnonzero(code == 1):
+            res = resolver.step(Q[i], XDOT[i], dt)
+            X[i] = res.qdot
+            status[i] = res.status
+        return X, status
+    if kind == "condition" or (kind == "qp" and resolver._lex):
+        # Sequences of scalar decisions (A.6; the task-exact line and its clipping): problem by
+        # problem, through the single path (a few microseconds each on the thesis arm).
+        out = [resolver.step(q, x, dt) for q, x in zip(Q, XDOT, strict=False)]
+        return np.array([r.qdot for r in out]).reshape(B, n), np.array(
+            [r.status for r in out], dtype=object
+        )
     if kind == "qp" and resolver.arm is not None and resolver.arm._rrp:
         return _qp_rrp(resolver, Q, XDOT, dt)
     if resolver.arm is not None:

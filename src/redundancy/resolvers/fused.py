@@ -166,6 +166,18 @@ class FusedLimits:
                     return False
         return True
 
+    def row_pairs(self, q: list[float], dt: float) -> list[tuple[list[float], float]]:
+        """Every row limit's rows as ``(g, h)`` pairs meaning ``g^T qdot <= h``."""
+        out: list[tuple[list[float], float]] = []
+        for lim in self.rows:
+            if type(lim) is PumpFlowLimit and lim.n == 3:  # as PumpFlowLimit._row_lists
+                l0, l1, l2 = lim._levers(q)
+                out += [([c0 * l0, c1 * l1, c2 * l2], 1.0) for c0, c1, c2 in lim._coef]
+                continue
+            G, h = lim._row_lists(q, dt)
+            out += zip(G, h, strict=False)
+        return out
+
     def row_lists(
         self, q: list[float], dt: float
     ) -> list[tuple[str, list[list[float]], list[float]]]:

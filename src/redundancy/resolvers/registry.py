@@ -50,6 +50,10 @@ _QP_DEFAULTS = {
     "active_tolerance": 1e-7,
 }
 
+_LEX_DEFAULTS = {k: v for k, v in _QP_DEFAULTS.items() if k != "task_weight"}
+"""Task-exact methods have no task weight: the task is an equality row (or relaxed to the
+least achievable error), not a penalty."""
+
 METHODS: dict[str, MethodSpec] = {
     spec.name: spec
     for spec in (
@@ -71,8 +75,9 @@ METHODS: dict[str, MethodSpec] = {
         MethodSpec(
             "qp-pinv",
             "qp",
-            dict(_QP_DEFAULTS),
-            "weighted minimum-norm velocity meeting the task, hard limits, task slack",
+            _LEX_DEFAULTS,
+            "weighted minimum-norm velocity meeting the task exactly, hard limits "
+            "(least task error first when it cannot be met)",
         ),
         MethodSpec(
             "qp-dls",
@@ -83,8 +88,9 @@ METHODS: dict[str, MethodSpec] = {
         MethodSpec(
             "qp-condition",
             "qp",
-            {**_QP_DEFAULTS, "redundant_weight": 100.0, "redundant_joint": None, "influence": 0.2},
-            "redundant joint kept still unless the others near their limits, hard limits",
+            {**_LEX_DEFAULTS, "redundant_weight": 100.0, "redundant_joint": None, "influence": 0.2},
+            "task met exactly, redundant joint kept still unless the others near their limits, "
+            "hard limits",
         ),
     )
 }

@@ -3,22 +3,31 @@
 :class:`Resolver` is built once (``make_resolver``) and stepped every control period; it keeps
 its backend's warm-start workspace between steps. :func:`resolve` is the one-shot form.
 
-QP methods solve, for the joint velocity ``x`` [rad/s, m/s],
+QP methods keep the limits hard (``lo <= x <= hi``, ``G x <= h``) and differ in how they treat
+the task ``J x = xdot*``:
 
-.. math::
+* ``qp-pinv`` and ``qp-condition`` are task-exact (:mod:`.lexicographic`): the task is an
+  equality row, met to round-off whenever the limits allow it (status ``MET``, or ``LIMITED``
+  with a limit active); only when it cannot be met is it relaxed (``TASK_RELAXED``), to the
+  smallest task error achievable inside the limits, and among those velocities the
+  minimum-norm one, ``min ||x - x_s||_D^2``. ``qp-pinv`` uses ``D = W`` (eq. 3.30-3.31 as a
+  weighted minimum norm); ``qp-condition`` a ``D`` heavy on the redundant joint and light on
+  the others, shifting as the others approach their limits (the intent of App. A.6).
+* ``qp-dls`` is damped least squares with hard limits (eq. 3.32-3.33):
 
-    \\min_x \\tfrac{\\rho}{2}\\|J x - \\dot x^*\\|^2 + \\tfrac12 \\|x - x_s\\|_D^2
-    \\quad\\text{s.t.}\\quad lo \\le x \\le hi,\\; G x \\le h ,
+  .. math::
 
-with the task weight ``rho``, a diagonal ``D`` and a secondary velocity ``x_s`` (zero unless
-joint-limit avoidance or manipulability are asked for). The task enters as a penalised slack
-``s = J x - xdot*``, so an unreachable or huge task velocity relaxes the task in the
-least-squares sense, never the limits:
+      \\min_x \\tfrac12\\|J x - \\dot x^*\\|^2 + \\tfrac12 \\lambda^2 \\|x - x_s\\|_W^2 .
 
-* ``qp-pinv``: ``rho`` large (1e4), ``D = W`` (eq. 3.30-3.31 as a weighted minimum norm).
-* ``qp-dls``: ``rho = 1``, ``D = lambda^2 W`` (eq. 3.32-3.33 with limits).
-* ``qp-condition``: ``rho`` large, ``D`` heavy on the redundant joint and light on the others,
-  shifting as the others approach their limits (the intent of App. A.6).
+  Damping trades task error for velocity norm on purpose, so its status is defined on the
+  task residual ``r = ||J x - xdot*||``: ``MET`` when no limit is active (then ``x`` is the
+  unconstrained DLS solution, eq. 3.33) and ``r <= task_tolerance ||xdot*||`` (the damping
+  error is within the tolerance, default 1 %); ``LIMITED`` when a limit is active and ``r`` is
+  still within that tolerance; ``TASK_RELAXED`` otherwise (a limit, or the damping near a
+  singularity, costs more task error than the tolerance).
+
+The secondary velocity ``x_s`` is zero unless joint-limit avoidance or manipulability are
+asked for.
 
 ``W`` is the joint weighting, by default ``diag(1 / v_max^2)``, which puts revolute and
 prismatic joints on one scale (the fraction of each speed limit).
@@ -47,6 +56,8 @@ from ..limits import (
 from . import classic
 from .condition import condition_faithful, condition_step
 from .fused import FusedLimits
+from .kernel import load_kernel
+from .lexicographic import lexicographic_step, line_step3
 from .registry import defaults, method_spec
 from .result import ActiveLimit, Resolution, Status
 
@@ -115,6 +126,7 @@ class Resolver:
         self.backend_name = backend
         self.backend = None
         self._inline_rrp = False
+        self._kernel = None
         if spec.kind == "qp":
             self._setup_qp(opts, backend)
         elif spec.kind == "condition":
@@ -206,7 +218,10 @@ class Resolver:
 
         self.backend = make_backend(backend)
         self._exact = backend == "exact"
-        self.task_weight = as_scalar("task_weight", opts["task_weight"], positive=True)
+        self._lex = self.method in ("qp-pinv", "qp-condition")
+        self.task_weight = (
+            as_scalar("task_weight", opts["task_weight"], positive=True) if not self._lex else 0.0
+        )
         self.avoidance = as_scalar("avoidance", opts["avoidance"], nonnegative=True)
         self.manipulability_gain = as_scalar(
             "manipulability", opts["manipulability"], nonnegative=True
@@ -253,6 +268,7 @@ class Resolver:
         self._vmax = tuple(static) if all(math.isfinite(v) for v in static) else None
         if self._vmax is None and self._inline_rrp:
             self._vmax = (_INF,) * 3
+        self._kernel = load_kernel(self) if self._lex else None
 
     def reset(self) -> None:
         """Forget the backend's warm start (e.g. after a jump in the state)."""
@@ -293,6 +309,38 @@ class Resolver:
                     as_vector("xdot", xdot, 2)
             else:
                 xl = as_vector("xdot", xdot, self.m).tolist()
+            if self._lex:
+                kernel = self._kernel
+                if kernel is not None:
+                    code = kernel(ql, xl, dt)
+                    if code == 0:  # compiled: task met, no limit active
+                        out = kernel.out
+                        return Resolution(
+                            np.array(out[0:3]),
+                            Status.MET,
+                            out[3],
+                            (),
+                            0.0,
+                            time.perf_counter() - t0,
+                        )
+                    if code == 2:  # compiled: task met with a limit at its bound
+                        out = kernel.out
+                        k = int(out[4])
+                        rec = out[5 : 5 + 3 * k]
+                        names = kernel.names
+                        active = tuple(
+                            ActiveLimit(names[int(rec[i])], int(rec[i + 1]), rec[i + 2])
+                            for i in range(0, 3 * k, 3)
+                        )
+                        return Resolution(
+                            np.array(out[0:3]),
+                            Status.LIMITED if active else Status.MET,
+                            out[3],
+                            active,
+                            0.0,
+                            time.perf_counter() - t0,
+                        )
+                return self._step_lex3(ql, xl, dt, None, t0)
             return self._step_qp_exact(ql, xl, dt, None, t0)
         q = as_vector("q", q, self.n)
         xdot = as_vector("xdot", xdot, self.m)
@@ -403,7 +451,82 @@ class Resolver:
         d[r] *= 1.0 + self.redundant_weight * (1.0 - worst) ** 2
         return d
 
+    def _step_lex3(self, ql, xl, dt, J, t0) -> Resolution:
+        """The task-exact step of a ``2 x 3`` task in closed form (the 1 kHz path).
+
+        ``J`` is the Jacobian array, or ``None`` for the thesis arm's closed form (eq. 3.29).
+        """
+        fused = self._fused
+        lo, hi = fused.bounds(ql, dt)
+        if J is None:  # thesis arm: closed-form Jacobian (eq. 3.29), as PlanarArm._jacobian_rrp
+            t1_, t2_, dd = ql
+            l1, l2, l3 = self.arm._length  # type: ignore[union-attr]
+            c12, s12 = math.cos(t1_ + t2_), math.sin(t1_ + t2_)
+            r = l2 + l3 + dd
+            a1, a2 = -r * s12, c12
+            b1, b2 = r * c12, s12
+            a0, b0 = a1 - l1 * math.sin(t1_), b1 + l1 * math.cos(t1_)
+        else:
+            (a0, a1, a2), (b0, b1, b2) = J.tolist()
+        d = self._condition_weights(ql).tolist() if self._condition else self._dl
+        xs = self._secondary(np.array(ql)).tolist() if self._has_secondary else None
+        if lo[0] > hi[0] or lo[1] > hi[1] or lo[2] > hi[2]:
+            return self._failed(np.array(xl), time.perf_counter() - t0, 0.0)
+        rows = fused.row_pairs(ql, dt)
+        t1 = time.perf_counter()
+        out = line_step3((a0, a1, a2), (b0, b1, b2), xl, d, xs, lo, hi, rows)
+        if out is None:  # singular Jacobian: the general path
+            Ja = np.array([[a0, a1, a2], [b0, b1, b2]])
+            return self._step_lex(np.array(ql), np.array(xl), dt, Ja, t0)
+        x, met = out
+        x = _clip(x, lo, hi)
+        t2 = time.perf_counter()
+        u0, u1 = xl
+        x0_, x1_, x2_ = x
+        e0 = a0 * x0_ + a1 * x1_ + a2 * x2_ - u0
+        e1 = b0 * x0_ + b1 * x1_ + b2 * x2_ - u1
+        residual = math.sqrt(e0 * e0 + e1 * e1)
+        return self._report(ql, dt, x, residual, 0.0, lo, hi, t1 - t0, t2 - t1, 0, None, met=met)
+
+    def _step_lex(self, q, xdot, dt, J, t0) -> Resolution:
+        """The task-exact step for any task and backend (:func:`lexicographic_step`)."""
+        ql = q.tolist()
+        lo, hi, per = self._merged_bounds(ql, dt)
+        row_parts = [(lim.name, lim._rows(q, dt)) for lim in self._rows]
+        if row_parts:
+            G = np.concatenate([c.G for _, c in row_parts])
+            h = np.concatenate([c.h for _, c in row_parts])
+        else:
+            G, h = np.zeros((0, self.n)), np.zeros(0)
+        d = self._condition_weights(ql) if self._condition else self._d
+        xs = self._secondary(q)
+        t1 = time.perf_counter()
+        if any(a > b for a, b in zip(lo, hi, strict=False)):
+            x, met, found = None, False, False
+        else:
+            backend = self.backend
+
+            def solve(H, f, G_, h_, lb, ub, A, b):
+                res = backend.solve(H, f, G_, h_, lb, ub, A=A, b=b)  # type: ignore[union-attr]
+                return res.x, res.found
+
+            x, met, found = lexicographic_step(
+                solve, J, xdot, np.asarray(d, dtype=float), xs, G, h, np.array(lo), np.array(hi)
+            )
+        t2 = time.perf_counter()
+        if not found:
+            return self._failed(xdot, t1 - t0, t2 - t1)
+        xl = _clip(x.tolist(), lo, hi)
+        rows = [(name, c.G.tolist(), c.h.tolist()) for name, c in row_parts]
+        return self._finish(
+            xl, J.tolist(), xdot.tolist(), lo, hi, per, rows, t1 - t0, t2 - t1, 0, met=met
+        )
+
     def _step_qp(self, q, xdot, dt, J, t0) -> Resolution:
+        if self._lex:
+            if self._exact and self.n == 3 and self.m == 2:
+                return self._step_lex3(q.tolist(), xdot.tolist(), dt, J, t0)
+            return self._step_lex(q, xdot, dt, J, t0)
         if self._exact:
             return self._step_qp_exact(q.tolist(), xdot.tolist(), dt, J, t0)
         n = self.n
@@ -455,7 +578,9 @@ class Resolver:
             np.zeros(self.n), Status.FAILED, math.sqrt(float(xdot @ xdot)), (), build, solve
         )
 
-    def _finish(self, xl, Jl, xdl, lo, hi, per, rows, build, solve, iterations) -> Resolution:
+    def _finish(
+        self, xl, Jl, xdl, lo, hi, per, rows, build, solve, iterations, met=None
+    ) -> Resolution:
         """Residual, active limits and status of a QP solution ``xl`` (plain-float path)."""
         n = self.n
         tol = self.active_tolerance
@@ -487,11 +612,16 @@ class Resolver:
             res2 += e * e
             norm2 += target * target
         residual = math.sqrt(res2)
-        if residual > self.task_tolerance * math.sqrt(norm2) + 1e-9:
-            status = Status.TASK_RELAXED
-        else:
-            status = Status.LIMITED if active else Status.MET
+        status = self._status_of(residual, math.sqrt(norm2), bool(active), met)
         return Resolution(np.array(xl), status, residual, tuple(active), build, solve, iterations)
+
+    def _status_of(self, residual: float, norm: float, active: bool, met: bool | None) -> Status:
+        """Status of a QP step: from ``met`` (task-exact methods) or the residual (``qp-dls``)."""
+        if met is None:
+            met = residual <= self.task_tolerance * norm + 1e-9
+        if not met:
+            return Status.TASK_RELAXED
+        return Status.LIMITED if active else Status.MET
 
     def _step_qp_exact(self, ql, xl, dt, J, t0) -> Resolution:
         """The QP step in plain floats with the project's solver (the 1 kHz path).
@@ -633,24 +763,27 @@ class Resolver:
         )
 
     def _report(
-        self, ql, dt, x, residual, norm, lo, hi, build, solve, iterations, fractions=None
+        self, ql, dt, x, residual, norm, lo, hi, build, solve, iterations, fractions=None, met=None
     ) -> Resolution:
         """Residual, active limits and status of a QP solution ``x`` (plain floats)."""
         n = self.n
         tol = self.active_tolerance
         fused = self._fused
         active = []
-        for i in range(n):
-            if hi[i] - x[i] <= tol * (1.0 + abs(hi[i])) or x[i] - lo[i] <= tol * (1.0 + abs(lo[i])):
-                for name, a, b in fused.per_limit_bounds(ql, dt):
-                    for j in range(n):
+        # Per-joint sides at a merged bound; only there can an individual limit be active.
+        near_hi = [hi[i] - x[i] <= tol * (1.0 + abs(hi[i])) for i in range(n)]
+        near_lo = [x[i] - lo[i] <= tol * (1.0 + abs(lo[i])) for i in range(n)]
+        if True in near_hi or True in near_lo:
+            for name, a, b in fused.per_limit_bounds(ql, dt):
+                for j in range(n):
+                    if near_hi[j]:
                         up = b[j] - x[j]
                         if up <= tol * (1.0 + abs(b[j])):
                             active.append(ActiveLimit(name, j, up))
+                    if near_lo[j]:
                         down = x[j] - a[j]
                         if down <= tol * (1.0 + abs(a[j])):
                             active.append(ActiveLimit(name, j, down))
-                break
         if fractions is None:
             fractions = [p.fraction(ql, x) for p in fused.pumps]
         if fused.other_rows or any(fr >= 1.0 - tol for fr in fractions):
@@ -659,10 +792,7 @@ class Resolver:
                     margin = hj - sum(a * b for a, b in zip(g, x, strict=False))
                     if margin <= tol * (1.0 + abs(hj)):
                         active.append(ActiveLimit(name, j, margin))
-        if residual > self.task_tolerance * norm + 1e-9:
-            status = Status.TASK_RELAXED
-        else:
-            status = Status.LIMITED if active else Status.MET
+        status = self._status_of(residual, norm, bool(active), met)
         return Resolution(np.array(x), status, residual, tuple(active), build, solve, iterations)
 
 

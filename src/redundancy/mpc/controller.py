@@ -1,0 +1,422 @@
+"""The MPC controller: a horizon QP re-solved every control tick (real-time iteration).
+
+Each call of :meth:`MPCController.command`:
+
+1. maps the preview (arm-frame targets at ``t + dt, ..., t + H dt``, built by the episode runner
+   from the predicted, held or true base motion) onto the horizon nodes by linear interpolation,
+   holding the last preview sample beyond its end (without a preview the current target is held),
+   and shapes the measured tool error to decay as ``exp(-K tau)`` along the horizon;
+2. shifts the previous plan to the current time, offsets it to start at the measured joints and
+   uses it as the linearisation trajectory (a cold start linearises about the measured joints and
+   iterates ``cold_iterations`` times, sequential QP);
+3. builds the condensed QP (:class:`~redundancy.mpc.formulation.HorizonQP`) and solves it in the
+   persistent warm-started workspace (:mod:`redundancy.mpc.workspace`);
+4. commands the first planned interval: ``qdot = u_0`` and ``q_ref = q + u_0 dt``.
+
+Status (the resolvers' :class:`~redundancy.resolvers.Status`): ``FAILED`` when the QP fails
+(the command is then zero velocity and ``q_ref = q``, and the next call starts cold);
+``TASK_RELAXED`` when the planned tool point at ``t + dt`` misses its target by more than
+``task_tolerance``; ``LIMITED`` when the target is met with a hard limit active on the first
+interval; ``MET`` otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validation import as_scalar, as_vector, check_choice, check_options
+from ..actuators import CylinderSet
+from ..arm import PlanarArm
+from ..controller import Command, Controller, Observation
+from ..errors import InvalidInputError
+from ..limits import Limit, default_limits
+from ..resolvers import Status
+from .formulation import HorizonGrid, HorizonQP, MPCWeights
+from .workspace import make_workspace
+
+__all__ = ["MPCController", "MPCPlan", "PlanActivity", "VARIANTS", "make_mpc"]
+
+VARIANTS: dict[str, str] = {
+    "mpc": "preview from the heave predictor (redundancy.estimation.HeavePredictor)",
+    "mpc-nopred": "no prediction: the base is assumed to stay at its estimated pose",
+    "mpc-oracle": "oracle preview: the true future base motion",
+}
+"""The MPC variants of the comparison and where the episode runner takes their preview from.
+The controller is the same for all three; only the preview it is given differs."""
+
+OPTIONS: tuple[str, ...] = (
+    "active_tolerance",
+    "cold_iterations",
+    "effort",
+    "feedback_gain",
+    "iterations",
+    "limits",
+    "posture",
+    "smoothness",
+    "step",
+    "task_tolerance",
+    "terminal",
+    "tracking",
+    "warm_start",
+)
+"""Keyword options of :class:`MPCController` besides the ones :func:`make_mpc` names."""
+
+
+@dataclass(frozen=True)
+class PlanActivity:
+    """A hard-limit row at its bound in the plan.
+
+    Attributes:
+        name: The limit's name.
+        node: Horizon interval ``k`` (0 is the commanded one).
+        index: Joint index (box limits) or row index (row limits).
+        margin: ``h - g^T u`` >= 0 in the row's unit (scaled velocity for the simple bounds).
+    """
+
+    name: str
+    node: int
+    index: int
+    margin: float
+
+
+@dataclass(frozen=True)
+class MPCPlan:
+    """The last solved plan.
+
+    Attributes:
+        t: Time of the plan's start [s].
+        times: ``(N + 1,)`` absolute node times [s].
+        q: ``(N + 1, n)`` planned joint positions, the measured joints first.
+        qdot: ``(N, n)`` planned joint velocities per interval.
+        tool: ``(N, 2)`` planned tool points at nodes 1..N (from the forward kinematics) [m].
+        target: ``(N, 2)`` targets at nodes 1..N [m].
+        iterations: QP solver iterations of this tick (summed over the SQP iterations).
+        status: The command's status.
+        activity: ``(names, nodes, indices, margins)`` of the limit rows at their bound; read
+            them through :attr:`active`.
+    """
+
+    t: float
+    times: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    tool: np.ndarray
+    target: np.ndarray
+    iterations: int
+    status: Status
+    activity: tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray]
+
+    @property
+    def active(self) -> tuple[PlanActivity, ...]:
+        """Limit rows at their bound anywhere in the plan."""
+        names, nodes, index, margin = self.activity
+        return tuple(
+            PlanActivity(name, int(k), int(i), float(m))
+            for name, k, i, m in zip(names, nodes, index, margin, strict=True)
+        )
+
+
+class MPCController(Controller):
+    """Model predictive control of the tool point over a horizon, with hard joint limits.
+
+    Args:
+        arm: The arm.
+        cylinders: Its cylinders; adds the stroke, valve-flow and pump-flow limits to the
+            defaults and the stroke box to the posture centre.
+        variant: One of :data:`VARIANTS`; becomes :attr:`name`.
+        horizon: Horizon length [s].
+        dt: Control period [s]; the first horizon interval. Calls with another ``obs.dt``
+            rebuild the horizon for it.
+        step: Longest later interval [s] (move blocking of the control rate).
+        backend: A name from :func:`~redundancy.mpc.available_mpc_backends`.
+        limits: Hard limits; default :func:`redundancy.limits.default_limits`.
+        tracking, terminal, effort, smoothness, posture: Cost weights
+            (:class:`~redundancy.mpc.formulation.MPCWeights`).
+        task_tolerance: Tool error [m] at ``t + dt`` above which the task counts as relaxed.
+        feedback_gain: ``K`` [1/s]: the measured tool error ``e_0`` is to decay as
+            ``e_0 exp(-K tau)`` along the horizon (the nodes track ``p*_k + e_0 exp(-K tau_k)``),
+            instead of being removed in one period, which a plant with lag turns into
+            oscillation.
+        iterations: SQP iterations per warm tick (1: real-time iteration).
+        cold_iterations: SQP iterations of a cold start.
+        warm_start: Warm-start the QP workspace and the linearisation from the last solve.
+        active_tolerance: Margin below which a limit row counts as active.
+
+    Attributes:
+        horizon: Preview samples wanted (``ceil(horizon / dt)``), as :class:`Controller` asks.
+        horizon_time: Horizon length [s].
+        plan: The last :class:`MPCPlan` (None before the first call or after a failure).
+    """
+
+    def __init__(
+        self,
+        arm: PlanarArm,
+        cylinders: CylinderSet | None = None,
+        *,
+        variant: str = "mpc",
+        horizon: float = 1.0,
+        dt: float = 0.01,
+        step: float = 0.1,
+        backend: str = "daqp",
+        limits: list[Limit] | None = None,
+        tracking: float = MPCWeights.tracking,
+        terminal: float = MPCWeights.terminal,
+        effort: float = MPCWeights.effort,
+        smoothness: float = MPCWeights.smoothness,
+        posture: float = MPCWeights.posture,
+        task_tolerance: float = 1e-4,
+        feedback_gain: float = 20.0,
+        iterations: int = 1,
+        cold_iterations: int = 3,
+        warm_start: bool = True,
+        active_tolerance: float = 1e-7,
+    ) -> None:
+        if not isinstance(arm, PlanarArm):
+            raise InvalidInputError("arm", f"expected a PlanarArm, got {type(arm).__name__}")
+        self.arm = arm
+        self.cylinders = cylinders
+        self.name = check_choice("MPC variant", variant, VARIANTS)
+        self.variant = variant
+        self.horizon_time = as_scalar("horizon", horizon, positive=True)
+        self.step = as_scalar("step", step, positive=True)
+        self.weights = MPCWeights(tracking, terminal, effort, smoothness, posture)
+        self.task_tolerance = as_scalar("task_tolerance", task_tolerance, positive=True)
+        self.feedback_gain = as_scalar("feedback_gain", feedback_gain, positive=True)
+        self.active_tolerance = as_scalar("active_tolerance", active_tolerance, nonnegative=True)
+        self.iterations = _count("iterations", iterations)
+        self.cold_iterations = _count("cold_iterations", cold_iterations)
+        self.warm_start = bool(warm_start)
+        self.limits = list(limits) if limits is not None else default_limits(arm, cylinders)
+        self.backend = backend
+        self.workspace = make_workspace(backend, warm_start=self.warm_start)
+        lo, hi = np.asarray(arm.lower, float), np.asarray(arm.upper, float)
+        if cylinders is not None:
+            lo = np.maximum(lo, cylinders.joint_lower)
+            hi = np.minimum(hi, cylinders.joint_upper)
+        self._centre = 0.5 * (lo + hi)
+        self._span = np.maximum(hi - lo, 1e-6)
+        self._configure(as_scalar("dt", dt, positive=True))
+        self.reset(arm.middle)
+
+    # ------------------------------------------------------------------ set-up
+    def _configure(self, dt: float) -> None:
+        if self.horizon_time < dt:
+            raise InvalidInputError("horizon", f"{self.horizon_time} s is shorter than dt = {dt} s")
+        self.dt = dt
+        self.grid = HorizonGrid.build(dt, self.horizon_time, self.step)
+        self.qp = HorizonQP(
+            self.arm, self.limits, self.grid, self.weights, self._centre, self._span
+        )
+        self.horizon = int(math.ceil(self.horizon_time / dt - 1e-9))
+        self._node_times = self.grid.times
+        self._decay = np.exp(-self.feedback_gain * self._node_times[1:])
+        self._interp_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self.workspace.reset()
+        self.plan = None
+
+    def reset(self, q0: np.ndarray) -> None:
+        """Forget the plan and the solver's warm start; the next call starts cold at ``q0``."""
+        self.arm.check_configuration(q0, "q0")
+        self.workspace.reset()
+        self.plan = None
+        self._plan_u: np.ndarray | None = None
+        self._z_prev = np.zeros(self.arm.n)
+
+    # ------------------------------------------------------------------ one tick
+    def command(self, obs: Observation) -> Command:
+        """Plan over the horizon and command its first interval (module docstring)."""
+        start = _time.perf_counter()
+        q0 = as_vector("q", obs.q, self.arm.n)
+        if abs(obs.dt - self.dt) > 1e-12:
+            self._configure(as_scalar("dt", obs.dt, positive=True))
+        current, targets = self._node_targets(obs)
+        # Error shaping: the measured tool error is asked to decay as exp(-K tau), not at once.
+        error = self.arm._forward(q0) - current
+        targets = targets + np.outer(self._decay, error)
+        qbar, guess = self._linearisation(obs.t, q0)
+        warm = qbar is not None
+        if qbar is None:
+            qbar = np.tile(q0, (self.grid.intervals + 1, 1))
+        rounds = self.iterations if warm else self.cold_iterations
+        total = 0
+        z = None
+        for _ in range(rounds):
+            data = self.qp.build(q0, qbar, targets, self._z_prev, self.workspace.presolve)
+            outcome = self.workspace.solve(*data, guess)
+            total += max(outcome.iterations, 0)
+            if not outcome.found:
+                z = None
+                break
+            z = outcome.x
+            qbar = self.qp.positions(q0, z)
+            guess = z
+        if z is None:
+            return self._failed(q0, start)
+        n = self.arm.n
+        u = (z * self.qp.scale).reshape(self.grid.intervals, n)
+        qdot = u[0].copy()
+        q_ref = q0 + qdot * self.dt
+        tool = self.arm.forward_batch(qbar[1:])
+        miss = float(np.hypot(*(tool[0] - targets[0])))
+        activity = self._activity(data, z)
+        if miss > self.task_tolerance:
+            status = Status.TASK_RELAXED
+        elif np.any(activity[1] == 0):
+            status = Status.LIMITED
+        else:
+            status = Status.MET
+        self._plan_u = u
+        self._z_prev = z[:n].copy()
+        self.plan = MPCPlan(
+            t=float(obs.t), times=float(obs.t) + self._node_times, q=qbar, qdot=u, tool=tool,
+            target=targets, iterations=total, status=status, activity=activity,
+        )
+        return Command(qdot=qdot, q_ref=q_ref, status=status,
+                       solve_time=_time.perf_counter() - start)
+
+    def _failed(self, q0: np.ndarray, start: float) -> Command:
+        self.plan = None
+        self._plan_u = None
+        self._z_prev = np.zeros(self.arm.n)
+        self.workspace.reset()
+        return Command(qdot=np.zeros(self.arm.n), q_ref=q0.copy(), status=Status.FAILED,
+                       solve_time=_time.perf_counter() - start)
+
+    # ------------------------------------------------------------------ helpers
+    def _node_targets(self, obs: Observation) -> tuple[np.ndarray, np.ndarray]:
+        """The target now ``(2,)`` and at nodes 1..N ``(N, 2)``, from the preview.
+
+        The preview is interpolated linearly onto the node times and held beyond its end.
+        Without a preview the current target is held over the horizon. The target now is
+        ``obs.target`` except for the ``"mpc-oracle"`` variant: its preview comes from the true
+        base motion while ``obs.target`` comes from the estimated one, and mixing the two would
+        feed the estimator's error into the error shaping, so the target now is the preview
+        extrapolated back by one period (quadratically from its first three samples; the
+        oracle's preview is noise-free).
+        """
+        target = as_vector("target", obs.target, 2)
+        if obs.preview is None:
+            return target, np.tile(target, (self.grid.intervals, 1))
+        preview = np.asarray(obs.preview, dtype=float)
+        if preview.ndim != 2 or preview.shape[1] != 2 or preview.shape[0] == 0:
+            raise InvalidInputError("preview", f"expected shape (H, 2), got {preview.shape}")
+        if not np.all(np.isfinite(preview)):
+            raise InvalidInputError("preview", "has non-finite entries")
+        H = preview.shape[0]
+        current = target
+        if self.variant == "mpc-oracle" and H >= 3:
+            current = 3.0 * preview[0] - 3.0 * preview[1] + preview[2]
+        elif self.variant == "mpc-oracle" and H == 2:
+            current = 2.0 * preview[0] - preview[1]
+        if H not in self._interp_cache:
+            x = np.minimum(self._node_times[1:] / self.dt, float(H))  # sample index, 0 = now
+            i = np.minimum(np.floor(x).astype(int), H - 1)
+            self._interp_cache[H] = (i, (x - i)[:, None])
+        i, w = self._interp_cache[H]
+        samples = np.vstack([current, preview])
+        return current, (1.0 - w) * samples[i] + w * samples[i + 1]
+
+    def _linearisation(
+        self, t: float, q0: np.ndarray
+    ) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The previous plan shifted to ``t`` as the linearisation trajectory, or None.
+
+        The plan is offset to start at ``q0``; the shifted scaled velocities are the primal
+        guess. ``(None, None)`` means a cold start.
+        """
+        plan = self.plan
+        if not self.warm_start or plan is None or self._plan_u is None:
+            return None, None
+        shift = float(t) - plan.t
+        if shift < 0.0 or shift > plan.times[-1] - plan.t:
+            return None, None
+        rel_prev = plan.times - plan.t
+        rel = shift + self._node_times
+        end = rel_prev[-1]
+        qbar = np.empty((rel.shape[0], self.arm.n))
+        for j in range(self.arm.n):
+            qbar[:, j] = np.interp(rel, rel_prev, plan.q[:, j])
+        beyond = rel > end
+        if beyond.any():
+            qbar[beyond] += np.outer(rel[beyond] - end, self._plan_u[-1])
+        qbar += q0 - qbar[0]
+        idx = np.clip(np.searchsorted(rel_prev, rel[:-1], side="right") - 1, 0,
+                      self._plan_u.shape[0] - 1)
+        guess = (self._plan_u[idx].ravel() / self.qp.scale)
+        return qbar, guess
+
+    def _activity(
+        self, data: object, z: np.ndarray
+    ) -> tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray]:
+        """The rows and simple bounds with a margin at most ``active_tolerance``."""
+        tol = self.active_tolerance
+        qp = self.qp
+        n = self.arm.n
+        names: list[str] = []
+        nodes, index, margins = [], [], []
+        if data.A.shape[0]:  # type: ignore[attr-defined]
+            margin = data.b - data.A @ z  # type: ignore[attr-defined]
+            rows = np.flatnonzero(margin <= tol)
+            names += [qp.names[i] for i in qp.row_limit[rows].tolist()]
+            nodes.append(qp.row_node[rows])
+            index.append(qp.row_index[rows])
+            margins.append(np.maximum(margin[rows], 0.0))
+        if qp.fixed:
+            for side, margin in ((0, z - data.lb), (1, data.ub - z)):  # type: ignore[attr-defined]
+                entries = np.flatnonzero(margin <= tol)
+                names += [qp.fixed_names[i] for i in qp.bound_limit[side, entries].tolist()]
+                nodes.append(entries // n)
+                index.append(entries % n)
+                margins.append(np.maximum(margin[entries], 0.0))
+        if not nodes:
+            empty = np.zeros(0, dtype=int)
+            return (), empty, empty, np.zeros(0)
+        return tuple(names), np.concatenate(nodes), np.concatenate(index), np.concatenate(margins)
+
+
+def _count(name: str, value: object) -> int:
+    if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
+        raise InvalidInputError(name, f"expected an integer >= 1, got {value!r}")
+    return int(value)
+
+
+def make_mpc(*args: object, **options: object) -> MPCController:
+    """Build an MPC controller by variant name.
+
+    Two call forms are accepted::
+
+        make_mpc(arm, cylinders=None, variant="mpc", horizon=1.0, dt=0.01, backend="daqp", ...)
+        make_mpc("mpc-oracle", arm, cylinders=None, dt=0.01, ...)   # the variant first
+
+    Args:
+        *args: ``(arm[, cylinders])`` or ``(variant, arm[, cylinders])``.
+        **options: ``cylinders``, ``variant``, ``horizon`` [s], ``dt`` [s], ``backend`` and the
+            options of :class:`MPCController` (:data:`OPTIONS`).
+
+    Raises:
+        UnknownOptionError: An unknown keyword.
+        UnknownChoiceError: Unknown variant or backend.
+        InvalidInputError: Bad arguments.
+    """
+    valid = ("backend", "cylinders", "dt", "horizon", "variant", *OPTIONS)
+    check_options("make_mpc", options, valid)
+    rest = list(args)
+    if rest and isinstance(rest[0], str):
+        if "variant" in options:
+            raise InvalidInputError("variant", "given both positionally and by keyword")
+        options["variant"] = rest.pop(0)
+    if not rest:
+        raise InvalidInputError("arm", "make_mpc needs the arm")
+    if len(rest) > 2:
+        raise InvalidInputError("args", f"expected (arm[, cylinders]), got {len(rest)} arguments")
+    arm = rest[0]
+    if len(rest) == 2:
+        if "cylinders" in options:
+            raise InvalidInputError("cylinders", "given both positionally and by keyword")
+        options["cylinders"] = rest[1]
+    cylinders = options.pop("cylinders", None)
+    return MPCController(arm, cylinders, **options)  # type: ignore[arg-type]

@@ -7,13 +7,17 @@ Prints, on the same seeded signals from :mod:`redundancy.motion`:
 1. heave error (RMS after settling / heave RMS) of the thesis spring-damper, the high-pass double
    integrator and the Kalman estimator, on the thesis 0.16 Hz test (bias -0.03 m/s^2, noise
    N(0, 0.2)) and on the lab JONSWAP seas measured by an ADIS16350-like IMU (attitude from the
-   complementary filter), next to two limits: the non-causal Wiener bound of DESIGN.md and the
-   best causal linear filter of 40 s memory fitted to the record itself (an oracle: least squares
-   on the true heave, so no real-time estimator can beat it on that record by more than chance);
+   complementary filter), next to the limits: the causal (real-time) bound of
+   :func:`redundancy.estimation.bounds.causal_bound` for the simulated spectrum (JONSWAP cut to
+   0.6-4 f_p) and for the untruncated JONSWAP spectrum, the non-causal Wiener bound of DESIGN.md,
+   and the best causal linear filter of 40 s memory fitted to the record itself (an oracle:
+   least squares on the true heave);
 2. roll/pitch RMS error of the default complementary filter and of the thesis filter (eq. 4.4)
    tuned over its time constant;
 3. prediction error against horizon (0.1 .. 3 s), from the true heave and end-to-end from the
-   estimated heave, next to the error of the optimal linear predictor of the sea's spectrum;
+   IMU (the predictor on the estimated heave, and the estimator's own model forecast), next to
+   the bounds: the best linear predictor from the heave observed to 0.1 mm, and the causal
+   bound of the heave ahead from the accelerometer (both for the simulated spectrum);
 4. time per sample of each ``update`` (median and p99) and of ``predict``.
 
 It saves a plot like thesis fig. 4.2 (true and estimated heave of the thesis test) to
@@ -33,7 +37,6 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
-from scipy import linalg  # noqa: E402
 
 from redundancy.estimation import (  # noqa: E402
     ComplementaryFilter,
@@ -43,11 +46,13 @@ from redundancy.estimation import (  # noqa: E402
     SpringDamperHeave,
     vertical_acceleration,
 )
-from redundancy.motion import Imu, jonswap_spectrum, platform_motion, sea_state, thesis_heave_test  # noqa: E402
+from redundancy.estimation.bounds import causal_bound, prediction_bound, wiener_bound  # noqa: E402
+from redundancy.motion import Imu, platform_motion, sea_state, thesis_heave_test  # noqa: E402
 
 DT = 0.01
 SETTLE = 120.0  # [s] discarded before errors are measured
-REGULAR = dict(accel_noise=0.2, damping=0.003, frequency=0.16, adapt=False)
+REGULAR = dict(accel_noise=0.2, model="oscillator", damping=0.003, frequency=0.16, adapt=False)
+SIGMA = 0.05  # [m/s^2] accelerometer white noise of the ADIS-like IMU per sample at 100 Hz
 HORIZONS = (0.1, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0)  # [s]
 
 
@@ -55,16 +60,9 @@ def relative_rms(estimate: np.ndarray, truth: np.ndarray, mask: np.ndarray) -> f
     return float(np.sqrt(np.mean((estimate[mask] - truth[mask]) ** 2) / np.mean(truth[mask] ** 2)))
 
 
-def wiener_bound(name: str, sigma: float) -> float:
-    """Non-causal Wiener bound sqrt(int S N / (S + N) / int S) (DESIGN.md, Physical limits)."""
-    state = sea_state(name)
-    f = np.linspace(0.6 / state.tp, 4.0 / state.tp, 20000)
-    s = jonswap_spectrum(f, state.hs, state.tp)
-    n = 2.0 * sigma**2 * DT / (2.0 * np.pi * f) ** 4
-    return float(np.sqrt(np.trapezoid(s * n / (s + n), f) / np.trapezoid(s, f)))
-
-
-def causal_oracle(acc: np.ndarray, heave: np.ndarray, memory: float = 40.0, decimation: int = 10) -> float:
+def causal_oracle(
+    acc: np.ndarray, heave: np.ndarray, memory: float = 40.0, decimation: int = 10
+) -> float:
     """Best causal FIR (on 10 Hz block means of the acceleration) fitted by least squares.
 
     Fitted on the first half of the record and scored on the second half.
@@ -80,25 +78,6 @@ def causal_oracle(acc: np.ndarray, heave: np.ndarray, memory: float = 40.0, deci
     coef = np.linalg.lstsq(x[:half], y[:half], rcond=None)[0]
     err = x[half:] @ coef - y[half:]
     return float(np.sqrt(np.mean(err**2) / np.mean(y[half:] ** 2)))
-
-
-def prediction_bound(name: str, horizons: tuple[float, ...], step: float = 0.1, order: int = 60) -> list[float]:
-    """Normalised error of the optimal order-p linear predictor of the JONSWAP process."""
-    state = sea_state(name)
-    f = np.linspace(0.6 / state.tp, 4.0 / state.tp, 20000)
-    s = jonswap_spectrum(f, state.hs, state.tp)
-    df = f[1] - f[0]
-    lags = np.arange(order + 1) * step
-    r = np.array([np.sum(s * np.cos(2 * np.pi * f * lag)) * df for lag in lags])
-    r[0] *= 1.0 + 1e-6  # a tiny white floor keeps the Toeplitz system well posed
-    a = linalg.solve_toeplitz(r[:order], r[1 : order + 1])
-    variance = r[0] - a @ r[1 : order + 1]
-    steps = int(round(max(horizons) / step))
-    psi = np.zeros(steps + 1)
-    psi[0] = 1.0
-    for j in range(1, steps + 1):
-        psi[j] = sum(a[i] * psi[j - 1 - i] for i in range(min(order, j)))
-    return [float(np.sqrt(variance * np.sum(psi[: int(round(h / step))] ** 2) / r[0])) for h in horizons]
 
 
 def horizon_errors(predictions: np.ndarray, truth: np.ndarray, start: int) -> list[float]:
@@ -128,17 +107,27 @@ def measure_sea(name: str, duration: float, seed: int):
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--duration", type=float, default=600.0, help="record length [s]")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", default=None, help="folder for the plot (default: a new temp folder)")
+    parser.add_argument(
+        "--out", default=None, help="folder for the plot (default: a new temp folder)"
+    )
     args = parser.parse_args()
     out_dir = args.out or tempfile.mkdtemp(prefix="bench_estimation_")
     os.makedirs(out_dir, exist_ok=True)
 
     # ------------------------------------------------------------------ heave
-    print(f"Heave error / heave RMS after {SETTLE:.0f} s, duration {args.duration:.0f} s, seed {args.seed}")
-    header = f"{'case':<16}{'spring-damper':>14}{'high-pass':>11}{'Kalman':>9}{'ratio':>7}{'causal oracle':>15}{'Wiener':>8}"
+    print(
+        f"Heave error / heave RMS after {SETTLE:.0f} s, duration {args.duration:.0f} s, "
+        f"seed {args.seed}"
+    )
+    header = (
+        f"{'case':<16}{'spring-damper':>14}{'high-pass':>11}{'Kalman':>9}{'ratio':>7}"
+        f"{'causal bound':>14}{'(untrunc.)':>11}{'oracle':>8}{'Wiener':>8}"
+    )
     print(header)
     print("-" * len(header))
     thesis = thesis_heave_test(duration=args.duration, dt=DT, seed=args.seed)
@@ -148,20 +137,53 @@ def main() -> None:
     kf_t = HeaveEstimator(DT, **REGULAR).run(thesis.acc_vertical)
     e = [relative_rms(x, thesis.heave, mask) for x in (sd_t, hp_t, kf_t)]
     oracle = causal_oracle(thesis.acc_vertical, thesis.heave)
-    print(f"{'thesis 0.16 Hz':<16}{e[0]:>14.3f}{e[1]:>11.3f}{e[2]:>9.4f}{e[0] / e[2]:>7.1f}{oracle:>15.4f}{'~0 (line)':>8}")
+    print(
+        f"{'thesis 0.16 Hz':<16}{e[0]:>14.3f}{e[1]:>11.3f}{e[2]:>9.4f}{e[0] / e[2]:>7.1f}"
+        f"{'~0 (line)':>14}{'':>11}{oracle:>8.4f}{'~0':>8}"
+    )
     seas = {}
+    trackers = {}
     for name in ("calm", "moderate", "rough"):
         data = measure_sea(name, args.duration, args.seed)
         attitude = ComplementaryFilter(DT).run(data.gyro, data.accel)
         acc = vertical_acceleration(data.accel, attitude)
         seas[name] = (data, attitude, acc)
         mask = data.time > SETTLE
-        kf = HeaveEstimator(DT).run(acc)
-        e = [relative_rms(x, data.true_heave, mask) for x in (SpringDamperHeave(DT).run(acc), HighPassHeave(DT).run(acc), kf)]
+        est = HeaveEstimator(DT)
+        kf = est.run(acc)
+        trackers[name] = est
+        e = [
+            relative_rms(x, data.true_heave, mask)
+            for x in (SpringDamperHeave(DT).run(acc), HighPassHeave(DT).run(acc), kf)
+        ]
         oracle = causal_oracle(acc, data.true_heave)
-        bound = wiener_bound(name, 0.05)
-        print(f"{name + ' (ADIS)':<16}{e[0]:>14.3f}{e[1]:>11.3f}{e[2]:>9.4f}{e[0] / e[2]:>7.1f}{oracle:>15.4f}{bound:>8.4f}")
-    print("ratio = spring-damper / Kalman. Kalman: thesis case with the regular-wave settings", REGULAR)
+        causal = causal_bound(name, SIGMA, DT)
+        untruncated = causal_bound(name, SIGMA, DT, band=None)
+        wiener = wiener_bound(name, SIGMA, DT)
+        print(
+            f"{name + ' (ADIS)':<16}{e[0]:>14.3f}{e[1]:>11.3f}{e[2]:>9.4f}{e[0] / e[2]:>7.1f}"
+            f"{causal:>14.4f}{untruncated:>11.4f}{oracle:>8.4f}{wiener:>8.4f}"
+        )
+    print(
+        "ratio = spring-damper / Kalman. Kalman: thesis case with the regular-wave settings",
+        REGULAR,
+    )
+    print("causal bound: best real-time estimator for the simulated spectrum (cut to 0.6-4 f_p);")
+    print(
+        "(untrunc.): the same for the full JONSWAP spectrum, which the estimator's model follows;"
+    )
+    print(
+        "oracle: 40 s causal FIR fitted on the record to the truth; Wiener: non-causal (DESIGN.md)"
+    )
+    print("adaptation (no sea state given):")
+    for name, est in trackers.items():
+        data = seas[name][0]
+        print(
+            f"  {name:<9} tracked peak {est.frequency:.3f} Hz "
+            f"(true {1.0 / sea_state(name).tp:.3f}), heave std {est.heave_std:.4f} m "
+            f"(true {data.true_heave[data.time > SETTLE].std():.4f}), "
+            f"bias {est.bias:+.4f} m/s^2, {est.retunes} re-tunes"
+        )
 
     # ------------------------------------------------------------------ attitude
     data, attitude, _ = seas["moderate"]
@@ -176,9 +198,14 @@ def main() -> None:
     print(f"{'default (Euler, bias PI, tau 10 s)':<44}{e[0]:>8.3f}{e[1]:>8.3f}")
     best = None
     for tau in (0.5, 1.0, 2.0, 3.0, 5.0, 10.0):
-        est = ComplementaryFilter(DT, time_constant=tau, bias_time_constant=None, kinematics="thesis").run(data.gyro, data.accel)
+        est = ComplementaryFilter(
+            DT, time_constant=tau, bias_time_constant=None, kinematics="thesis"
+        ).run(data.gyro, data.accel)
         e = att_err(est)
-        print(f"{f'thesis eq. 4.4, tau {tau:g} s (w = {DT / (tau + DT):.4f})':<44}{e[0]:>8.3f}{e[1]:>8.3f}")
+        print(
+            f"{f'thesis eq. 4.4, tau {tau:g} s (w = {DT / (tau + DT):.4f})':<44}"
+            f"{e[0]:>8.3f}{e[1]:>8.3f}"
+        )
         best = e if best is None or e.max() < best.max() else best
     print(f"best plain: worst axis {best.max():.3f} deg")
 
@@ -186,47 +213,88 @@ def main() -> None:
     data, _, acc = seas["moderate"]
     steps = int(round(max(HORIZONS) / DT))
     start = int(SETTLE / DT)
-    from_truth = horizon_errors(HeavePredictor(DT, steps).run(data.true_heave), data.true_heave, start)
-    estimated = HeaveEstimator(DT).run(acc)
+    from_truth = horizon_errors(
+        HeavePredictor(DT, steps).run(data.true_heave), data.true_heave, start
+    )
+    estimator = HeaveEstimator(DT)
+    estimated = np.empty(len(acc))
+    forecasts = np.empty((len(acc), steps))
+    for k, a in enumerate(acc.tolist()):
+        estimated[k] = estimator.update(a)
+        forecasts[k] = estimator.forecast(steps)
     end_to_end = horizon_errors(HeavePredictor(DT, steps).run(estimated), data.true_heave, start)
-    bound = prediction_bound("moderate", HORIZONS)
+    model_forecast = horizon_errors(forecasts, data.true_heave, start)
+    heave_bound = prediction_bound("moderate", HORIZONS, DT, heave_noise=1e-4)
+    heave_bound_full = prediction_bound("moderate", HORIZONS, DT, heave_noise=1e-4, band=None)
+    imu_bound = [causal_bound("moderate", SIGMA, DT, lead=h) for h in HORIZONS]
+    imu_bound_full = [causal_bound("moderate", SIGMA, DT, lead=h, band=None) for h in HORIZONS]
     print("\nHeave prediction, normalised RMS error vs horizon, moderate sea")
-    print(f"{'horizon [s]':<34}" + "".join(f"{h:>7g}" for h in HORIZONS))
-    print(f"{'from the true heave':<34}" + "".join(f"{x:>7.3f}" for x in from_truth))
-    print(f"{'from the estimated heave (to true)':<34}" + "".join(f"{x:>7.3f}" for x in end_to_end))
-    print(f"{'optimal linear predictor, spectrum':<34}" + "".join(f"{x:>7.3f}" for x in bound))
+    print(f"{'horizon [s]':<44}" + "".join(f"{h:>7g}" for h in HORIZONS))
+    rows = (
+        ("AR predictor on the true heave", from_truth),
+        ("bound: heave known to 0.1 mm", heave_bound),
+        ("bound: same, untruncated JONSWAP", heave_bound_full),
+        ("AR predictor on the estimated heave (to true)", end_to_end),
+        ("estimator's model forecast (to true)", model_forecast),
+        ("bound: from the IMU (causal, lead)", imu_bound),
+        ("bound: same, untruncated JONSWAP", imu_bound_full),
+    )
+    for label, values in rows:
+        print(f"{label:<44}" + "".join(f"{x:>7.3f}" for x in values))
 
     # ------------------------------------------------------------------ timing
     n = min(len(acc), 30000)
     print(f"\nTime per call [us] over {n} samples (after a {SETTLE:.0f} s warm-up where noted)")
-    print(f"{'call':<44}{'median':>8}{'p99':>8}{'max':>10}")
+    print(f"{'call':<48}{'median':>8}{'p99':>8}{'max':>10}")
     cf = ComplementaryFilter(DT)
-    t_cf = time_updates(cf.update, list(zip(data.gyro[:n], data.accel[:n])))
+    t_cf = time_updates(cf.update, list(zip(data.gyro[:n], data.accel[:n], strict=True)))
     est = HeaveEstimator(DT)
     est.run(acc[:start])
     t_est = time_updates(est.update, [(float(a),) for a in acc[start : start + n]])
     pred = HeavePredictor(DT, steps)
     pred.run(estimated[:start])
     t_pred = time_updates(pred.update, [(float(z),) for z in estimated[start : start + n]])
-    t_predict = time_updates(pred.predict, [()] * 2000)
 
-    est2 = HeaveEstimator(DT)
-    est2.run(acc[:start])
-    pred2 = HeavePredictor(DT, steps)
-    pred2.run(estimated[:start])
+    def chain(first: int, count: int):
+        """Time estimator + predictor update per sample, and predict() after it, as a loop would."""
+        e = HeaveEstimator(DT)
+        p = HeavePredictor(DT, steps)
+        for a in acc[:first].tolist():
+            p.update(e.update(a))
+        clock = time.perf_counter_ns
+        both = np.empty(count)
+        ahead = np.empty(count)
+        retuning = np.zeros(count, dtype=bool)
+        for i, a in enumerate(acc[first : first + count].tolist()):
+            t0 = clock()
+            p.update(e.update(a))
+            t1 = clock()
+            p.predict()
+            t2 = clock()
+            both[i] = (t1 - t0) / 1e3
+            ahead[i] = (t2 - t1) / 1e3
+            retuning[i] = e.retuning
+        return both, ahead, retuning, e.retunes
 
-    def both(a):
-        pred2.update(est2.update(a))
-
-    t_both = time_updates(both, [(float(a),) for a in acc[start : start + n]])
+    t_both, t_predict, busy, retunes_warm = chain(start, n)
+    t_cold, _, busy_cold, retunes_cold = chain(0, n)
     for label, t in (
         ("ComplementaryFilter.update", t_cf),
         ("HeaveEstimator.update (warm)", t_est),
         ("HeavePredictor.update (warm)", t_pred),
-        ("HeaveEstimator + HeavePredictor update", t_both),
-        (f"HeavePredictor.predict ({steps} steps)", t_predict),
+        ("HeaveEstimator + HeavePredictor update (warm)", t_both),
+        ("  of which samples while re-tuning", t_both[busy]),
+        ("estimator + predictor update, cold start", t_cold),
+        ("  of which samples while re-tuning", t_cold[busy_cold]),
+        (f"HeavePredictor.predict ({steps} steps) per sample", t_predict),
     ):
-        print(f"{label:<44}{np.median(t):>8.1f}{np.percentile(t, 99):>8.1f}{t.max():>10.0f}")
+        if t.size:
+            print(f"{label:<48}{np.median(t):>8.1f}{np.percentile(t, 99):>8.1f}{t.max():>10.0f}")
+    print(
+        f"re-tunes completed in the timed windows: {retunes_warm} "
+        f"(warm, {busy.sum()} samples busy), "
+        f"{retunes_cold} (cold, {busy_cold.sum()} samples busy)"
+    )
 
     # ------------------------------------------------------------------ plot (thesis fig. 4.2)
     import matplotlib
@@ -235,7 +303,7 @@ def main() -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(2, 1, figsize=(10, 7))
-    for ax, (lo, hi) in zip(axes, ((0.0, 60.0), (SETTLE, SETTLE + 60.0))):
+    for ax, (lo, hi) in zip(axes, ((0.0, 60.0), (SETTLE, SETTLE + 60.0)), strict=True):
         k = (thesis.time >= lo) & (thesis.time <= hi)
         ax.plot(thesis.time[k], thesis.heave[k], "k", lw=2, label="true heave")
         ax.plot(thesis.time[k], sd_t[k], label="spring-damper (thesis, k=0.3, c=1)")
@@ -244,7 +312,9 @@ def main() -> None:
         ax.set_xlabel("time [s]")
         ax.set_ylabel("heave [m]")
         ax.grid(True)
-    axes[0].set_title("Heave integrated from acceleration: 0.16 Hz, bias -0.03 m/s^2, noise N(0, 0.2)")
+    axes[0].set_title(
+        "Heave integrated from acceleration: 0.16 Hz, bias -0.03 m/s^2, noise N(0, 0.2)"
+    )
     axes[0].legend(loc="lower left", fontsize=8)
     fig.tight_layout()
     path = os.path.join(out_dir, "heave_estimators.png")

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from redundancy.errors import InvalidInputError, UnknownOptionError
+from redundancy.errors import InvalidInputError, UnknownChoiceError, UnknownOptionError
 from redundancy.estimation import (
     ComplementaryFilter,
     HeaveEstimator,
@@ -13,7 +13,8 @@ from redundancy.estimation import (
     SpringDamperHeave,
     vertical_acceleration,
 )
-from redundancy.motion import Imu, platform_motion, thesis_heave_test
+from redundancy.estimation.bounds import causal_bound
+from redundancy.motion import Imu, platform_motion, sea_state, thesis_heave_test
 
 DT = 0.01
 
@@ -27,7 +28,9 @@ def fit_sinusoid(t, y, f):
 
 
 def relative_rms(estimate, truth, mask):
-    return float(np.sqrt(np.mean((estimate[mask] - truth[mask]) ** 2)) / np.sqrt(np.mean(truth[mask] ** 2)))
+    return float(
+        np.sqrt(np.mean((estimate[mask] - truth[mask]) ** 2)) / np.sqrt(np.mean(truth[mask] ** 2))
+    )
 
 
 @pytest.fixture(scope="module")
@@ -135,8 +138,12 @@ def test_invalid_parameters_raise():
         HighPassHeave(DT, order=1)
     with pytest.raises(InvalidInputError):
         HighPassHeave(DT, cutoff=60.0)
+    with pytest.raises(UnknownChoiceError):
+        HeaveEstimator(DT, model="spline")
     with pytest.raises(InvalidInputError):
-        HeaveEstimator(DT, components=())
+        HeaveEstimator(DT, model="oscillator", damping=1.5)
+    with pytest.raises(InvalidInputError):
+        HeaveEstimator(DT).forecast(0)
     with pytest.raises(InvalidInputError):
         HeaveEstimator(DT, frequency_range=(1.0, 0.5))
     with pytest.raises(InvalidInputError):
@@ -144,7 +151,7 @@ def test_invalid_parameters_raise():
 
 
 # ----------------------------------------------------------------------------- the estimator
-REGULAR = dict(accel_noise=0.2, damping=0.003, frequency=0.16, adapt=False)
+REGULAR = dict(accel_noise=0.2, model="oscillator", damping=0.003, frequency=0.16, adapt=False)
 
 
 @pytest.mark.parametrize("seed", [0, 3])
@@ -161,23 +168,67 @@ def test_estimator_on_the_thesis_wave_meets_5_percent(seed):
     assert baseline > 10 * error
 
 
-def test_estimator_tracks_the_wave_frequency(thesis_case):
+def test_estimator_tracks_the_mean_period_of_a_regular_wave(thesis_case):
+    """The JONSWAP model started at 0.3 Hz moves its mean frequency to the 0.16 Hz wave.
+
+    A line spectrum is outside the model's family, so the spectral mean period of the estimate
+    settles within several per cent of the wave's period, not exactly on it (the JONSWAP seas,
+    the model's own family, are tracked to 4 %: see the moderate-sea test).
+    """
     est = HeaveEstimator(DT, accel_noise=0.2, frequency=0.3)
+    assert est.crossing_frequency == pytest.approx(0.378, rel=0.01)  # the start
     est.run(thesis_case.acc_vertical)
-    assert est.frequency == pytest.approx(0.16, rel=0.02)
+    assert est.crossing_frequency == pytest.approx(0.16, rel=0.1)
+    assert est.retunes > 3
 
 
 def test_estimator_on_the_moderate_sea_with_estimated_attitude(moderate_case):
+    """Close to the causal bound of the JONSWAP spectrum, >= 10x better than the baseline."""
     d = moderate_case
     attitude = ComplementaryFilter(DT).run(d.gyro, d.accel)
     acc = vertical_acceleration(d.accel, attitude)
     settled = d.time > 120.0
-    error = relative_rms(HeaveEstimator(DT).run(acc), d.true_heave, settled)
+    est = HeaveEstimator(DT)
+    error = relative_rms(est.run(acc), d.true_heave, settled)
     baseline = relative_rms(SpringDamperHeave(DT).run(acc), d.true_heave, settled)
     high_pass = relative_rms(HighPassHeave(DT).run(acc), d.true_heave, settled)
-    assert error < 0.16
-    assert baseline > 8 * error
-    assert high_pass > 2 * error
+    bound = causal_bound("moderate", 0.05, DT)
+    assert bound < error < 1.3 * bound
+    assert error < 0.12
+    assert baseline > 10 * error
+    assert high_pass > 2.5 * error
+    # the adaptation finds the sea's peak frequency and heave std without being told
+    assert est.frequency == pytest.approx(1.0 / sea_state("moderate").tp, rel=0.04)
+    assert est.heave_std == pytest.approx(d.true_heave[settled].std(), rel=0.05)
+
+
+def test_retuning_is_spread_over_samples(moderate_case):
+    """A re-tune runs in small steps: the old gain serves until the new one is complete."""
+    d = moderate_case
+    acc = vertical_acceleration(d.accel, ComplementaryFilter(DT).run(d.gyro, d.accel))
+    est = HeaveEstimator(DT, transient=5.0)
+    frequency = est.frequency
+    samples_pending = 0
+    for a in acc[:12000]:
+        est.update(a)
+        if est.retuning:
+            samples_pending += 1
+            assert est.frequency == frequency  # not switched mid-way
+        else:
+            frequency = est.frequency
+    assert est.retunes >= 2
+    assert samples_pending >= 10 * est.retunes
+
+
+def test_forecast_is_the_model_prediction(thesis_case):
+    """The oscillator model's forecast follows the regular wave a second ahead."""
+    est = HeaveEstimator(DT, **REGULAR)
+    acc = thesis_case.acc_vertical
+    est.run(acc[:40000])
+    ahead = est.forecast(100)
+    true = thesis_case.heave[40000:40100]
+    assert ahead.shape == (100,)
+    assert np.sqrt(np.mean((ahead - true) ** 2)) < 0.06 * thesis_case.heave.std()
 
 
 def test_estimator_does_not_drift_over_an_hour_of_biased_noise():
@@ -205,3 +256,17 @@ def test_estimator_bridges_a_two_second_dropout(thesis_case):
     assert err[gap].max() < 0.05  # the wave model carries the heave through the gap
     after = (thesis_case.time > 430.0) & (thesis_case.time < 500.0)
     assert relative_rms(heave, thesis_case.heave, after) < 0.08
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_wave_component_is_an_exact_discretisation(order):
+    """Phi = expm(A dt), and the accumulated noise keeps the stationary variance requested."""
+    from scipy import linalg
+
+    from redundancy.estimation import wave_component
+
+    phi, q, c, _ = wave_component(0.4, 0.1, order, 0.02, DT)
+    stationary = linalg.solve_discrete_lyapunov(phi, q)
+    assert float(c @ stationary @ c) == pytest.approx(0.02, rel=1e-6)
+    assert np.all(np.abs(np.linalg.eigvals(phi)) < 1.0)
+    np.testing.assert_allclose(q, q.T, atol=1e-15)

@@ -7,6 +7,7 @@ import pytest
 
 from redundancy.errors import InvalidInputError, UnknownOptionError
 from redundancy.estimation import HeavePredictor
+from redundancy.estimation.bounds import prediction_bound
 from redundancy.motion import platform_motion
 
 DT = 0.01
@@ -43,10 +44,14 @@ def test_error_grows_with_horizon_on_the_moderate_sea(moderate_heave):
     pred = HeavePredictor(DT, 300).run(moderate_heave)
     err = horizon_errors(pred, moderate_heave, horizons, int(120 / DT))
     assert np.all(np.diff(err) > 0)
-    assert err[0] < 0.1
-    # an optimal linear predictor of this JONSWAP spectrum has about 0.22 at 0.5 s
-    assert err[1] < 0.25
-    assert err[-1] < 1.1
+    assert err[0] < 0.02
+    # the best linear predictor of the untruncated JONSWAP spectrum, even from heave known to
+    # 0.01 mm, has about 0.20 at 0.5 s; this sea's band cut-off (0.6-4 f_p) lets a long
+    # memory do better, but not beyond the bound for the truncated spectrum
+    untruncated = prediction_bound("moderate", [0.5], DT, heave_noise=1e-5, band=None)[0]
+    truncated = prediction_bound("moderate", [0.5], DT, heave_noise=1e-5)[0]
+    assert truncated < err[1] < 0.8 * untruncated
+    assert err[-1] < 1.0
 
 
 def test_dropouts_are_bridged_and_flagged(moderate_heave):
@@ -96,3 +101,29 @@ def test_invalid_inputs_raise_typed_errors():
         HeavePredictor(DT, 10).update("x")
     with pytest.raises(InvalidInputError):
         HeavePredictor(DT, 10).run(np.zeros((3, 3)))
+
+
+def test_spread_rls_equals_the_textbook_recursion():
+    """The step spread over samples (scaled covariance, BLAS in place) is plain exponential RLS."""
+    rng = np.random.default_rng(4)
+    y = np.convolve(rng.normal(size=4000), np.ones(7) / 7, mode="same")
+    order, decimation, lam, reg = 8, 10, 0.99, 1e-3
+    p = HeavePredictor(
+        DT, 5, order=order, decimation=decimation, forgetting=lam, regularisation=reg
+    )
+    coarse = y[decimation - 1 :: decimation]
+    theta = np.zeros(order)
+    cov = None
+    for k in range(order, len(coarse) - 1):
+        phi = coarse[k - order : k][::-1]
+        if cov is None:
+            cov = np.eye(order) / (reg * np.mean(phi**2))
+        g = cov @ phi
+        den = lam + phi @ g
+        theta = theta + g * (coarse[k] - theta @ phi) / den
+        cov = (cov - np.outer(g, g) / den) / lam
+    # feed up to three samples past the last coarse sample used, so its queued parts are done
+    last = decimation * (len(coarse) - 2) + decimation - 1
+    for value in y[: last + 4]:
+        p.update(value)
+    np.testing.assert_allclose(p.coefficients, theta, rtol=1e-8, atol=1e-10)

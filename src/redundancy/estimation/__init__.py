@@ -7,12 +7,15 @@
 * :class:`HighPassHeave`: double integration with a Butterworth high-pass.
 * :class:`HeaveEstimator`: Kalman filter on an adaptive wave model with a bias state (the best).
 * :class:`HeavePredictor`: heave (or pitch) over a horizon from an on-line autoregressive model.
+* :func:`wiener_bound`, :func:`causal_bound`, :func:`prediction_bound`: the physical limits
+  of heave estimation and prediction from a noisy accelerometer (``bounds``).
 
 Every estimator has a streaming ``update`` and a batch ``run`` that give the same numbers;
 non-finite samples (dropouts) are bridged and flagged instead of entering the state.
 """
 
 from .baseline import HighPassHeave, SpringDamperHeave
+from .bounds import causal_bound, heave_spectrum, prediction_bound, wiener_bound
 from .complementary import ComplementaryFilter, accelerometer_attitude, vertical_acceleration
 from .heave import HeaveEstimator, wave_component
 from .predictor import HeavePredictor
@@ -24,6 +27,10 @@ __all__ = [
     "HighPassHeave",
     "SpringDamperHeave",
     "accelerometer_attitude",
+    "causal_bound",
+    "heave_spectrum",
+    "prediction_bound",
     "vertical_acceleration",
     "wave_component",
+    "wiener_bound",
 ]

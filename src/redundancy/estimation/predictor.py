@@ -1,18 +1,27 @@
-"""Heave (or pitch) predicted over a horizon by an on-line autoregressive model.
+r"""Heave (or pitch) predicted over a horizon by an on-line autoregressive model.
 
 The signal, sampled every ``decimation`` samples (10 Hz by default), is fitted by
 an order-``p`` autoregressive model whose coefficients follow the sea by recursive least squares
 with exponential forgetting:
 
-.. math:: y_k = \\sum_{i=1}^{p} a_i y_{k-i} + e_k, \\qquad
-    \\hat a \\leftarrow \\hat a + \\frac{P \\varphi}{\\lambda + \\varphi^T P \\varphi} e_k
+.. math:: y_k = \sum_{i=1}^{p} a_i y_{k-i} + e_k, \qquad
+    \hat a \leftarrow \hat a + \frac{P \varphi}{\lambda + \varphi^T P \varphi} e_k
 
 The forecast iterates the model on the coarse grid from the newest coarse sample and is
-interpolated (cubic Lagrange) to the horizon ``t + dt .. t + H dt``; the misfit of the newest (off-grid) sample
-is blended out over one coarse step (cubic interpolation between coarse samples). A wave record is a narrow-band sum of
-harmonics, which an AR model of a few wave periods' memory predicts well; unlike a fixed bank of
+interpolated (cubic Lagrange) to the horizon ``t + dt .. t + H dt``; the misfit of the newest
+(off-grid) sample is blended out over one coarse step. A wave record is a narrow-band sum of
+harmonics, which an AR model of a few wave periods' memory predicts well (the default order 64
+at 10 Hz spans 6.4 s, about three peak periods of the lab seas); unlike a fixed bank of
 oscillators it needs no frequency grid and adapts to whatever spectrum the sea has. The same
 class predicts pitch when fed pitch samples.
+
+The ``O(p^2)`` recursive-least-squares step of each model sample is spread over the input
+samples that follow it (coefficients, covariance downdate, forgetting), with BLAS calls on a
+covariance kept in scaled form, so every ``update`` stays within a few microseconds.
+
+Limits: :func:`redundancy.estimation.bounds.prediction_bound` gives the best linear predictor
+of a sea's heave from its own (noisy) past, and :func:`~redundancy.estimation.bounds.causal_bound`
+with ``lead`` the best prediction from the accelerometer itself.
 """
 
 from __future__ import annotations
@@ -20,12 +29,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.linalg import blas
 
-from ._checks import as_number, as_signal, check_dt, reject_unknown
 from .._validation import as_scalar
 from ..errors import InvalidInputError
+from ._checks import as_number, as_signal, check_dt, reject_unknown
 
 __all__ = ["HeavePredictor"]
+
+RESCALE = 1e6  # renormalise the stored RLS covariance when its scale factor exceeds this
 
 _VALID = ("decimation", "dt", "forgetting", "horizon_steps", "order", "regularisation")
 
@@ -65,7 +77,7 @@ class HeavePredictor:
         horizon_steps: int,
         *,
         decimation: int | None = None,
-        order: int = 32,
+        order: int = 64,
         forgetting: float = 0.999,
         regularisation: float = 1e-3,
         **unknown: object,
@@ -109,6 +121,8 @@ class HeavePredictor:
         self._filled = 0
         self._theta = np.zeros(p)
         self._cov = None
+        self._scale = 1.0
+        self._pending = []
         self._phase = 0  # input samples since the newest coarse sample
         self._forecast = None
         self._last = 0.0
@@ -123,11 +137,16 @@ class HeavePredictor:
     def update(self, sample: float) -> None:
         """Take in the newest sample of the signal (NaN marks a dropout).
 
+        The recursive-least-squares step of a new model sample is spread over the input
+        samples that follow it (gain and coefficients, covariance downdate, forgetting), so no
+        single sample carries the whole ``O(p^2)`` update. The forecast of a model sample uses
+        the coefficients as they were when it arrived.
+
         Args:
             sample: Heave [m] (or pitch [rad]) at the current time.
         """
-        y = as_number("sample", sample)
-        if math.isfinite(y):
+        y = sample if type(sample) is float else as_number("sample", sample)
+        if y == y and y not in (math.inf, -math.inf):
             self.bridged = False
         else:
             self.bridged = True
@@ -136,30 +155,58 @@ class HeavePredictor:
         if self._phase < self.decimation:
             if not self.bridged:
                 self._last = y
+            if self._pending:
+                self._pending.pop()()
             return
+        while self._pending:  # fewer samples per model sample than parts: finish the last step
+            self._pending.pop()()
         self._phase = 0
         self._forecast = None
         history = self._history
         if self.bridged:
             y = float(self._theta @ history) if self._filled >= self.order else self._last
         elif self._filled >= self.order:
-            self._learn(history, y)
+            self._queue_learning(history.copy(), y)
         history[1:] = history[:-1]
         history[0] = y
         self._filled += 1
         self._last = y
 
-    def _learn(self, phi: np.ndarray, y: float) -> None:
-        """One recursive-least-squares step on regressor ``phi`` and target ``y``."""
+    def _queue_learning(self, phi: np.ndarray, y: float) -> None:
+        """Queue one recursive-least-squares step on regressor ``phi`` and target ``y``.
+
+        The covariance is kept as ``P = scale * stored`` (Fortran order, updated in place by
+        BLAS), so the forgetting ``P / lambda`` is a scalar update; ``stored`` is renormalised
+        when ``scale`` grows large.
+        """
         if self._cov is None:
-            scale = float(phi @ phi) / phi.size
-            self._cov = np.eye(phi.size) / (self.regularisation * max(scale, 1e-12))
+            level = float(phi @ phi) / phi.size
+            self._cov = np.asfortranarray(
+                np.eye(phi.size) / (self.regularisation * max(level, 1e-12))
+            )
+            self._scale = 1.0
         cov = self._cov
-        g = cov @ phi  # P is symmetric, so phi^T P = g^T
-        denominator = self.forgetting + float(phi @ g)
-        self._theta += g * ((y - float(self._theta @ phi)) / denominator)
-        cov -= np.outer(g, g / denominator)
-        cov *= 1.0 / self.forgetting
+        work = [0.0, phi]
+
+        def coefficients() -> None:
+            g = blas.dgemv(1.0, cov, phi)  # P is symmetric: P phi = (phi^T P)^T
+            s = self._scale
+            denominator = self.forgetting + s * blas.ddot(phi, g)
+            innovation = y - blas.ddot(self._theta, phi)
+            self._theta = blas.daxpy(g, self._theta, a=s * innovation / denominator)
+            work[0] = s / denominator
+            work[1] = g
+
+        def downdate() -> None:
+            blas.dger(-work[0], work[1], work[1], a=cov, overwrite_a=1)
+
+        def forget() -> None:
+            self._scale /= self.forgetting
+            if self._scale > RESCALE:
+                np.multiply(cov, self._scale, out=cov)
+                self._scale = 1.0
+
+        self._pending = [forget, downdate, coefficients]  # popped from the end
 
     def predict(self) -> np.ndarray:
         """``(horizon_steps,)`` predicted signal at ``t + dt, ..., t + horizon_steps dt``."""
@@ -168,13 +215,14 @@ class HeavePredictor:
             coarse[0] = self._history[1]
             coarse[1] = self._history[0]
             if self._filled >= self.order:
-                window = self._history.tolist()
-                theta = self._theta.tolist()
-                for k in range(2, coarse.size):
-                    value = sum(a * w for a, w in zip(theta, window))
-                    window.insert(0, value)
-                    window.pop()
-                    coarse[k] = value
+                p = self.order
+                steps = coarse.size - 2
+                buffer = np.empty(p + steps)
+                buffer[:p] = self._history[::-1]  # oldest first
+                weights = self._theta[::-1].copy()
+                for k in range(steps):
+                    buffer[p + k] = blas.ddot(weights, buffer[k : k + p])
+                coarse[2:] = buffer[p:]
             else:
                 coarse[2:] = self._history[0]
             self._forecast = coarse

@@ -149,3 +149,19 @@ def test_lever_arm_compensation_removes_the_centripetal_tilt():
     fixed = ComplementaryFilter(DT, time_constant=1.0, lever_arm=arm).run(gyro, accel)
     assert abs(plain[-1, 0]) > math.radians(1.5)  # the uncorrected filter leans
     np.testing.assert_allclose(fixed[-1], [0.0, 0.0], atol=1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.floats(-0.6, 0.6), st.floats(-0.6, 0.6),
+    st.floats(-3, 3), st.floats(-3, 3), st.floats(-3, 3),
+)
+def test_world_acceleration_undoes_the_specific_force(roll, pitch, ax, ay, az):
+    from redundancy.estimation import world_acceleration
+
+    acc = np.array([ax, ay, az])
+    force = rotation_matrix(roll, pitch, 0.0).T @ (acc + np.array([0.0, 0.0, GRAVITY]))
+    out = world_acceleration(force[None], np.array([[roll, pitch]]), gravity=GRAVITY)[0]
+    np.testing.assert_allclose(out, acc, atol=1e-12)
+    vertical = vertical_acceleration(force[None], np.array([[roll, pitch]]), gravity=GRAVITY)[0]
+    assert vertical == pytest.approx(out[2], abs=1e-12)

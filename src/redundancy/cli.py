@@ -60,7 +60,7 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--settle", type=float, default=5.0, help="settling time [s]")
     sim.add_argument("--gain", type=float, default=5.0, help="task-space gain [1/s]")
     sim.add_argument(
-        "--warmup", type=float, default=60.0, help="estimator warm-up before the episode [s]"
+        "--warmup", type=float, default=180.0, help="estimator warm-up before the episode [s]"
     )
     sim.add_argument("--plot", metavar="PNG", help="save the episode's time series here")
     sim.add_argument(

@@ -162,7 +162,7 @@ class Scenario:
     settle: float = 5.0
     dt: float = 0.01
     gain: float = 5.0
-    warmup: float = 60.0
+    warmup: float = 180.0
 
     def __post_init__(self) -> None:
         check_choice("controller", self.controller, CONTROLLERS)
@@ -279,6 +279,7 @@ class _BaseMotion:
     neutral: np.ndarray  # (6,)
     still: bool
     heave_warmup: np.ndarray = field(default_factory=lambda: np.zeros(0))  # estimates before t=0
+    forecast: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))  # (N, H) heave
 
 
 def _backward_rate(series: np.ndarray, dt: float) -> np.ndarray:
@@ -301,25 +302,47 @@ class _ShiftedMotion:
         return self.motion.sample(np.asarray(t, dtype=float) + self.offset)
 
 
-def _base_motion(scenario: Scenario, time: np.ndarray) -> _BaseMotion:
-    """True and estimated base motion of an episode.
+def _base_motion(scenario: Scenario, time: np.ndarray, horizon: int = 0) -> _BaseMotion:
+    """True and estimated base motion of an episode, with model forecasts over ``horizon``.
 
     Cached: it does not depend on the controller, the plant or the path, and the estimators
     are the slow part of an episode.
     """
     n = int(time.shape[0])
-    return _cached_base_motion(scenario.sea_state, scenario.seed, scenario.dt, n, scenario.warmup)
+    return _cached_base_motion(
+        scenario.sea_state, scenario.seed, scenario.dt, n, scenario.warmup, int(horizon)
+    )
 
 
 @functools.lru_cache(maxsize=16)
-def _cached_base_motion(sea: str, seed: int, dt: float, n: int, warmup: float) -> _BaseMotion:
-    base = _compute_base_motion(sea, seed, dt, n, warmup)
-    for array in (base.pose, base.rate, base.pose_est, base.rate_est, base.heave_warmup):
+def _cached_base_motion(
+    sea: str, seed: int, dt: float, n: int, warmup: float, horizon: int
+) -> _BaseMotion:
+    base = _compute_base_motion(sea, seed, dt, n, warmup, horizon)
+    for array in (
+        base.pose, base.rate, base.pose_est, base.rate_est, base.heave_warmup, base.forecast
+    ):
         array.flags.writeable = False
     return base
 
 
-def _compute_base_motion(sea: str, seed: int, dt: float, n: int, warmup: float) -> _BaseMotion:
+def _wave_estimator(est: Any, state: Any, dt: float) -> Any:
+    """The wave-motion estimator for one axis of the platform.
+
+    Irregular seas: the adaptive JONSWAP-shaped Kalman filter, which needs no knowledge of the
+    sea state. A regular sea is outside that model's family; there the narrow oscillator model
+    is tuned to the wave's frequency, as a regular-wave test rig knows it (thesis sec. 4.2).
+    """
+    if state.kind == "regular":
+        return est.HeaveEstimator(
+            dt, model="oscillator", damping=0.003, frequency=state.frequency, adapt=False
+        )
+    return est.HeaveEstimator(dt)
+
+
+def _compute_base_motion(
+    sea: str, seed: int, dt: float, n: int, warmup: float, horizon: int
+) -> _BaseMotion:
     time = np.arange(n) * dt
     motion_mod = _import("motion", "an episode")
     state = motion_mod.sea_state(sea)
@@ -328,7 +351,8 @@ def _compute_base_motion(sea: str, seed: int, dt: float, n: int, warmup: float) 
     if state.kind == "still":
         pose = np.tile(neutral, (n, 1))
         zero = np.zeros((n, 6))
-        return _BaseMotion(None, pose, zero, pose.copy(), zero.copy(), neutral, True)
+        forecast = np.zeros((n, horizon))
+        return _BaseMotion(None, pose, zero, pose.copy(), zero.copy(), neutral, True, forecast=forecast)
     n_warm = int(round(warmup / dt))
     shifted = _ShiftedMotion(motion, n_warm * dt)
     samples = shifted.sample(time)
@@ -340,14 +364,28 @@ def _compute_base_motion(sea: str, seed: int, dt: float, n: int, warmup: float) 
     imu = motion_mod.Imu.adis16350(rate=1.0 / dt, seed=seed + 7919)
     data = imu.measure(motion, imu_time)
     attitude = np.asarray(est.ComplementaryFilter(dt).run(data.gyro, data.accel), dtype=float)
-    # Vertical acceleration from the specific force and the estimated attitude (eq. 4.1).
+    # Vertical acceleration from the specific force and the estimated attitude (eq. 4.1),
+    # through the wave-motion Kalman filter. Surge is not estimated: the horizontal
+    # acceleration carries g times the attitude error (about 0.09 m/s^2 RMS against 0.39 m/s^2
+    # of surge acceleration in the moderate sea), which double integration turns into an error
+    # larger than the surge itself. Surge, sway and yaw stay at neutral.
     gravity = float(getattr(motion_mod, "GRAVITY", _GRAVITY))
-    acc_vertical = np.asarray(est.vertical_acceleration(data.accel, attitude, gravity=gravity))
-    heave = np.asarray(est.HeaveEstimator(dt).run(acc_vertical), dtype=float)
-    pose_all = np.tile(neutral, (n_warm + n, 1))
+    acc_vertical = est.vertical_acceleration(data.accel, attitude, gravity=gravity).tolist()
+    heave_filter = _wave_estimator(est, state, dt)
+    total = n_warm + n
+    heave = np.empty(total)
+    heave_rate = np.empty(total)
+    forecast = np.zeros((n, horizon))  # heave over t + dt .. t + horizon dt
+    for i, az in enumerate(acc_vertical):
+        heave[i] = heave_filter.update(az)
+        heave_rate[i] = heave_filter.velocity
+        if horizon and i >= n_warm:
+            forecast[i - n_warm] = heave_filter.forecast(horizon)
+    pose_all = np.tile(neutral, (total, 1))
     pose_all[:, 2] += heave
     pose_all[:, 3:5] = attitude
     rate_all = _backward_rate(pose_all, dt)
+    rate_all[:, 2] = heave_rate
     return _BaseMotion(
         shifted,
         pose,
@@ -357,6 +395,7 @@ def _compute_base_motion(sea: str, seed: int, dt: float, n: int, warmup: float) 
         neutral,
         False,
         heave_warmup=heave[:n_warm],
+        forecast=forecast,
     )
 
 
@@ -475,7 +514,15 @@ def run_episode(
     n = int(round(scenario.duration / dt))
     time = np.arange(n) * dt
 
-    base = _base_motion(scenario, time)
+    if controller is None:
+        controller = build_controller(scenario, arm, cylinders, **options)
+    else:
+        scenario = dataclasses.replace(scenario, method=controller.name)
+    horizon = int(getattr(controller, "horizon", 0) or 0)
+    preview_source = scenario.controller if horizon > 0 else "reactive"
+    # The predictor-based MPC previews the base through the wave-model forecasts of the
+    # estimators (the optimal linear prediction under their model).
+    base = _base_motion(scenario, time, horizon if preview_source == "mpc" else 0)
     motion_mod = _import("motion", "an episode")
     mount = motion_mod.ArmMount(offset=MOUNT_OFFSET)
     ref = path.sample(time)
@@ -489,30 +536,12 @@ def run_episode(
         mount.world_to_arm_velocity(base.pose_est, base.rate_est, ref_world, vel_world)
     )
 
-    if controller is None:
-        controller = build_controller(scenario, arm, cylinders, **options)
-    else:
-        scenario = dataclasses.replace(scenario, method=controller.name)
-    horizon = int(getattr(controller, "horizon", 0) or 0)
-    preview_source = scenario.controller if horizon > 0 else "reactive"
-    predictor = None
-    if preview_source == "mpc" and not base.still:
-        est = _import("estimation", "the predictor-based MPC")
-        if not hasattr(est, "HeavePredictor"):
-            raise RedundancyError(
-                "the predictor-based MPC needs redundancy.estimation.HeavePredictor, which this "
-                "installation does not provide"
-            )
-        predictor = est.HeavePredictor(dt, horizon)
-        for sample in base.heave_warmup:
-            predictor.update(float(sample))
-
     q0 = _initial_configuration(arm, path.start(), cylinders)
     controller.reset(q0.copy())
     plant = None
     if scenario.plant == "hydraulic":
         plant_mod = _import("plant", "a hydraulic episode")
-        plant = plant_mod.HydraulicPlant.thesis()
+        plant = plant_mod.HydraulicPlant.thesis(mount=tuple(MOUNT_OFFSET))
         plant.reset(q0.copy())
     base_callable = None if base.still or plant is None else base.motion.sample
 
@@ -533,7 +562,7 @@ def run_episode(
         preview = preview_velocity = None
         if horizon > 0:
             preview, preview_velocity = _preview(
-                preview_source, k, t, steps_ahead, dt, base, predictor, path, mount, n
+                preview_source, k, t, steps_ahead, dt, base, path, mount
             )
         obs = Observation(t, dt, q_meas, target[k], target_velocity[k], preview, preview_velocity)
         cmd: Command = controller.command(obs)
@@ -598,10 +627,8 @@ def _preview(
     steps: np.ndarray,
     dt: float,
     base: _BaseMotion,
-    predictor: Any,
     path: Trajectory,
     mount: Any,
-    n: int,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Arm-frame targets and velocities over the horizon, from the given base preview."""
     times = t + steps * dt
@@ -621,10 +648,9 @@ def _preview(
         poses = np.tile(base.pose_est[k], (h, 1))
         rates = np.zeros((h, 6))
         if source == "mpc":
-            predictor.update(float(base.pose_est[k, 2] - base.neutral[2]))
-            heave = np.asarray(predictor.predict(), dtype=float)
-            poses[:, 2] = base.neutral[2] + heave
-            rates[:, 2] = np.gradient(np.concatenate([[base.pose_est[k, 2]], poses[:, 2]]), dt)[1:]
+            poses[:, 2] = base.neutral[2] + base.forecast[k]
+            path_ahead = np.concatenate([[base.pose_est[k, 2]], poses[:, 2]])
+            rates[:, 2] = np.gradient(path_ahead, dt)[1:]
     target = np.asarray(mount.world_to_arm(poses, ref_world))
     velocity = np.asarray(mount.world_to_arm_velocity(poses, rates, ref_world, vel_world))
     return target, velocity

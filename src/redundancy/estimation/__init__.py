@@ -2,7 +2,8 @@
 
 * :class:`ComplementaryFilter`: roll and pitch from gyro and accelerometer (thesis eq. 4.2-4.4),
   with gyro-bias estimation and Euler kinematics for use in a seaway.
-* :func:`vertical_acceleration`: world-vertical acceleration from specific force and attitude.
+* :func:`vertical_acceleration`, :func:`world_acceleration`: world-frame acceleration from
+  specific force and attitude.
 * :class:`SpringDamperHeave`: the thesis spring-damper heave estimator (sec. 4.2), the baseline.
 * :class:`HighPassHeave`: double integration with a Butterworth high-pass.
 * :class:`HeaveEstimator`: Kalman filter on an adaptive wave model with a bias state (the best).
@@ -16,7 +17,12 @@ non-finite samples (dropouts) are bridged and flagged instead of entering the st
 
 from .baseline import HighPassHeave, SpringDamperHeave
 from .bounds import causal_bound, heave_spectrum, prediction_bound, wiener_bound
-from .complementary import ComplementaryFilter, accelerometer_attitude, vertical_acceleration
+from .complementary import (
+    ComplementaryFilter,
+    accelerometer_attitude,
+    vertical_acceleration,
+    world_acceleration,
+)
 from .heave import HeaveEstimator, wave_component
 from .predictor import HeavePredictor
 
@@ -33,4 +39,5 @@ __all__ = [
     "vertical_acceleration",
     "wave_component",
     "wiener_bound",
+    "world_acceleration",
 ]

@@ -85,6 +85,36 @@ def vertical_acceleration(accel: object, attitude: object, gravity: float = GRAV
     return -f[:, 0] * np.sin(p) + f[:, 1] * np.sin(r) * cp + f[:, 2] * np.cos(r) * cp - g
 
 
+def world_acceleration(accel: object, attitude: object, gravity: float = GRAVITY) -> np.ndarray:
+    """World-frame acceleration from specific force and attitude, yaw taken as zero.
+
+    .. math:: a = R_y(\\theta) R_x(\\phi) f - g e_z
+
+    Its third column is :func:`vertical_acceleration`; the first (surge direction) feeds a
+    horizontal wave-motion estimator the same way heave is estimated.
+
+    Args:
+        accel: ``(N, 3)`` specific force in the sensor frame [m/s^2].
+        attitude: ``(N, 2)`` roll, pitch [rad].
+        gravity: Gravity [m/s^2].
+
+    Returns:
+        ``(N, 3)`` acceleration [m/s^2] in the yaw-free world frame, gravity removed.
+    """
+    f = as_signal("accel", accel, 3)
+    att = as_signal("attitude", attitude, 2)
+    if att.shape[0] != f.shape[0]:
+        raise InvalidInputError("attitude", f"expected {f.shape[0]} rows, got {att.shape[0]}")
+    g = as_scalar("gravity", gravity, positive=True)
+    r, p = att[:, 0], att[:, 1]
+    cr, sr, cp, sp = np.cos(r), np.sin(r), np.cos(p), np.sin(p)
+    out = np.empty_like(f)
+    out[:, 0] = cp * f[:, 0] + sp * sr * f[:, 1] + sp * cr * f[:, 2]
+    out[:, 1] = cr * f[:, 1] - sr * f[:, 2]
+    out[:, 2] = -sp * f[:, 0] + cp * sr * f[:, 1] + cp * cr * f[:, 2] - g
+    return out
+
+
 class ComplementaryFilter:
     """Complementary roll/pitch filter: the thesis' (eq. 4.4) and a seaway-ready default.
 

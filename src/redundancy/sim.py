@@ -279,7 +279,7 @@ class _BaseMotion:
     neutral: np.ndarray  # (6,)
     still: bool
     heave_warmup: np.ndarray = field(default_factory=lambda: np.zeros(0))  # estimates before t=0
-    forecast: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))  # (N, H) heave
+    forecast: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3)))  # (N, H, 3)
 
 
 def _backward_rate(series: np.ndarray, dt: float) -> np.ndarray:
@@ -351,7 +351,7 @@ def _compute_base_motion(
     if state.kind == "still":
         pose = np.tile(neutral, (n, 1))
         zero = np.zeros((n, 6))
-        forecast = np.zeros((n, horizon))
+        forecast = np.zeros((n, horizon, 3))
         return _BaseMotion(None, pose, zero, pose.copy(), zero.copy(), neutral, True, forecast=forecast)
     n_warm = int(round(warmup / dt))
     shifted = _ShiftedMotion(motion, n_warm * dt)
@@ -375,12 +375,19 @@ def _compute_base_motion(
     total = n_warm + n
     heave = np.empty(total)
     heave_rate = np.empty(total)
-    forecast = np.zeros((n, horizon))  # heave over t + dt .. t + horizon dt
+    # Forecasts over t + dt .. t + horizon dt of (heave, roll, pitch): heave from the wave
+    # model of the Kalman filter, roll and pitch from on-line AR predictors of the estimates.
+    forecast = np.zeros((n, horizon, 3))
+    tilt_predictors = [est.HeavePredictor(dt, horizon) for _ in range(2)] if horizon else []
     for i, az in enumerate(acc_vertical):
         heave[i] = heave_filter.update(az)
         heave_rate[i] = heave_filter.velocity
+        for predictor, angle in zip(tilt_predictors, attitude[i]):
+            predictor.update(float(angle))
         if horizon and i >= n_warm:
-            forecast[i - n_warm] = heave_filter.forecast(horizon)
+            forecast[i - n_warm, :, 0] = heave_filter.forecast(horizon)
+            for axis, predictor in enumerate(tilt_predictors, start=1):
+                forecast[i - n_warm, :, axis] = predictor.predict()
     pose_all = np.tile(neutral, (total, 1))
     pose_all[:, 2] += heave
     pose_all[:, 3:5] = attitude
@@ -648,9 +655,11 @@ def _preview(
         poses = np.tile(base.pose_est[k], (h, 1))
         rates = np.zeros((h, 6))
         if source == "mpc":
-            poses[:, 2] = base.neutral[2] + base.forecast[k]
-            path_ahead = np.concatenate([[base.pose_est[k, 2]], poses[:, 2]])
-            rates[:, 2] = np.gradient(path_ahead, dt)[1:]
+            poses[:, 2] = base.neutral[2] + base.forecast[k, :, 0]
+            poses[:, 3:5] = base.forecast[k, :, 1:]
+            for axis in (2, 3, 4):
+                path_ahead = np.concatenate([[base.pose_est[k, axis]], poses[:, axis]])
+                rates[:, axis] = np.gradient(path_ahead, dt)[1:]
     target = np.asarray(mount.world_to_arm(poses, ref_world))
     velocity = np.asarray(mount.world_to_arm_velocity(poses, rates, ref_world, vel_world))
     return target, velocity

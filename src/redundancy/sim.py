@@ -3,18 +3,21 @@
 The data flow is DESIGN.md's (one closed-loop episode):
 
 1. the sea state and seed give the platform motion ``b(t)`` (:mod:`redundancy.motion`);
-2. an IMU measures it; the complementary filter estimates roll and pitch, the heave estimator
-   the heave from the vertical acceleration (:mod:`redundancy.estimation`, DESIGN.md's data
-   flow). Surge, sway and yaw are not estimated and are taken at their neutral values, so the
-   surge the platform makes stays in the tool error of every controller alike.
-   The IMU and estimators run for ``warmup`` seconds of motion before the episode starts. For
-   the ``still`` sea state the platform is at rest and the estimate is exactly the neutral pose;
+2. an IMU measures it; the complementary filter estimates roll and pitch, the heave Kalman
+   filter (:class:`~redundancy.estimation.HeaveEstimator`) the heave and its rate from the
+   vertical acceleration (:mod:`redundancy.estimation`). Surge, sway and yaw are not
+   estimated (the horizontal acceleration is swamped by gravity times the attitude error) and
+   are taken at their neutral values, so the surge the platform makes stays in the tool error
+   of every controller alike. The IMU and estimators run for ``warmup`` seconds of motion
+   before the episode starts. For the ``still`` sea state the platform is at rest and the
+   estimate is exactly the neutral pose;
 3. the world-frame reference ``p*_world(t)`` (the trajectory mapped into the world through the
    arm mount at the neutral pose) is expressed in the arm frame with the *estimated* pose, and
-   with its rate (``ArmMount.world_to_arm_velocity``, the estimated pose differentiated by a
-   causal backward difference) it is the controller's target;
-4. MPC controllers also get a preview over their horizon: with the predicted heave
-   (``"mpc"``, :class:`~redundancy.estimation.HeavePredictor`), with the estimated pose held
+   with its rate (``ArmMount.world_to_arm_velocity``; the heave rate from the Kalman filter,
+   attitude rates by a causal backward difference) it is the controller's target;
+4. MPC controllers also get a preview over their horizon: with the predicted base (``"mpc"``:
+   heave from the Kalman filter's wave-model forecast, roll and pitch from
+   :class:`~redundancy.estimation.HeavePredictor`), with the estimated pose held
    (``"mpc-nopred"``), or with the true future motion (``"mpc-oracle"``);
 5. the plant follows the joint references: ``"kinematic"`` integrates the commanded joint
    velocity exactly over the control period (positions are clipped nowhere, so a method that

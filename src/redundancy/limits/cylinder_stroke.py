@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import BoxLimit, check_gain, position_bounds, position_bounds_batch, recovery_tuple
+from .base import (
+    BoxLimit,
+    attribute_arrays,
+    check_gain,
+    position_bounds,
+    position_bounds_batch,
+    recovery_tuple,
+)
 
 __all__ = ["CylinderStrokeLimit"]
 
@@ -43,5 +50,6 @@ class CylinderStrokeLimit(BoxLimit):
     def _bounds(self, q: list[float], dt: float) -> tuple[list[float], list[float]]:
         return position_bounds(q, dt, self.lower, self.upper, self.gain, self.recovery)
 
-    def _bounds_batch(self, Q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        return position_bounds_batch(Q, dt, self.lower, self.upper, self.gain, self.recovery)
+    def _bounds_batch(self, Q: np.ndarray, dt: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        lower, upper, recovery = attribute_arrays(self, ("lower", "upper", "recovery"))
+        return position_bounds_batch(Q, dt, lower, upper, self.gain, recovery)

@@ -6,9 +6,11 @@ import numpy as np
 
 from .._validation import as_scalar, check_bounds
 from ..errors import InvalidInputError
-from .base import BoxLimit, as_tuple, recovery_tuple
+from .base import BoxLimit, as_tuple, attribute_arrays, recovery_tuple
 
 __all__ = ["JointDamperLimit"]
+
+_BATCH_ATTRIBUTES = ("lower", "upper", "influence", "safety", "gain", "recovery")
 
 
 class JointDamperLimit(BoxLimit):
@@ -84,11 +86,10 @@ class JointDamperLimit(BoxLimit):
             lo.append(-max(xi * (down - ds) / (di - ds), -r) if down < di else -inf)
         return lo, hi
 
-    def _bounds_batch(self, Q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        di, ds, xi = np.asarray(self.influence), np.asarray(self.safety), np.asarray(self.gain)
-        r = np.asarray(self.recovery)
-        up = np.asarray(self.upper) - Q
-        down = Q - np.asarray(self.lower)
+    def _bounds_batch(self, Q: np.ndarray, dt: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        lower, upper, di, ds, xi, r = attribute_arrays(self, _BATCH_ATTRIBUTES)
+        up = upper - Q
+        down = Q - lower
         hi = np.where(up < di, np.maximum(xi * (up - ds) / (di - ds), -r), np.inf)
         lo = np.where(down < di, -np.maximum(xi * (down - ds) / (di - ds), -r), -np.inf)
         return lo, hi

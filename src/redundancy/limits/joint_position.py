@@ -8,6 +8,7 @@ from .._validation import check_bounds
 from .base import (
     BoxLimit,
     as_tuple,
+    attribute_arrays,
     check_gain,
     position_bounds,
     position_bounds_batch,
@@ -54,5 +55,6 @@ class JointPositionLimit(BoxLimit):
     def _bounds(self, q: list[float], dt: float) -> tuple[list[float], list[float]]:
         return position_bounds(q, dt, self.lower, self.upper, self.gain, self.recovery)
 
-    def _bounds_batch(self, Q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        return position_bounds_batch(Q, dt, self.lower, self.upper, self.gain, self.recovery)
+    def _bounds_batch(self, Q: np.ndarray, dt: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        lower, upper, recovery = attribute_arrays(self, ("lower", "upper", "recovery"))
+        return position_bounds_batch(Q, dt, lower, upper, self.gain, recovery)

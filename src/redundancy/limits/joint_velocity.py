@@ -31,6 +31,6 @@ class JointVelocityLimit(BoxLimit):
     def _bounds(self, q: list[float], dt: float) -> tuple[list[float], list[float]]:
         return self._lo, self._hi
 
-    def _bounds_batch(self, Q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        hi = np.broadcast_to(np.asarray(self.limit), Q.shape)
+    def _bounds_batch(self, Q: np.ndarray, dt: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        hi = np.broadcast_to(np.asarray(self.limit), Q.shape).copy()
         return -hi, hi

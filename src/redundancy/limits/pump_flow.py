@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 
 from ..errors import InvalidInputError
-from .base import Constraint, Limit, lever_batch, levers_of
+from .base import Constraint, Limit, levers_of
 
 __all__ = ["PumpFlowLimit"]
 
@@ -69,6 +69,6 @@ class PumpFlowLimit(Limit):
         rows = [[c * lev for c, lev in zip(row, lever, strict=False)] for row in self._coef]
         return rows, [1.0] * len(self._coef)
 
-    def _rows_batch(self, Q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        G = self.coefficients[None, :, :] * lever_batch(self.cylinders, Q)[:, None, :]
+    def _rows_batch(self, Q: np.ndarray, dt: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        G = self.coefficients[None, :, :] * self._levers.batch(Q)[:, None, :]
         return G, np.ones((Q.shape[0], self._h.shape[0]))

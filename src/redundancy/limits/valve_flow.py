@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InvalidInputError
-from .base import BoxLimit, lever_batch, levers_of
+from .base import BoxLimit, attribute_arrays, levers_of
 
 __all__ = ["ValveFlowLimit"]
 
@@ -43,8 +43,9 @@ class ValveFlowLimit(BoxLimit):
             hi.append(self.flow / lever if lever > 0.0 else float("inf"))
         return [-v for v in hi], hi
 
-    def _bounds_batch(self, Q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        lever = np.abs(np.asarray(self._area) * lever_batch(self.cylinders, Q))
+    def _bounds_batch(self, Q: np.ndarray, dt: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        (area,) = attribute_arrays(self, ("_area",))
+        lever = np.abs(area * self._levers.batch(Q))
         with np.errstate(divide="ignore"):
-            hi = np.where(lever > 0.0, self.flow / np.where(lever > 0.0, lever, 1.0), np.inf)
+            hi = self.flow / lever  # flow > 0 and lever >= 0: inf where the lever is zero
         return -hi, hi

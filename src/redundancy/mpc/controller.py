@@ -214,7 +214,7 @@ class MPCController(Controller):
         self.horizon = int(math.ceil(self.horizon_time / dt - 1e-9))
         self._node_times = self.grid.times
         self._decay = np.exp(-self.feedback_gain * self._node_times[1:])
-        self._interp_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._interp_cache: dict[int, tuple[np.ndarray, ...]] = {}
         self.workspace.reset()
         self.plan = None
 
@@ -260,7 +260,7 @@ class MPCController(Controller):
         u = (z * self.qp.scale).reshape(self.grid.intervals, n)
         qdot = u[0].copy()
         q_ref = q0 + qdot * self.dt
-        tool = self.arm.forward_batch(qbar[1:])
+        tool = self.qp.kinematics.points(qbar[1:])
         miss = float(np.hypot(*(tool[0] - targets[0])))
         activity = self._activity(data, z)
         if miss > self.task_tolerance:
@@ -272,19 +272,31 @@ class MPCController(Controller):
         self._plan_u = u
         self._z_prev = z[:n].copy()
         self.plan = MPCPlan(
-            t=float(obs.t), times=float(obs.t) + self._node_times, q=qbar, qdot=u, tool=tool,
-            target=targets, iterations=total, status=status, activity=activity,
+            t=float(obs.t),
+            times=float(obs.t) + self._node_times,
+            q=qbar,
+            qdot=u,
+            tool=tool,
+            target=targets,
+            iterations=total,
+            status=status,
+            activity=activity,
         )
-        return Command(qdot=qdot, q_ref=q_ref, status=status,
-                       solve_time=_time.perf_counter() - start)
+        return Command(
+            qdot=qdot, q_ref=q_ref, status=status, solve_time=_time.perf_counter() - start
+        )
 
     def _failed(self, q0: np.ndarray, start: float) -> Command:
         self.plan = None
         self._plan_u = None
         self._z_prev = np.zeros(self.arm.n)
         self.workspace.reset()
-        return Command(qdot=np.zeros(self.arm.n), q_ref=q0.copy(), status=Status.FAILED,
-                       solve_time=_time.perf_counter() - start)
+        return Command(
+            qdot=np.zeros(self.arm.n),
+            q_ref=q0.copy(),
+            status=Status.FAILED,
+            solve_time=_time.perf_counter() - start,
+        )
 
     # ------------------------------------------------------------------ helpers
     def _node_targets(self, obs: Observation) -> tuple[np.ndarray, np.ndarray]:
@@ -315,10 +327,11 @@ class MPCController(Controller):
         if H not in self._interp_cache:
             x = np.minimum(self._node_times[1:] / self.dt, float(H))  # sample index, 0 = now
             i = np.minimum(np.floor(x).astype(int), H - 1)
-            self._interp_cache[H] = (i, (x - i)[:, None])
-        i, w = self._interp_cache[H]
-        samples = np.vstack([current, preview])
-        return current, (1.0 - w) * samples[i] + w * samples[i + 1]
+            w = (x - i)[:, None]
+            self._interp_cache[H] = (i, i + 1, 1.0 - w, w)
+        i, j, v, w = self._interp_cache[H]
+        samples = np.concatenate([current[None], preview])
+        return current, v * samples[i] + w * samples[j]
 
     def _linearisation(
         self, t: float, q0: np.ndarray
@@ -340,42 +353,40 @@ class MPCController(Controller):
         qbar = np.empty((rel.shape[0], self.arm.n))
         for j in range(self.arm.n):
             qbar[:, j] = np.interp(rel, rel_prev, plan.q[:, j])
-        beyond = rel > end
-        if beyond.any():
-            qbar[beyond] += np.outer(rel[beyond] - end, self._plan_u[-1])
+        # Beyond the old plan's end its last velocity is held (adds exactly zero before it).
+        qbar += np.maximum(rel - end, 0.0)[:, None] * self._plan_u[-1]
         qbar += q0 - qbar[0]
-        idx = np.clip(np.searchsorted(rel_prev, rel[:-1], side="right") - 1, 0,
-                      self._plan_u.shape[0] - 1)
-        guess = (self._plan_u[idx].ravel() / self.qp.scale)
+        idx = np.searchsorted(rel_prev, rel[:-1], side="right") - 1
+        idx = np.minimum(np.maximum(idx, 0), self._plan_u.shape[0] - 1)
+        guess = self._plan_u[idx].ravel() / self.qp.scale
         return qbar, guess
 
     def _activity(
         self, data: object, z: np.ndarray
     ) -> tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray]:
         """The rows and simple bounds with a margin at most ``active_tolerance``."""
-        tol = self.active_tolerance
         qp = self.qp
-        n = self.arm.n
-        names: list[str] = []
-        nodes, index, margins = [], [], []
-        if data.A.shape[0]:  # type: ignore[attr-defined]
-            margin = data.b - data.A @ z  # type: ignore[attr-defined]
-            rows = np.flatnonzero(margin <= tol)
-            names += [qp.names[i] for i in qp.row_limit[rows].tolist()]
-            nodes.append(qp.row_node[rows])
-            index.append(qp.row_index[rows])
-            margins.append(np.maximum(margin[rows], 0.0))
+        # The rows first, then the lower and the upper simple bounds (when a limit sets them).
+        margin = [data.b - data.A @ z]  # type: ignore[attr-defined]
+        label, node, index = [qp.row_limit], [qp.row_node], [qp.row_index]
         if qp.fixed:
-            for side, margin in ((0, z - data.lb), (1, data.ub - z)):  # type: ignore[attr-defined]
-                entries = np.flatnonzero(margin <= tol)
-                names += [qp.fixed_names[i] for i in qp.bound_limit[side, entries].tolist()]
-                nodes.append(entries // n)
-                index.append(entries % n)
-                margins.append(np.maximum(margin[entries], 0.0))
-        if not nodes:
+            margin += [z - data.lb, data.ub - z]  # type: ignore[attr-defined]
+            label.append(qp.bound_limit.ravel() + len(qp.names))
+            node.append(qp.bound_node)
+            index.append(qp.bound_index)
+        margin = np.concatenate(margin)
+        entries = np.flatnonzero(margin <= self.active_tolerance)
+        if not entries.shape[0]:
             empty = np.zeros(0, dtype=int)
             return (), empty, empty, np.zeros(0)
-        return tuple(names), np.concatenate(nodes), np.concatenate(index), np.concatenate(margins)
+        labels = qp.names + qp.fixed_names
+        names = tuple(labels[i] for i in np.concatenate(label)[entries].tolist())
+        return (
+            names,
+            np.concatenate(node)[entries],
+            np.concatenate(index)[entries],
+            np.maximum(margin[entries], 0.0),
+        )
 
 
 def _count(name: str, value: object) -> int:

@@ -41,6 +41,11 @@ evaluated for the interval length ``d_k``)
       commanded interval.
 
     An exact presolve drops the rows no ``z`` inside the simple bounds can reach.
+
+    Each limit is evaluated for all nodes at once through its batch form
+    (:meth:`~redundancy.limits.Limit.rows_batch`, :meth:`~redundancy.limits.BoxLimit.bounds_batch`;
+    for the position-level limits the nodes and their perturbed copies in one call), which equals
+    the per-node :meth:`~redundancy.limits.Limit.rows`.
 """
 
 from __future__ import annotations
@@ -165,6 +170,8 @@ class HorizonQP:
         self.kinematics = HorizonKinematics(arm, N)
         d = grid.durations
         self._d = d.tolist()
+        self._durations = d
+        self._durations2 = np.concatenate([d, d])  # the nodes and their perturbed copies
         self.scale = np.tile(np.asarray(arm.velocity_limit, dtype=float), N)  # V, (nN,)
         eye = np.eye(n)
         # lower[r, j] = d_j for j <= r: node r + 1 collects intervals 0..r.
@@ -188,13 +195,17 @@ class HorizonQP:
             + weights.smoothness * D.T @ D
             + weights.posture * self._posture_rows.T @ self._posture_rows
         )
-        self._diagV = np.diag(self.scale)
         self._joint_node = np.repeat(np.arange(N), n)
         self._joint_index = np.tile(np.arange(n), N)
+        self.bound_node = np.tile(self._joint_node, 2)
+        """Horizon interval of each simple bound, lower bounds then upper bounds ``(2 n N,)``."""
+        self.bound_index = np.tile(self._joint_index, 2)
+        """Joint of each simple bound, lower bounds then upper bounds ``(2 n N,)``."""
         self.fixed: list[BoxLimit] = []
         self.coupled: list[BoxLimit] = []
         self.general: list[Limit] = []
         self._constant: list[bool] = []
+        self._constant_cache: dict[int, tuple[tuple, np.ndarray, np.ndarray]] = {}
         for limit in limits:
             if not isinstance(limit, Limit):
                 raise InvalidInputError("limits", f"{limit!r} is not a redundancy.limits.Limit")
@@ -207,6 +218,13 @@ class HorizonQP:
             else:
                 self.fixed.append(limit)
                 self._constant.append(_constant_bounds(limit, arm, d[-1]))
+        self._side_sign = np.array([[1.0], [-1.0]])  # (2, 1): +1 upper, -1 lower
+        self._minus_side_sign = -self._side_sign
+        self._side_scale = self._side_sign * self.scale  # the diagonal of the coupled rows
+        self._absent = np.array([[INFINITY], [-INFINITY]])  # upper, lower bound absent
+        self._all_coupled = np.unravel_index(
+            np.arange(2 * len(self.coupled) * nN), (len(self.coupled), 2, nN)
+        )
         self.names = tuple(lim.name for lim in self.coupled + self.general)
         self.fixed_names = tuple(lim.name for lim in self.fixed)
         # Filled by build(): for the residual and the active-limit report.
@@ -242,7 +260,7 @@ class HorizonQP:
         f = MW @ c
         wt = self.weights
         if wt.posture:
-            offset = (self._posture_target - np.tile(q0, N)) / self._span
+            offset = ((self._posture_target.reshape(N, n) - q0) / self._span.reshape(N, n)).ravel()
             f -= wt.posture * (self._posture_rows.T @ offset)
         if wt.smoothness:
             f[:n] -= wt.smoothness * z_prev
@@ -251,33 +269,27 @@ class HorizonQP:
         A, b = self._rows(q0, qbar, lb, ub, presolve)
         return QPData(H, f, A, b, lb, ub)
 
-    def _box_values(self, lim: BoxLimit, lists: list[list[float]]) -> tuple[np.ndarray, np.ndarray]:
-        """Bounds ``lo, hi`` ``(nN,)`` of a box limit at each node configuration in ``lists``."""
-        lo: list[float] = []
-        hi: list[float] = []
-        d = self._d
-        for r in range(self.N):
-            a, b = lim._bounds(lists[r], d[r])
-            lo += a
-            hi += b
-        return np.array(lo), np.array(hi)
-
     def _simple_bounds(self, qbar: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         nN = self.n * self.N
         if not self.fixed:
             self.bound_limit = np.full((2, nN), -1)
             return np.full(nN, -INFINITY), np.full(nN, INFINITY)
-        lists = qbar[: self.N].tolist()
+        lin = qbar[: self.N]
         los, his = [], []
-        for lim, constant in zip(self.fixed, self._constant, strict=True):
+        for i, (lim, constant) in enumerate(zip(self.fixed, self._constant, strict=True)):
             if constant:
-                a, b = lim._bounds(lists[0], self._d[0])
-                los.append(np.tile(a, self.N))
-                his.append(np.tile(b, self.N))
+                a, b = lim._bounds(qbar[0].tolist(), self._d[0])
+                key = (tuple(a), tuple(b))
+                cached = self._constant_cache.get(i)
+                if cached is None or cached[0] != key:
+                    cached = (key, np.tile(a, self.N), np.tile(b, self.N))
+                    self._constant_cache[i] = cached
+                los.append(cached[1])
+                his.append(cached[2])
             else:
-                lo, hi = self._box_values(lim, lists)
-                los.append(lo)
-                his.append(hi)
+                a, b = lim._bounds_batch(lin, self._durations)
+                los.append(a.ravel())
+                his.append(b.ravel())
         lo, hi = np.array(los), np.array(his)  # (L, nN)
         self.bound_limit = np.stack([lo.argmax(axis=0), hi.argmin(axis=0)])
         lb = np.maximum(lo.max(axis=0) / self.scale, -INFINITY)
@@ -290,64 +302,91 @@ class HorizonQP:
         n, N = self.n, self.N
         nN = n * N
         lin = qbar[:N]
-        lists = lin.tolist()
-        shifted = (lin + _SENSITIVITY_STEP).tolist()
-        dq = (q0 - lin).ravel()
         mid = 0.5 * (ub + lb)
         half = 0.5 * (ub - lb)
         blocks_A, blocks_b, names, nodes, index = [], [], [], [], []
-
-        def add(
-            A: np.ndarray, b: np.ndarray, limit: int, node: np.ndarray, idx: np.ndarray
-        ) -> None:
-            # Exact presolve: keep only the rows some z inside the simple bounds can reach.
-            if presolve:
-                reach = np.abs(A) @ half + A @ mid
-                keep = b < reach + 1e-9 * (1.0 + np.abs(b))
-            else:
-                keep = np.ones(b.shape[0], dtype=bool)
-            if keep.any():
-                blocks_A.append(A[keep])
-                blocks_b.append(b[keep])
-                names.append(np.full(int(keep.sum()), limit))
-                nodes.append(node[keep])
-                index.append(idx[keep])
-
-        for li, lim in enumerate(self.coupled):
-            lo, hi = self._box_values(lim, lists)
-            lo2, hi2 = self._box_values(lim, shifted)
-            with np.errstate(invalid="ignore"):
-                s_lo = (lo2 - lo) / _SENSITIVITY_STEP
-                s_hi = (hi2 - hi) / _SENSITIVITY_STEP
-            ok_lo = np.isfinite(lo) & np.isfinite(s_lo)
-            ok_hi = np.isfinite(hi) & np.isfinite(s_hi)
-            s_lo = np.where(ok_lo, s_lo, 0.0)
-            s_hi = np.where(ok_hi, s_hi, 0.0)
-            lo = np.where(ok_lo, lo, -INFINITY)
-            hi = np.where(ok_hi, hi, INFINITY)
-            add(self._diagV - s_hi[:, None] * self.TV_lim, hi + s_hi * dq, li,
-                self._joint_node, self._joint_index)
-            add(s_lo[:, None] * self.TV_lim - self._diagV, -lo - s_lo * dq, li,
-                self._joint_node, self._joint_index)
+        if self.coupled:
+            A, b, limit, position = self._coupled_rows(lin, q0, lb, ub, mid, half, presolve)
+            if b.shape[0]:
+                blocks_A.append(A)
+                blocks_b.append(b)
+                names.append(limit)
+                nodes.append(self._joint_node[position])
+                index.append(self._joint_index[position])
         offset = len(self.coupled)
         for gi, lim in enumerate(self.general):
-            rows = [lim._rows(lin[r], self._d[r]) for r in range(N)]
-            k = max(int(r.h.shape[0]) for r in rows)
-            if any(int(r.h.shape[0]) != k for r in rows):
-                rows = [_pad(r, k, n) for r in rows]
-            G = np.array([r.G for r in rows]) * self.scale[:n]  # (N, k, n)
-            h = np.minimum(np.concatenate([r.h for r in rows]), INFINITY)
-            A = np.zeros((N * k, nN))
-            row_id = np.arange(N * k)
-            A[row_id[:, None], (row_id // k * n)[:, None] + np.arange(n)] = G.reshape(N * k, n)
-            add(A, h, offset + gi, row_id // k, row_id % k)
+            G, h = lim._rows_batch(lin, self._durations)  # (N, k, n), (N, k)
+            G = G * self.scale[:n]
+            h = np.minimum(h, INFINITY)
+            if presolve:
+                # Row (r, j) touches node r's variables only: its reach within the bounds.
+                reach = (np.abs(G) @ half.reshape(N, n, 1) + G @ mid.reshape(N, n, 1))[..., 0]
+                keep = h < reach + 1e-9 * (1.0 + np.abs(h))
+                node, row = np.nonzero(keep)
+            else:
+                k = h.shape[1]
+                node, row = np.repeat(np.arange(N), k), np.tile(np.arange(k), N)
+            m = node.shape[0]
+            if m:
+                A = np.zeros((m, nN))
+                A[np.arange(m)[:, None], node[:, None] * n + np.arange(n)] = G[node, row]
+                blocks_A.append(A)
+                blocks_b.append(h[node, row])
+                names.append(np.full(m, offset + gi))
+                nodes.append(node)
+                index.append(row)
         if not blocks_A:
             self.row_limit = self.row_node = self.row_index = np.zeros(0, dtype=int)
             return np.zeros((0, nN)), np.zeros(0)
         self.row_limit = np.concatenate(names)
         self.row_node = np.concatenate(nodes)
         self.row_index = np.concatenate(index)
-        return np.ascontiguousarray(np.vstack(blocks_A)), np.concatenate(blocks_b)
+        if len(blocks_A) == 1:
+            return np.ascontiguousarray(blocks_A[0]), blocks_b[0]
+        return np.vstack(blocks_A), np.concatenate(blocks_b)
+
+    def _coupled_rows(
+        self,
+        lin: np.ndarray,
+        q0: np.ndarray,
+        lb: np.ndarray,
+        ub: np.ndarray,
+        mid: np.ndarray,
+        half: np.ndarray,
+        presolve: bool,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Rows of the position-level box limits, upper then lower side of each limit.
+
+        Returns ``A``, ``b``, the limit index of each row and its variable position in ``z``.
+        """
+        nN = self.n * self.N
+        L = len(self.coupled)
+        # Every node and its perturbed copy in one batch call per limit.
+        Q = np.concatenate([lin, lin + _SENSITIVITY_STEP])
+        # (L, side, copy, nN) with side 0 = upper bound, 1 = lower bound.
+        values = np.array([lim._bounds_batch(Q, self._durations2)[::-1] for lim in self.coupled])
+        values = values.reshape(L, 2, 2, nN)
+        bound = values[:, :, 0]
+        with np.errstate(invalid="ignore"):
+            sens = (values[:, :, 1] - bound) / _SENSITIVITY_STEP
+        ok = np.isfinite(bound) & np.isfinite(sens)
+        sens = np.where(ok, sens, 0.0)
+        bound = np.where(ok, bound, self._absent)
+        # Upper rows: V e_p - s_hi TV_p <= hi + s_hi dq; lower: s_lo TV_p - V e_p <= -lo - s_lo dq.
+        coef = self._minus_side_sign * sens  # multiplies the row TV_p
+        b = self._side_sign * bound - coef * (q0 - lin).ravel()
+        if presolve:
+            # TV_p >= 0 with a zero at p, so sum |A| half + A mid is closed-form per row.
+            th, tm = self.TV_lim @ half, self.TV_lim @ mid
+            corner = self.scale * np.array((ub, -lb))
+            reach = corner + np.abs(coef) * th + coef * tm
+            keep = b < reach + 1e-9 * (1.0 + np.abs(b))
+            limit, side, position = np.nonzero(keep)
+        else:
+            limit, side, position = self._all_coupled
+        A = coef[limit, side, position][:, None] * self.TV_lim[position]
+        A[np.arange(position.shape[0]), position] = self._side_scale[side, position]
+        return A, b[limit, side, position], limit, position
 
     # ------------------------------------------------------------------ reading a solution
     def positions(self, q0: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -358,14 +397,6 @@ class HorizonQP:
     def tool_residual(self, z: np.ndarray) -> np.ndarray:
         """Linearised tool error ``p_k - p*_k`` ``(N, 2)`` [m] at nodes 1..N."""
         return (self.M @ z + self.c).reshape(self.N, 2)
-
-
-def _pad(con: object, k: int, n: int) -> object:
-    """Rows padded with inactive zero rows to ``k``."""
-    m = con.h.shape[0]  # type: ignore[attr-defined]
-    G = np.vstack([con.G, np.zeros((k - m, n))])  # type: ignore[attr-defined]
-    h = np.concatenate([con.h, np.full(k - m, INFINITY)])  # type: ignore[attr-defined]
-    return type(con)(G, h)
 
 
 def _probes(arm: PlanarArm) -> list[list[float]]:

@@ -72,6 +72,12 @@ class HorizonKinematics:
         self._buffer.set_arg(0, memoryview(self._q))
         self._buffer.set_res(0, memoryview(self._out))
 
+    def points(self, q: np.ndarray) -> np.ndarray:
+        """Tool points ``(nodes, 2)`` [m] at ``q (nodes, n)`` (a fresh array)."""
+        self._q[...] = q
+        self._eval()
+        return self._out[:, :2].copy()
+
     def evaluate(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Tool points ``(nodes, 2)`` [m] and Jacobians ``(nodes, 2, n)`` at ``q (nodes, n)``.
 

@@ -1,0 +1,130 @@
+"""The horizon QP built from the limits' batch forms, checked row by row against the limits.
+
+Reference: the per-configuration ``rows`` / ``bounds`` of each limit at every horizon node for
+that node's interval length, placed by hand where the formulation says they go.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import redundancy as rd
+from redundancy.controller import Observation
+from redundancy.limits import BoxLimit, Constraint, Limit, default_limits
+from redundancy.mpc import make_mpc
+from redundancy.mpc.workspace import INFINITY
+
+ARM = rd.thesis_arm()
+CYL = rd.thesis_cylinders()
+DT = 0.01
+SPAN = np.asarray(ARM.upper) - np.asarray(ARM.lower)
+
+
+class PairSpeed(Limit):
+    """A user row limit (only ``_rows``): ``qdot_0 + qdot_1 <= cap``, two rows near the top."""
+
+    name = "pair_speed"
+    n = 3
+
+    def __init__(self, cap: float) -> None:
+        self.cap = cap
+
+    def _rows(self, q: np.ndarray, dt: float) -> Constraint:
+        if q[0] > 0.5:  # a configuration-dependent row count: padded in the batch form
+            return Constraint(
+                np.array([[1.0, 1.0, 0.0], [1.0, 0.0, 0.0]]), np.array([self.cap, 0.3])
+            )
+        return Constraint(np.array([[1.0, 1.0, 0.0]]), np.array([self.cap]))
+
+
+class SlowExtension(BoxLimit):
+    """A user box limit (only ``_bounds``): the prismatic joint no faster than ``cap``."""
+
+    name = "slow_extension"
+    n = 3
+
+    def __init__(self, cap: float) -> None:
+        self.cap = cap
+
+    def _bounds(self, q: list[float], dt: float) -> tuple[list[float], list[float]]:
+        return [-math.inf, -math.inf, -self.cap], [math.inf, math.inf, self.cap]
+
+
+LIMITS = [*default_limits(ARM, CYL, damper=True), PairSpeed(0.2), SlowExtension(0.05)]
+
+
+@pytest.mark.parametrize("where", [0.5, 0.03, 0.97, -0.05, 1.05])
+def test_qp_rows_and_bounds_are_the_limits_at_each_node(where):
+    mpc = make_mpc(ARM, CYL, limits=LIMITS)
+    qp = mpc.qp
+    n, N, d = qp.n, qp.N, mpc.grid.durations
+    V = qp.scale[:n]
+    q0 = np.asarray(ARM.lower) + where * SPAN
+    q0[0] = 0.6  # PairSpeed's two-row branch
+    qbar = np.tile(q0, (N + 1, 1))  # linearised about q0: the rows are the limits at q0
+    data = qp.build(q0, qbar, np.tile(ARM.forward(q0), (N, 1)), np.zeros(n), presolve=False)
+
+    # Simple bounds: the tightest velocity-level box limit at each node, over the speed limit.
+    for k in range(N):
+        lo = np.max([lim.bounds(q0, d[k])[0] for lim in qp.fixed], axis=0)
+        hi = np.min([lim.bounds(q0, d[k])[1] for lim in qp.fixed], axis=0)
+        lb = np.maximum(lo / V, -INFINITY)
+        np.testing.assert_array_equal(data.lb[k * n : (k + 1) * n], lb)
+        np.testing.assert_array_equal(
+            data.ub[k * n : (k + 1) * n], np.maximum(np.minimum(hi / V, INFINITY), lb)
+        )
+
+    names = qp.names
+    for row in range(data.b.shape[0]):
+        lim = (qp.coupled + qp.general)[qp.row_limit[row]]
+        assert names[qp.row_limit[row]] == lim.name
+        k, i = int(qp.row_node[row]), int(qp.row_index[row])
+        if isinstance(lim, BoxLimit):  # position level: u_k,i <= hi(q0, d_k) or >= lo
+            lo, hi = lim.bounds(q0, d[k])
+            p = k * n + i
+            upper = data.A[row, p] > 0
+            assert data.A[row, p] == (V[i] if upper else -V[i])
+            expected = hi[i] if upper else -lo[i]
+            assert data.b[row] == (expected if math.isfinite(expected) else INFINITY)
+        else:  # row limits: G(q0, d_k) V on node k's variables only
+            ref = lim.rows(q0, d[k])
+            block = np.zeros_like(data.A[row])
+            if i < ref.h.shape[0]:
+                block[k * n : (k + 1) * n] = ref.G[i] * V
+                assert data.b[row] == ref.h[i]
+            else:  # padding
+                assert data.b[row] == INFINITY
+            np.testing.assert_array_equal(data.A[row], block)
+    # Every row is there: both sides of each position limit, k rows of each row limit per node.
+    count = 2 * n * N * len(qp.coupled)
+    count += sum(N * max(lim.rows(q0, dk).h.shape[0] for dk in d) for lim in qp.general)
+    assert data.b.shape[0] == count
+
+
+def test_user_limits_with_only_the_scalar_methods_hold_over_the_plan():
+    mpc = make_mpc(ARM, CYL, limits=LIMITS)
+    assert [lim.name for lim in mpc.qp.general] == ["pump_flow", "pair_speed"]
+    assert "slow_extension" in [lim.name for lim in mpc.qp.fixed]
+
+    def path(t):
+        t = np.asarray(t, float)
+        w = 2 * math.pi * 0.5
+        return np.stack([1.25 + 0.15 * np.sin(w * t), 1.05 + 0.15 * np.cos(w * t)], -1)
+
+    q = ARM.inverse(path(0.0), delta=0.2)
+    mpc.reset(q)
+    seen = set()
+    for step in range(60):
+        t = step * DT
+        preview = path(t + DT * np.arange(1, mpc.horizon + 1))
+        cmd = mpc.command(Observation(t, DT, q, path(t), np.zeros(2), preview, None))
+        plan = mpc.plan
+        # Constant rows: exact at every node, not only the commanded one.
+        assert np.all(plan.qdot[:, 0] + plan.qdot[:, 1] <= 0.2 + 1e-7)
+        assert np.all(np.abs(plan.qdot[:, 2]) <= 0.05 + 1e-7)
+        seen.update(a.name for a in plan.active)
+        q = cmd.q_ref
+    assert {"pair_speed", "slow_extension"} <= seen  # the path needs both: they bind

@@ -93,7 +93,7 @@ class _CylinderBody:
 
     @property
     def area_ratio(self) -> float:
-        """phi = A1 / A2 (eq. 3.10)."""
+        """Area ratio phi = A1 / A2 (eq. 3.10)."""
         return self.piston_area / self.annulus_area
 
     @property

@@ -204,28 +204,15 @@ class Square(Trajectory):
 
 
 @dataclass(frozen=True)
-class SquareCorners(Trajectory):
+class SquareCorners(Square):
     """The thesis square (sec. 7.2): the set point jumps from corner to corner.
 
     The reference holds each corner for a quarter period, then steps to the next one
     (counter-clockwise from the lower left); its velocity is zero, so the closed loop, not a
-    feed-forward, drives each edge.
-
-    Attributes:
-        centre: Centre [m].
-        side: Edge length [m].
-        period: Time of one lap [s].
+    feed-forward, drives each edge. Same attributes as :class:`Square`.
     """
 
-    centre: tuple[float, float] = (1.2, 1.0)
-    side: float = 0.3
-    period: float = 12.0
     name = "square-corners"
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "centre", _point("centre", self.centre))
-        as_scalar("side", self.side, positive=True)
-        as_scalar("period", self.period, positive=True)
 
     def _evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         corners = _square_corners(self.centre, self.side)

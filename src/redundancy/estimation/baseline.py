@@ -17,9 +17,9 @@ import math
 import numpy as np
 from scipy import signal
 
-from ._checks import as_number, as_signal, check_dt, reject_unknown
 from .._validation import as_scalar
 from ..errors import InvalidInputError
+from ._checks import as_number, as_signal, check_dt, reject_unknown
 
 __all__ = ["HighPassHeave", "SpringDamperHeave"]
 

@@ -30,9 +30,9 @@ import math
 
 import numpy as np
 
-from ._checks import as_sample, as_signal, check_dt, reject_unknown
 from .._validation import as_scalar, as_vector, check_choice
 from ..errors import InvalidInputError
+from ._checks import as_sample, as_signal, check_dt, reject_unknown
 
 __all__ = ["ComplementaryFilter", "accelerometer_attitude", "vertical_acceleration"]
 

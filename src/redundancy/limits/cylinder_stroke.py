@@ -2,21 +2,12 @@
 
 from __future__ import annotations
 
-import numpy as np
-
-from .base import (
-    BoxLimit,
-    attribute_arrays,
-    check_gain,
-    position_bounds,
-    position_bounds_batch,
-    recovery_tuple,
-)
+from .joint_position import JointPositionLimit
 
 __all__ = ["CylinderStrokeLimit"]
 
 
-class CylinderStrokeLimit(BoxLimit):
+class CylinderStrokeLimit(JointPositionLimit):
     """Keep each cylinder extension inside ``[0, stroke]`` at ``q + qdot dt``.
 
     Each cylinder length ``c(q_i)`` is monotone over the joint range (eq. 3.3), so the stroke
@@ -39,17 +30,11 @@ class CylinderStrokeLimit(BoxLimit):
         recovery: object = None,
         name: str = "cylinder_stroke",
     ) -> None:
+        super().__init__(
+            cylinders.joint_lower,  # type: ignore[attr-defined]
+            cylinders.joint_upper,  # type: ignore[attr-defined]
+            gain=gain,
+            recovery=recovery,
+            name=name,
+        )
         self.cylinders = cylinders
-        self.n = int(cylinders.n)  # type: ignore[attr-defined]
-        self.lower = tuple(float(v) for v in cylinders.joint_lower)  # type: ignore[attr-defined]
-        self.upper = tuple(float(v) for v in cylinders.joint_upper)  # type: ignore[attr-defined]
-        self.gain = check_gain(gain)
-        self.recovery = recovery_tuple(recovery, self.n)
-        self.name = name
-
-    def _bounds(self, q: list[float], dt: float) -> tuple[list[float], list[float]]:
-        return position_bounds(q, dt, self.lower, self.upper, self.gain, self.recovery)
-
-    def _bounds_batch(self, Q: np.ndarray, dt: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        lower, upper, recovery = attribute_arrays(self, ("lower", "upper", "recovery"))
-        return position_bounds_batch(Q, dt, lower, upper, self.gain, recovery)

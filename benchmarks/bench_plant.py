@@ -4,7 +4,8 @@ Run: ``python benchmarks/bench_plant.py [--duration 60] [--batches 1,8,32,64]``.
 
 * Single episode: ``duration`` seconds at the default rates (1 kHz plant and joint servos,
   100 Hz ``advance`` calls), with a sinusoidal joint reference, on a fixed base, on a local
-  sinusoidal heave/pitch base, and on ``redundancy.motion``'s moderate sea (when importable).
+  sinusoidal heave/pitch base, and on ``redundancy.motion``'s moderate sea (analytic, and
+  tabulated on the plant grid as the episode runner does).
   Prints the wall and process CPU time with their real-time factors (simulated / elapsed; the
   CPU figure is what one uncontended core gives when other jobs share the machine), and the
   median and p99 of one ``advance`` call (10 plant steps, ``time.perf_counter_ns``), the
@@ -142,12 +143,13 @@ def main() -> None:
 
     HydraulicPlant.thesis()  # build (and cache) the compiled step before timing
     bases = [("fixed base", None), ("sine heave+pitch", SineBase())]
-    try:
-        from redundancy.motion import platform_motion
+    from redundancy.motion import TabulatedMotion, platform_motion
 
-        bases.append(("motion: moderate sea", platform_motion("moderate", seed=0).sample))
-    except Exception as exc:  # noqa: BLE001 - optional, the motion module may be missing
-        print(f"(redundancy.motion not used: {exc})")
+    sea = platform_motion("moderate", seed=0)
+    bases.append(("motion: moderate sea", sea.sample))
+    # What the episode runner passes: the same motion tabulated once on the plant's 1 kHz grid.
+    table = TabulatedMotion(sea, 0.0, 1e-3, int(round(args.duration / 1e-3)) + 1)
+    bases.append(("  same, tabulated", table))
 
     engine = HydraulicPlant.thesis().engine
     print(f"plant engine: {engine}; plant 1 kHz, advance() at 100 Hz")

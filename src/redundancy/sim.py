@@ -553,7 +553,12 @@ def run_episode(
         plant_mod = _import("plant", "a hydraulic episode")
         plant = plant_mod.HydraulicPlant.thesis(mount=tuple(MOUNT_OFFSET))
         plant.reset(q0.copy())
-    base_callable = None if base.still or plant is None else base.motion.sample
+    base_callable = None
+    if plant is not None and not base.still:
+        # The plant asks for the base at each of its sub-steps: tabulate the motion once on
+        # the plant's grid (same numbers, no per-call evaluation of the wave sum).
+        count = int(round(scenario.duration / plant.dt)) + 1
+        base_callable = motion_mod.TabulatedMotion(base.motion, 0.0, plant.dt, count)
 
     q_true = np.empty((n, 3))
     q_cmd = np.empty((n, 3))

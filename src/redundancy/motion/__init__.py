@@ -23,6 +23,7 @@ from .platform_motion import MotionSamples, PlatformMotion, platform_motion
 from .rotation import body_rates, rotation_matrix
 from .sea_states import SEA_STATES, SeaState, sea_state
 from .stewart import StewartPlatform
+from .tabulated import TabulatedMotion
 from .waves import (
     GRAVITY,
     WaveComponents,
@@ -42,6 +43,7 @@ __all__ = [
     "SEA_STATES",
     "SeaState",
     "StewartPlatform",
+    "TabulatedMotion",
     "ThesisHeaveTest",
     "WaveComponents",
     "body_rates",

@@ -48,8 +48,12 @@ def main() -> None:
         print(f"{name:34s} {np.median(t):12.2f} {np.percentile(t, 99):10.2f}")
 
     big = arm.lower + (arm.upper - arm.lower) * rng.random((args.batch, 3))
-    print(f"\n{'batched call (B = %d)' % args.batch:34s} {'configs/s':>12s}")
-    for name, func in [("arm.jacobian_batch", arm.jacobian_batch), ("arm.forward_batch", arm.forward_batch)]:
+    label = f"batched call (B = {args.batch})"
+    print(f"\n{label:34s} {'configs/s':>12s}")
+    for name, func in [
+        ("arm.jacobian_batch", arm.jacobian_batch),
+        ("arm.forward_batch", arm.forward_batch),
+    ]:
         runs = []
         for _ in range(7):
             start = time.perf_counter()

@@ -82,7 +82,7 @@ def main() -> None:
     for method in args.methods.split(","):
         r = make_resolver(method, ARM)
         t0 = time.perf_counter()
-        out = [r.step(q, x, d) for q, x, d in zip(Q, X, dt, strict=False)]
+        out = [r.step(q, x, d) for q, x, d in zip(Q, X, dt, strict=True)]
         elapsed = time.perf_counter() - t0
         qdot = np.array([o.qdot for o in out])
         status = np.array([o.status for o in out], dtype=object)
@@ -94,7 +94,7 @@ def main() -> None:
         elapsed = time.perf_counter() - t0
         qdot = np.empty_like(Q)
         status = np.empty(len(Q), dtype=object)
-        for d, (qd, st) in zip(np.unique(dt), parts, strict=False):
+        for d, (qd, st) in zip(np.unique(dt), parts, strict=True):
             qdot[dt == d], status[dt == d] = qd, st
         _row(method, "batch", violations(Q, qdot, dt), status, elapsed)
 

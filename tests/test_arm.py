@@ -99,7 +99,7 @@ def test_jacobian_batch_equals_single_and_fd():
     qs = random_configurations(100)
     batch = ARM.jacobian_batch(qs)
     assert batch.shape == (100, 2, 3)
-    for q, jac in zip(qs, batch):
+    for q, jac in zip(qs, batch, strict=True):
         np.testing.assert_allclose(jac, ARM.jacobian(q), atol=1e-13)
         np.testing.assert_allclose(jac, finite_difference_jacobian(ARM, q), atol=1e-8)
 
@@ -140,7 +140,9 @@ def test_generic_arm_jacobian_with_four_joints():
 
 @settings(max_examples=60, deadline=None)
 @given(
-    st.floats(-3.0, 3.0), st.floats(-3.0, 3.0), st.floats(-0.5, 1.0),
+    st.floats(-3.0, 3.0),
+    st.floats(-3.0, 3.0),
+    st.floats(-0.5, 1.0),
 )
 def test_jacobian_maps_joint_motion_to_tool_motion(t1, t2, d):
     q = np.array([t1, t2, d])

@@ -33,7 +33,12 @@ def test_accelerometer_attitude_inverts_gravity(roll, pitch, yaw, scale):
 
 
 @settings(max_examples=50, deadline=None)
-@given(roll=st.floats(-0.5, 0.5), pitch=st.floats(-0.5, 0.5), az=st.floats(-3.0, 3.0), yaw=st.floats(-3, 3))
+@given(
+    roll=st.floats(-0.5, 0.5),
+    pitch=st.floats(-0.5, 0.5),
+    az=st.floats(-3.0, 3.0),
+    yaw=st.floats(-3, 3),
+)
 def test_vertical_acceleration_recovers_the_world_vertical(roll, pitch, az, yaw):
     f = gravity_in_body(roll, pitch, yaw, acc=(0.7, -0.4, az))
     got = vertical_acceleration(f[None, :], [[roll, pitch]], gravity=GRAVITY)
@@ -42,7 +47,9 @@ def test_vertical_acceleration_recovers_the_world_vertical(roll, pitch, az, yaw)
 
 def test_thesis_filter_is_equation_4_4_by_hand():
     w = 0.02
-    cf = ComplementaryFilter(DT, weight=w, bias_time_constant=None, kinematics="thesis", initial=(0.1, -0.2))
+    cf = ComplementaryFilter(
+        DT, weight=w, bias_time_constant=None, kinematics="thesis", initial=(0.1, -0.2)
+    )
     gyro = np.array([0.5, -0.3, 0.0])
     accel = gravity_in_body(0.3, 0.1)
     out = cf.update(gyro, accel)
@@ -55,7 +62,9 @@ def test_converges_from_a_wrong_initial_angle(bias_time_constant, duration):
     n = int(duration / DT)
     accel = np.tile(gravity_in_body(math.radians(10), math.radians(-5)), (n, 1))
     gyro = np.zeros((n, 3))
-    cf = ComplementaryFilter(DT, time_constant=2.0, bias_time_constant=bias_time_constant, initial=(0.5, -0.5))
+    cf = ComplementaryFilter(
+        DT, time_constant=2.0, bias_time_constant=bias_time_constant, initial=(0.5, -0.5)
+    )
     out = cf.run(gyro, accel)
     assert abs(out[0, 0] - 0.5) < 0.05  # it starts where it was told
     np.testing.assert_allclose(out[-1], np.radians([10, -5]), atol=math.radians(0.05))
@@ -67,7 +76,9 @@ def test_plain_filter_has_the_bias_error_b_tau_and_the_pi_filter_removes_it():
     accel = np.tile(gravity_in_body(0.0, 0.0), (n, 1))
     gyro = np.tile([bias, -bias, 0.0], (n, 1))
     tau = 5.0
-    plain = ComplementaryFilter(DT, time_constant=tau, bias_time_constant=None, kinematics="thesis").run(gyro, accel)
+    plain = ComplementaryFilter(
+        DT, time_constant=tau, bias_time_constant=None, kinematics="thesis"
+    ).run(gyro, accel)
     np.testing.assert_allclose(plain[-1], [bias * tau, -bias * tau], rtol=1e-3)
     pi = ComplementaryFilter(DT, time_constant=tau, bias_time_constant=25.0)
     out = pi.run(gyro, accel)
@@ -94,7 +105,12 @@ def test_moderate_sea_within_half_a_degree_and_better_than_tuned_plain(moderate_
     err = rms_deg(best, d)
     assert np.all(err < 0.5)
     plain = [
-        rms_deg(ComplementaryFilter(DT, time_constant=tau, bias_time_constant=None, kinematics="thesis").run(d.gyro, d.accel), d)
+        rms_deg(
+            ComplementaryFilter(
+                DT, time_constant=tau, bias_time_constant=None, kinematics="thesis"
+            ).run(d.gyro, d.accel),
+            d,
+        )
         for tau in (1.0, 2.0, 4.0)
     ]
     best_plain = min(plain, key=lambda e: e.max())
@@ -108,7 +124,7 @@ def test_streaming_equals_batch_and_dropouts_are_bridged(moderate_imu):
     accel[1200:1210, 1] = np.nan
     batch, flags = ComplementaryFilter(DT).run(gyro, accel, return_flags=True)
     cf = ComplementaryFilter(DT)
-    stream = np.array([cf.update(g, a) for g, a in zip(gyro, accel)])
+    stream = np.array([cf.update(g, a) for g, a in zip(gyro, accel, strict=True)])
     np.testing.assert_allclose(batch, stream, atol=1e-12)
     assert np.all(np.isfinite(batch))
     expected = np.zeros(3000, dtype=bool)
@@ -153,8 +169,11 @@ def test_lever_arm_compensation_removes_the_centripetal_tilt():
 
 @settings(max_examples=40, deadline=None)
 @given(
-    st.floats(-0.6, 0.6), st.floats(-0.6, 0.6),
-    st.floats(-3, 3), st.floats(-3, 3), st.floats(-3, 3),
+    st.floats(-0.6, 0.6),
+    st.floats(-0.6, 0.6),
+    st.floats(-3, 3),
+    st.floats(-3, 3),
+    st.floats(-3, 3),
 )
 def test_world_acceleration_undoes_the_specific_force(roll, pitch, ax, ay, az):
     from redundancy.estimation import world_acceleration

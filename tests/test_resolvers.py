@@ -230,7 +230,7 @@ def test_batch_equals_single(arm, method):
     X = rng.normal(size=(B, 2)) * rng.choice([0.05, 0.5, 50.0], size=(B, 1))
     qdot, status = resolve_batch(method, arm, Q, X, DT)
     r = make_resolver(method, arm)
-    ref = [r.step(q, x, DT) for q, x in zip(Q, X, strict=False)]
+    ref = [r.step(q, x, DT) for q, x in zip(Q, X, strict=True)]
     np.testing.assert_allclose(qdot, np.array([s.qdot for s in ref]), atol=1e-6)
     assert list(status) == [s.status for s in ref]
 

@@ -70,7 +70,9 @@ def as_matrix(name: str, value: object, shape: tuple[int | None, int | None]) ->
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
         raise InvalidInputError(name, f"cannot be read as a float array ({exc})") from None
-    if array.ndim != 2 or any(s is not None and s != a for s, a in zip(shape, array.shape)):
+    if array.ndim != 2 or any(
+        s is not None and s != a for s, a in zip(shape, array.shape, strict=True)
+    ):
         wanted = tuple("any" if s is None else s for s in shape)
         raise InvalidInputError(name, f"expected shape {wanted}, got {array.shape}")
     if not np.all(np.isfinite(array)):

@@ -1,4 +1,4 @@
-"""Actuator space: the hydraulic cylinder that drives each joint of the thesis arm.
+r"""Actuator space: the hydraulic cylinder that drives each joint of the thesis arm.
 
 A revolute joint is driven by a cylinder mounted across a triangle (fig. 3.2-3.5): one pin at
 distance ``a`` from the joint on the moving link, one at distance ``b`` on the previous link, the
@@ -7,8 +7,8 @@ length is
 
 .. math::
 
-    c(\\gamma) = \\sqrt{a^2 + b^2 - 2 a b \\cos\\gamma},
-    \\qquad \\frac{dc}{d\\gamma} = \\frac{a b \\sin\\gamma}{c}  \\quad (3.4).
+    c(\gamma) = \sqrt{a^2 + b^2 - 2 a b \cos\gamma},
+    \qquad \frac{dc}{d\gamma} = \frac{a b \sin\gamma}{c}  \quad (3.4).
 
 A prismatic joint is driven directly: its cylinder length moves one-to-one with the joint.
 
@@ -135,7 +135,8 @@ class RevoluteCylinder(_CylinderBody):
         if np.any(np.abs(cos_gamma) > 1.0 + 1e-12):
             raise OutsideWorkspaceError(
                 np.atleast_1d(c),
-                f"{self.name}: length outside [{abs(self.a - self.b):.4g}, {self.a + self.b:.4g}] m",
+                f"{self.name}: length outside "
+                f"[{abs(self.a - self.b):.4g}, {self.a + self.b:.4g}] m",
             )
         gamma = np.arccos(np.clip(cos_gamma, -1.0, 1.0))
         return (gamma - self.alpha) / self.sign
@@ -230,7 +231,7 @@ class CylinderSet:
     def lengths(self, q: object) -> np.ndarray:
         """Pin-to-pin lengths c [m] of all cylinders at configuration q."""
         q = self._q(q)
-        return np.array([float(c.length(qi)) for c, qi in zip(self.cylinders, q)])
+        return np.array([float(c.length(qi)) for c, qi in zip(self.cylinders, q, strict=True)])
 
     def extensions(self, q: object) -> np.ndarray:
         """Piston positions x = c - c_retracted [m]; inside the stroke when 0 <= x <= stroke."""
@@ -239,17 +240,19 @@ class CylinderSet:
     def length_rates(self, q: object) -> np.ndarray:
         """dc_i/dq_i [m/rad or m/m]; the actuator Jacobian is ``diag`` of this."""
         q = self._q(q)
-        return np.array([float(c.length_rate(qi)) for c, qi in zip(self.cylinders, q)])
+        return np.array([float(c.length_rate(qi)) for c, qi in zip(self.cylinders, q, strict=True)])
 
     def joints(self, lengths: object) -> np.ndarray:
         """Configuration q from cylinder lengths c [m]."""
         c = as_vector("lengths", lengths, self.n)
-        return np.array([float(cyl.joint(ci)) for cyl, ci in zip(self.cylinders, c)])
+        return np.array([float(cyl.joint(ci)) for cyl, ci in zip(self.cylinders, c, strict=True)])
 
     def joint_rates(self, lengths: object) -> np.ndarray:
         """dq_i/dc_i at cylinder lengths c [m]."""
         c = as_vector("lengths", lengths, self.n)
-        return np.array([float(cyl.joint_rate(ci)) for cyl, ci in zip(self.cylinders, c)])
+        return np.array(
+            [float(cyl.joint_rate(ci)) for cyl, ci in zip(self.cylinders, c, strict=True)]
+        )
 
     def piston_velocities(self, q: object, qdot: object) -> np.ndarray:
         """Cylinder speeds xdot = (dc/dq) qdot [m/s]."""
@@ -305,7 +308,9 @@ def thesis_cylinders(supply: HydraulicSupply | None = None) -> CylinderSet:
         RevoluteCylinder(
             "cylinder2", stroke=s2, retracted_length=s2 + dead, a=a2, b=b2, alpha=math.pi, **body
         ),
-        LinearCylinder("cylinder3", stroke=s3, retracted_length=s3 + dead, q_retracted=0.10, **body),
+        LinearCylinder(
+            "cylinder3", stroke=s3, retracted_length=s3 + dead, q_retracted=0.10, **body
+        ),
     ]
     return CylinderSet(cylinders, supply)
 

@@ -1,4 +1,4 @@
-"""Planar serial arms of revolute and prismatic joints, and the thesis manipulator.
+r"""Planar serial arms of revolute and prismatic joints, and the thesis manipulator.
 
 Conventions used throughout the package:
 
@@ -13,8 +13,8 @@ For the thesis arm (joints ``theta1``, ``theta2``, ``delta``) this gives eq. 3.2
 
 .. math::
 
-    X = (L_2 + \\delta)\\cos(\\theta_1 + \\theta_2) + L_1 \\cos\\theta_1, \\quad
-    Y = (L_2 + \\delta)\\sin(\\theta_1 + \\theta_2) + L_1 \\sin\\theta_1 .
+    X = (L_2 + \delta)\cos(\theta_1 + \theta_2) + L_1 \cos\theta_1, \quad
+    Y = (L_2 + \delta)\sin(\theta_1 + \theta_2) + L_1 \sin\theta_1 .
 """
 
 from __future__ import annotations
@@ -57,7 +57,8 @@ class Joint:
     def __post_init__(self) -> None:
         if self.kind not in ("revolute", "prismatic"):
             raise InvalidInputError(
-                "kind", f"joint {self.name!r}: expected 'revolute' or 'prismatic', got {self.kind!r}"
+                "kind",
+                f"joint {self.name!r}: expected 'revolute' or 'prismatic', got {self.kind!r}",
             )
         as_scalar(f"{self.name}.length", self.length, nonnegative=True)
         lower = as_scalar(f"{self.name}.lower", self.lower)
@@ -171,10 +172,13 @@ class PlanarArm:
             l1, l2, l3 = self._length
             r = l2 + l3 + d
             return np.array(
-                [l1 * math.cos(t1) + r * math.cos(t1 + t2), l1 * math.sin(t1) + r * math.sin(t1 + t2)]
+                [
+                    l1 * math.cos(t1) + r * math.cos(t1 + t2),
+                    l1 * math.sin(t1) + r * math.sin(t1 + t2),
+                ]
             )
         angle = x = y = 0.0
-        for qi, revolute, length in zip(q.tolist(), self._revolute, self._length):
+        for qi, revolute, length in zip(q.tolist(), self._revolute, self._length, strict=True):
             if revolute:
                 angle += qi
                 reach = length
@@ -193,7 +197,9 @@ class PlanarArm:
         q = self.check_configuration(q)
         points = np.zeros((self.n + 1, 2))
         angle = 0.0
-        for i, (qi, revolute, length) in enumerate(zip(q, self._revolute, self._length)):
+        for i, (qi, revolute, length) in enumerate(
+            zip(q, self._revolute, self._length, strict=True)
+        ):
             if revolute:
                 angle += qi
                 reach = length
@@ -231,7 +237,7 @@ class PlanarArm:
         jac = np.empty((2, n))
         cos_sin = []
         angle = 0.0
-        for qi, revolute in zip(values, self._revolute):
+        for qi, revolute in zip(values, self._revolute, strict=True):
             if revolute:
                 angle += qi
             cos_sin.append((math.cos(angle), math.sin(angle)))
@@ -257,9 +263,7 @@ class PlanarArm:
         c1, s1 = math.cos(t1), math.sin(t1)
         c12, s12 = math.cos(t1 + t2), math.sin(t1 + t2)
         r = l2 + l3 + d
-        return np.array(
-            [[-r * s12 - l1 * s1, -r * s12, c12], [r * c12 + l1 * c1, r * c12, s12]]
-        )
+        return np.array([[-r * s12 - l1 * s1, -r * s12, c12], [r * c12 + l1 * c1, r * c12, s12]])
 
     def jacobian_batch(self, q: object) -> np.ndarray:
         """Analytic Jacobians of a batch ``(B, n)`` of configurations, shape ``(B, 2, n)``."""
@@ -290,15 +294,15 @@ class PlanarArm:
     def inverse(
         self, point: object, delta: float | None = None, branch: int = -1, check_limits: bool = True
     ) -> np.ndarray:
-        """Non-redundant inverse kinematics with the prismatic joint held (eq. 3.18-3.21).
+        r"""Non-redundant inverse kinematics with the prismatic joint held (eq. 3.18-3.21).
 
         With ``delta`` fixed the arm is a two-link arm of lengths ``L1`` and ``L2 + delta``
         (the thesis writes ``L2`` in eq. 3.18; the fixed-delta arm needs ``L2 + delta``):
 
         .. math::
 
-            \\theta_2 = \\pm\\arccos\\frac{X^2 + Y^2 - L_1^2 - (L_2+\\delta)^2}{2 L_1 (L_2+\\delta)},
-            \\quad \\theta_1 = \\operatorname{atan2}(A Y - B X, A X + B Y),
+            \theta_2 = \pm\arccos\frac{X^2 + Y^2 - L_1^2 - (L_2+\delta)^2}{2 L_1 (L_2+\delta)},
+            \quad \theta_1 = \operatorname{atan2}(A Y - B X, A X + B Y),
 
         with ``A = L1 + (L2 + delta) cos theta2`` and ``B = (L2 + delta) sin theta2``.
 
@@ -386,7 +390,11 @@ class PlanarArm:
         """Map the reachable set under the joint limits on a grid of the given spacing [m]."""
         resolution = as_scalar("resolution", resolution, positive=True)
         corners = self.forward_batch(
-            np.array(np.meshgrid(*[np.linspace(lo, hi, 9) for lo, hi in zip(self.lower, self.upper)]))
+            np.array(
+                np.meshgrid(
+                    *[np.linspace(lo, hi, 9) for lo, hi in zip(self.lower, self.upper, strict=True)]
+                )
+            )
             .reshape(self.n, -1)
             .T
         )

@@ -92,7 +92,9 @@ class UnreachableError(RedundancyError, ValueError):
     def __init__(self, target: Sequence[float] | np.ndarray, reason: str) -> None:
         self.target = np.asarray(target, dtype=float).copy()
         self.reason = reason
-        super().__init__(f"target {np.array2string(self.target, precision=6)} unreachable: {reason}")
+        super().__init__(
+            f"target {np.array2string(self.target, precision=6)} unreachable: {reason}"
+        )
 
 
 class OutsideWorkspaceError(RedundancyError, ValueError):
@@ -123,7 +125,8 @@ class NotConvergedError(RedundancyError, RuntimeError):
         self.iterations = int(iterations)
         self.last = np.asarray(last, dtype=float).copy()
         super().__init__(
-            f"{what} did not converge: residual {self.residual:.3e} after {self.iterations} iterations"
+            f"{what} did not converge: residual {self.residual:.3e} "
+            f"after {self.iterations} iterations"
         )
 
 

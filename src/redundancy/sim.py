@@ -323,7 +323,12 @@ def _cached_base_motion(
 ) -> _BaseMotion:
     base = _compute_base_motion(sea, seed, dt, n, warmup, horizon)
     for array in (
-        base.pose, base.rate, base.pose_est, base.rate_est, base.heave_warmup, base.forecast
+        base.pose,
+        base.rate,
+        base.pose_est,
+        base.rate_est,
+        base.heave_warmup,
+        base.forecast,
     ):
         array.flags.writeable = False
     return base
@@ -355,7 +360,9 @@ def _compute_base_motion(
         pose = np.tile(neutral, (n, 1))
         zero = np.zeros((n, 6))
         forecast = np.zeros((n, horizon, 3))
-        return _BaseMotion(None, pose, zero, pose.copy(), zero.copy(), neutral, True, forecast=forecast)
+        return _BaseMotion(
+            None, pose, zero, pose.copy(), zero.copy(), neutral, True, forecast=forecast
+        )
     n_warm = int(round(warmup / dt))
     shifted = _ShiftedMotion(motion, n_warm * dt)
     samples = shifted.sample(time)
@@ -385,8 +392,9 @@ def _compute_base_motion(
     for i, az in enumerate(acc_vertical):
         heave[i] = heave_filter.update(az)
         heave_rate[i] = heave_filter.velocity
-        for predictor, angle in zip(tilt_predictors, attitude[i]):
-            predictor.update(float(angle))
+        if horizon:
+            for predictor, angle in zip(tilt_predictors, attitude[i].tolist(), strict=True):
+                predictor.update(angle)
         if horizon and i >= n_warm:
             forecast[i - n_warm, :, 0] = heave_filter.forecast(horizon)
             for axis, predictor in enumerate(tilt_predictors, start=1):

@@ -1,11 +1,11 @@
-"""The interface every QP backend implements, and the result it returns.
+r"""The interface every QP backend implements, and the result it returns.
 
 All backends solve the same strictly convex dense QP in the joint velocity ``x``:
 
 .. math::
 
-    \\min_x \\tfrac12 x^T H x + f^T x \\quad \\text{s.t.}\\quad G x \\le h,\\;
-    A x = b,\\; lb \\le x \\le ub ,
+    \min_x \tfrac12 x^T H x + f^T x \quad \text{s.t.}\quad G x \le h,\;
+    A x = b,\; lb \le x \le ub ,
 
 with ``H`` positive definite, ``lb``/``ub`` possibly ``-inf``/``+inf`` and the equality rows
 ``A x = b`` optional (the resolvers pass the task ``J x = xdot`` there to meet it exactly).

@@ -1,4 +1,4 @@
-"""The project's own QP solver: an exact dual active-set method for tiny dense problems.
+r"""The project's own QP solver: an exact dual active-set method for tiny dense problems.
 
 This is the dual method of Goldfarb and Idnani (1983) in its range-space form. It starts at the
 unconstrained minimum ``x0 = -H^{-1} f`` and repeatedly adds the most violated row ``p``,
@@ -6,7 +6,7 @@ moving the primal point and the multipliers along
 
 .. math::
 
-    z = (H^{-1} - H^{-1} N^T M^{-1} N H^{-1}) g_p,\\quad r = M^{-1} N H^{-1} g_p,\\quad
+    z = (H^{-1} - H^{-1} N^T M^{-1} N H^{-1}) g_p,\quad r = M^{-1} N H^{-1} g_p,\quad
     M = N H^{-1} N^T,
 
 with ``N`` the active rows; a partial step drops the active row whose multiplier reaches zero.
@@ -136,7 +136,7 @@ def _gauss(M: list[list[float]], b: list[float]) -> list[float] | None:
     k = len(b)
     if k == 1:
         return [b[0] / M[0][0]] if M[0][0] != 0.0 else None
-    A = [row[:] + [v] for row, v in zip(M, b, strict=False)]
+    A = [row[:] + [v] for row, v in zip(M, b, strict=True)]
     for c in range(k):
         piv = max(range(c, k), key=lambda r: abs(A[r][c]))
         if abs(A[piv][c]) < 1e-300:
@@ -179,7 +179,7 @@ def solve_small(
     """
     n = len(x0)
     x = list(x0)
-    cols = list(zip(*Hinv, strict=False))
+    cols = list(zip(*Hinv, strict=True))
     HG: dict[int, list[float]] = {}
     if n == 3:
 
@@ -189,7 +189,7 @@ def solve_small(
     else:
 
         def dot(a: list[float], b: list[float]) -> float:
-            return sum(u * v for u, v in zip(a, b, strict=False))
+            return sum(u * v for u, v in zip(a, b, strict=True))
 
     def hg(j: int) -> list[float]:
         row = HG.get(j)
@@ -204,7 +204,7 @@ def solve_small(
     while True:
         p = -1
         worst = 0.0
-        for j, (g, hj) in enumerate(zip(G, h, strict=False)):
+        for j, (g, hj) in enumerate(zip(G, h, strict=True)):
             v = dot(g, x) - hj
             if v > worst and v > FEASIBILITY_TOL * (1.0 + abs(hj)) and j not in active:
                 worst, p = v, j
@@ -228,7 +228,7 @@ def solve_small(
                     z = [0.0] * n
                 else:
                     z = list(hp)
-                    for rj, ra in zip(r, rows, strict=False):
+                    for rj, ra in zip(r, rows, strict=True):
                         for i in range(n):
                             z[i] -= rj * ra[i]
             else:
@@ -239,16 +239,16 @@ def solve_small(
             step_full = sp / curvature if curvature > 1e-14 * scale else math.inf
             step_part = math.inf
             k = -1
-            for j, (rj, uj) in enumerate(zip(r, u, strict=False)):
+            for j, (rj, uj) in enumerate(zip(r, u, strict=True)):
                 if rj > 1e-14 and uj / rj < step_part:
                     step_part, k = uj / rj, j
             step = step_full if step_full < step_part else step_part
             if step == math.inf:
                 return [0.0] * n, False, iterations
             if step_full != math.inf:
-                x = [a - step * b for a, b in zip(x, z, strict=False)]
+                x = [a - step * b for a, b in zip(x, z, strict=True)]
                 sp = dot(gp, x) - h[p]
-            u = [a - step * b for a, b in zip(u, r, strict=False)]
+            u = [a - step * b for a, b in zip(u, r, strict=True)]
             up += step
             if step_full <= step_part:
                 active.append(p)

@@ -64,7 +64,7 @@ class _SectionFilter:
             x = 0.0
             self.bridged = True
             self.bridged_count += 1
-        for (b0, b1, b2, _a0, a1, a2), s in zip(self._coefficients, self._state):
+        for (b0, b1, b2, _a0, a1, a2), s in zip(self._coefficients, self._state, strict=True):
             y = b0 * x + s[0]
             s[0] = b1 * x - a1 * y + s[1]
             s[1] = b2 * x - a2 * y
@@ -109,13 +109,13 @@ class _SectionFilter:
 
 
 class SpringDamperHeave(_SectionFilter):
-    """The thesis spring-damper heave estimator (sec. 4.2, fig. 4.1), the baseline.
+    r"""The thesis spring-damper heave estimator (sec. 4.2, fig. 4.1), the baseline.
 
     The measured acceleration drives a unit mass tied to the zero-heave point by a spring ``k``
     and a damper ``c``:
 
-    .. math:: \\ddot{x} = a - c \\dot{x} - k x, \\qquad
-        H(s) = \\frac{\\hat z}{z} = \\frac{s^2}{s^2 + c s + k}
+    .. math:: \ddot{x} = a - c \dot{x} - k x, \qquad
+        H(s) = \frac{\hat z}{z} = \frac{s^2}{s^2 + c s + k}
 
     With the thesis values (k = 0.3, c = 1) ``|H|`` is about 0.82 and the phase about +55 deg at
     0.16 Hz, and a bias ``b`` leaves a constant offset ``b / k``.
@@ -145,10 +145,10 @@ class SpringDamperHeave(_SectionFilter):
 
 
 class HighPassHeave(_SectionFilter):
-    """Double integration followed by a Butterworth high-pass (thesis sec. 4.2, ref. [1]).
+    r"""Double integration followed by a Butterworth high-pass (thesis sec. 4.2, ref. [1]).
 
-    .. math:: G(s) = \\frac{1}{s^2} \\, B_n\\!\\left(\\frac{s}{\\omega_c}\\right), \\qquad
-        H(s) = B_n\\!\\left(\\frac{s}{\\omega_c}\\right)
+    .. math:: G(s) = \frac{1}{s^2} \, B_n\!\left(\frac{s}{\omega_c}\right), \qquad
+        H(s) = B_n\!\left(\frac{s}{\omega_c}\right)
 
     with ``B_n`` the order-``n`` Butterworth high-pass. Its ``n`` zeros at the origin cancel the
     double integrator's poles; for ``n >= 3`` a constant bias leaves no offset. ``n = 2`` is a
@@ -167,13 +167,15 @@ class HighPassHeave(_SectionFilter):
 
     _name = "HighPassHeave"
 
-    def __init__(
-        self, dt: float, cutoff: float = 0.05, order: int = 4, **unknown: object
-    ) -> None:
+    def __init__(self, dt: float, cutoff: float = 0.05, order: int = 4, **unknown: object) -> None:
         reject_unknown(self._name, unknown, ("dt", "cutoff", "order"))
         dt = check_dt(dt)
         self.cutoff = as_scalar("cutoff", cutoff, positive=True, high=0.5 / dt)
-        if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or not 2 <= order <= 8:
+        if (
+            isinstance(order, bool)
+            or not isinstance(order, (int, np.integer))
+            or not 2 <= order <= 8
+        ):
             raise InvalidInputError("order", f"expected an integer in 2..8, got {order!r}")
         self.order = int(order)
         zeros, poles, gain = signal.butter(

@@ -1,10 +1,10 @@
-"""Roll and pitch from a 3-axis gyro and accelerometer: the thesis complementary filter, improved.
+r"""Roll and pitch from a 3-axis gyro and accelerometer: the thesis complementary filter, improved.
 
 The thesis filter (sec. 4.3) blends the accelerometer's gravity angle (eq. 4.2) with the
 integrated gyro rate (eq. 4.3) by a fixed weight ``omega`` (eq. 4.4):
 
-.. math:: \\hat\\theta_k = \\omega \\, \\theta_{acc,k} + (1 - \\omega)
-    (\\hat\\theta_{k-1} + \\dot\\theta_{gyro,k} \\, dt)
+.. math:: \hat\theta_k = \omega \, \theta_{acc,k} + (1 - \omega)
+    (\hat\theta_{k-1} + \dot\theta_{gyro,k} \, dt)
 
 With ``omega = dt / (tau + dt)`` it is a first-order low-pass of the accelerometer angle and
 a high-pass of the gyro angle, both with time constant ``tau``. In a seaway the platform's
@@ -40,10 +40,10 @@ GRAVITY = 9.81  # [m/s^2], the value redundancy.motion uses
 
 
 def accelerometer_attitude(accel: object) -> np.ndarray:
-    """Roll and pitch of the gravity vector seen by an accelerometer (thesis eq. 4.2).
+    r"""Roll and pitch of the gravity vector seen by an accelerometer (thesis eq. 4.2).
 
-    .. math:: \\phi = \\operatorname{atan2}(f_y, f_z), \\qquad
-        \\theta = \\operatorname{atan2}(-f_x, \\sqrt{f_y^2 + f_z^2})
+    .. math:: \phi = \operatorname{atan2}(f_y, f_z), \qquad
+        \theta = \operatorname{atan2}(-f_x, \sqrt{f_y^2 + f_z^2})
 
     Args:
         accel: ``(N, 3)`` or ``(3,)`` specific force [m/s^2].
@@ -60,10 +60,10 @@ def accelerometer_attitude(accel: object) -> np.ndarray:
 
 
 def vertical_acceleration(accel: object, attitude: object, gravity: float = GRAVITY) -> np.ndarray:
-    """World-vertical acceleration from specific force and attitude (thesis eq. 4.1).
+    r"""World-vertical acceleration from specific force and attitude (thesis eq. 4.1).
 
-    .. math:: a_z = e_z^T R(\\phi, \\theta) f - g
-        = -f_x \\sin\\theta + f_y \\sin\\phi \\cos\\theta + f_z \\cos\\phi \\cos\\theta - g
+    .. math:: a_z = e_z^T R(\phi, \theta) f - g
+        = -f_x \sin\theta + f_y \sin\phi \cos\theta + f_z \cos\phi \cos\theta - g
 
     (yaw does not enter.) NaN samples stay NaN, so dropouts pass on to the heave estimator.
 
@@ -86,9 +86,9 @@ def vertical_acceleration(accel: object, attitude: object, gravity: float = GRAV
 
 
 def world_acceleration(accel: object, attitude: object, gravity: float = GRAVITY) -> np.ndarray:
-    """World-frame acceleration from specific force and attitude, yaw taken as zero.
+    r"""World-frame acceleration from specific force and attitude, yaw taken as zero.
 
-    .. math:: a = R_y(\\theta) R_x(\\phi) f - g e_z
+    .. math:: a = R_y(\theta) R_x(\phi) f - g e_z
 
     Its third column is :func:`vertical_acceleration`; the first (surge direction) feeds a
     horizontal wave-motion estimator the same way heave is estimated.
@@ -158,7 +158,15 @@ class ComplementaryFilter:
         reject_unknown(
             "ComplementaryFilter",
             unknown,
-            ("dt", "time_constant", "weight", "bias_time_constant", "kinematics", "lever_arm", "initial"),
+            (
+                "dt",
+                "time_constant",
+                "weight",
+                "bias_time_constant",
+                "kinematics",
+                "lever_arm",
+                "initial",
+            ),
         )
         self.dt = check_dt(dt)
         if weight is not None:
@@ -171,7 +179,9 @@ class ComplementaryFilter:
             self.bias_time_constant = None
             self._ki = 0.0
         else:
-            self.bias_time_constant = as_scalar("bias_time_constant", bias_time_constant, positive=True)
+            self.bias_time_constant = as_scalar(
+                "bias_time_constant", bias_time_constant, positive=True
+            )
             self._ki = self.dt / (max(self.time_constant, self.dt) * self.bias_time_constant)
         self.kinematics = check_choice("kinematics", kinematics, ("euler", "thesis"))
         self.lever_arm = None if lever_arm is None else as_vector("lever_arm", lever_arm, 3).copy()
@@ -286,11 +296,13 @@ class ComplementaryFilter:
         g = as_signal("gyro", gyro, 3)
         f = as_signal("accel", accel, 3)
         if g.shape[0] != f.shape[0]:
-            raise InvalidInputError("accel", f"expected {g.shape[0]} rows like gyro, got {f.shape[0]}")
+            raise InvalidInputError(
+                "accel", f"expected {g.shape[0]} rows like gyro, got {f.shape[0]}"
+            )
         out = np.empty((g.shape[0], 2))
         flags = np.zeros(g.shape[0], dtype=bool)
         step = self._step
-        for i, (gi, fi) in enumerate(zip(g.tolist(), f.tolist())):
+        for i, (gi, fi) in enumerate(zip(g.tolist(), f.tolist(), strict=True)):
             out[i] = step(gi, fi)
             flags[i] = self.bridged
         return (out, flags) if return_flags else out

@@ -206,18 +206,18 @@ def position_bounds(
     gain: float,
     recovery: tuple[float, ...],
 ) -> tuple[list[float], list[float]]:
-    """Velocity bounds that keep ``q + qdot dt`` inside ``[lower, upper]``.
+    r"""Velocity bounds that keep ``q + qdot dt`` inside ``[lower, upper]``.
 
     .. math::
 
-        \\frac{g (q_{lo} - q)}{\\Delta t} \\le \\dot q \\le \\frac{g (q_{hi} - q)}{\\Delta t},
+        \frac{g (q_{lo} - q)}{\Delta t} \le \dot q \le \frac{g (q_{hi} - q)}{\Delta t},
 
     with gain ``0 < g <= 1``. From outside the box the bound that asks for motion back is
     capped at ``recovery`` [units/s], so it never exceeds what the velocity limit allows.
     """
     lo, hi = [], []
     scale = gain / dt
-    for qi, a, b, r in zip(q, lower, upper, recovery, strict=False):
+    for qi, a, b, r in zip(q, lower, upper, recovery, strict=True):
         up = (b - qi) * scale
         down = (a - qi) * scale
         if up < -r:
@@ -331,7 +331,7 @@ class Levers:
     def __call__(self, q: list[float]) -> list[float]:
         """``dc/dq`` of each cylinder at ``q`` (a list) [m/rad or m/m]."""
         if q != self._q:
-            self._value = [rate(qi) for qi, rate in zip(q, self.functions, strict=False)]
+            self._value = [rate(qi) for qi, rate in zip(q, self.functions, strict=True)]
             self._q = list(q)
         return self._value
 

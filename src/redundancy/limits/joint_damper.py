@@ -14,14 +14,14 @@ _BATCH_ATTRIBUTES = ("lower", "upper", "influence", "safety", "gain", "recovery"
 
 
 class JointDamperLimit(BoxLimit):
-    """Velocity damper of Faverjon and Tournassoud, on both sides of each joint range.
+    r"""Velocity damper of Faverjon and Tournassoud, on both sides of each joint range.
 
     With ``d`` the distance to a limit, ``d_i`` the influence and ``d_s`` the safety distance,
     the speed toward that limit is bounded once ``d < d_i``:
 
     .. math::
 
-        \\dot q_{\\text{toward}} \\le \\xi \\frac{d - d_s}{d_i - d_s} .
+        \dot q_{\text{toward}} \le \xi \frac{d - d_s}{d_i - d_s} .
 
     Both the lower and the upper side are kept (robotics-toolbox's NEO keeps one). Inside the
     safety distance the bound asks for motion away, capped at ``recovery``.
@@ -59,7 +59,7 @@ class JointDamperLimit(BoxLimit):
         ds = 0.01 * span if safety is None else np.broadcast_to(np.asarray(safety, float), (n,))
         self.influence = as_tuple("influence", di, n)
         self.safety = as_tuple("safety", ds, n)
-        if any(s < 0 or s >= i for s, i in zip(self.safety, self.influence, strict=False)):
+        if any(s < 0 or s >= i for s, i in zip(self.safety, self.influence, strict=True)):
             raise InvalidInputError("safety", "need 0 <= safety < influence for every joint")
         self.gain = as_tuple("gain", np.broadcast_to(np.asarray(gain, float), (n,)), n)
         if min(self.gain) <= 0:
@@ -78,7 +78,7 @@ class JointDamperLimit(BoxLimit):
             self.safety,
             self.gain,
             self.recovery,
-            strict=False,
+            strict=True,
         ):
             up = b - qi
             down = qi - a

@@ -19,11 +19,11 @@ __all__ = ["JointPositionLimit"]
 
 
 class JointPositionLimit(BoxLimit):
-    """Keep ``q + qdot dt`` inside ``[lower, upper]`` (pink's ``ConfigurationLimit`` shape).
+    r"""Keep ``q + qdot dt`` inside ``[lower, upper]`` (pink's ``ConfigurationLimit`` shape).
 
     .. math::
 
-        g (q_{lo} - q) / \\Delta t \\le \\dot q \\le g (q_{hi} - q) / \\Delta t
+        g (q_{lo} - q) / \Delta t \le \dot q \le g (q_{hi} - q) / \Delta t
 
     Args:
         lower: ``(n,)`` lower joint limits [rad or m].

@@ -13,7 +13,7 @@ __all__ = ["PumpFlowLimit"]
 
 
 class PumpFlowLimit(Limit):
-    """The pump delivers at most ``budget``: ``sum_i max((A1-A2) v_i, -A2 v_i) <= Q_pump``.
+    r"""The pump delivers at most ``budget``: ``sum_i max((A1-A2) v_i, -A2 v_i) <= Q_pump``.
 
     With the rod side tied to supply (fig. 3.9) an extending cylinder takes ``(A1 - A2) v`` net
     from the pump and a retracting one ``A2 |v|``, with ``v = (dc/dq) qdot``. The pump flow is
@@ -23,8 +23,8 @@ class PumpFlowLimit(Limit):
 
     .. math::
 
-        \\sum_i \\frac{k_i(s_i)}{Q_{pump}}\\, \\frac{dc_i}{dq_i}\\, \\dot q_i \\le 1,\\quad
-        k(+) = A_1 - A_2,\\; k(-) = -A_2 .
+        \sum_i \frac{k_i(s_i)}{Q_{pump}}\, \frac{dc_i}{dq_i}\, \dot q_i \le 1,\quad
+        k(+) = A_1 - A_2,\; k(-) = -A_2 .
 
     Args:
         cylinders: A :class:`redundancy.actuators.CylinderSet`.
@@ -56,7 +56,7 @@ class PumpFlowLimit(Limit):
     def fraction(self, q: list[float], qdot: list[float]) -> float:
         """Pump flow of ``qdot`` at ``q`` as a fraction of the budget (the largest row value)."""
         total = 0.0
-        for lever, x, up, down in zip(self._levers(q), qdot, self._up, self._down, strict=False):
+        for lever, x, up, down in zip(self._levers(q), qdot, self._up, self._down, strict=True):
             v = lever * x
             total += up * v if v >= 0.0 else down * v
         return total
@@ -66,7 +66,7 @@ class PumpFlowLimit(Limit):
 
     def _row_lists(self, q: list[float], dt: float) -> tuple[list[list[float]], list[float]]:
         lever = self._levers(q)
-        rows = [[c * lev for c, lev in zip(row, lever, strict=False)] for row in self._coef]
+        rows = [[c * lev for c, lev in zip(row, lever, strict=True)] for row in self._coef]
         return rows, [1.0] * len(self._coef)
 
     def _rows_batch(self, Q: np.ndarray, dt: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -38,7 +38,7 @@ class ValveFlowLimit(BoxLimit):
 
     def _bounds(self, q: list[float], dt: float) -> tuple[list[float], list[float]]:
         hi = []
-        for area, rate in zip(self._area, self._levers(q), strict=False):
+        for area, rate in zip(self._area, self._levers(q), strict=True):
             lever = abs(area * rate)
             hi.append(self.flow / lever if lever > 0.0 else float("inf"))
         return [-v for v in hi], hi

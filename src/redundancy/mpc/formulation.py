@@ -1,4 +1,4 @@
-"""The condensed horizon QP: joint velocities over the horizon, linearised kinematics, limit rows.
+r"""The condensed horizon QP: joint velocities over the horizon, linearised kinematics, limit rows.
 
 Horizon and decision variables
     The horizon has ``N`` intervals of durations ``d_0 = dt`` (the control period, so the first
@@ -6,20 +6,20 @@ Horizon and decision variables
     100 Hz control rate). The decision variables are the joint velocities ``u_k`` (held over
     interval ``k``), scaled by the joint speed limits: ``u_k = V z_k``. Positions follow by exact
     integration, ``q_{k+1} = q_k + d_k u_k``, so every planned position is linear in ``z``:
-    ``Q = 1 \\otimes q_0 + T V z`` (a dense condensed QP of ``3N`` variables).
+    ``Q = 1 \otimes q_0 + T V z`` (a dense condensed QP of ``3N`` variables).
 
 Kinematics (real-time iteration)
     The tool point at node ``k`` is linearised about the previous plan, shifted to the current
-    time (``\\bar q_k``): ``p_k \\approx f(\\bar q_k) + J(\\bar q_k)(q_k - \\bar q_k)`` with ``f``
+    time (``\bar q_k``): ``p_k \approx f(\bar q_k) + J(\bar q_k)(q_k - \bar q_k)`` with ``f``
     and ``J`` from the CasADi model (eq. 3.26-3.29).
 
 Cost
     .. math::
 
-        \\sum_{k=1}^{N} w_k \\lVert p_k - p^*_k \\rVert^2
-        + \\rho \\sum_k \\lVert z_k \\rVert^2
-        + \\sigma \\sum_k \\lVert z_k - z_{k-1} \\rVert^2
-        + \\pi \\sum_{k=1}^{N} \\lVert (q_k - q_c) \\oslash s \\rVert^2,
+        \sum_{k=1}^{N} w_k \lVert p_k - p^*_k \rVert^2
+        + \rho \sum_k \lVert z_k \rVert^2
+        + \sigma \sum_k \lVert z_k - z_{k-1} \rVert^2
+        + \pi \sum_{k=1}^{N} \lVert (q_k - q_c) \oslash s \rVert^2,
 
     with ``w_N`` raised by the terminal weight, ``z_{-1}`` the last command, ``q_c`` and ``s`` the
     centre and span of the joint box (intersected with the stroke box). The tracking term is
@@ -29,7 +29,7 @@ Hard constraints (the limit modules of :mod:`redundancy.limits`, at every interv
 evaluated for the interval length ``d_k``)
     * Position-level box limits (their velocity bounds depend on the step length: joint
       position, cylinder stroke) bound ``u_k`` by ``lo(q_k), hi(q_k)``, linearised about
-      ``\bar q_k``: ``u_k \\le hi(\bar q_k) + \\partial hi/\\partial q\\,(q_k - \bar q_k)`` with
+      ``\bar q_k``: ``u_k \le hi(\bar q_k) + \partial hi/\partial q\,(q_k - \bar q_k)`` with
       ``q_k`` linear in ``z``. These bounds are affine in ``q``, so this is exact: the whole
       planned path stays inside the joint and stroke boxes. The sensitivity is one forward
       difference per node with every joint perturbed at once, exact because a box limit's bound
@@ -37,7 +37,7 @@ evaluated for the interval length ``d_k``)
     * Velocity-level box limits (joint speed, valve flow) become simple bounds on ``z_k``,
       evaluated at ``\bar q_k``: exact on the commanded interval (``\bar q_0 = q_0``) and
       zero-order accurate along the rest of the plan.
-    * General row limits (pump flow) give ``G(\bar q_k) u_k \\le h(\bar q_k)``: exact on the
+    * General row limits (pump flow) give ``G(\bar q_k) u_k \le h(\bar q_k)``: exact on the
       commanded interval.
 
     An exact presolve drops the rows no ``z`` inside the simple bounds can reach.

@@ -23,13 +23,13 @@ __all__ = ["HorizonKinematics", "symbolic_forward"]
 
 
 def symbolic_forward(arm: PlanarArm) -> tuple[ca.SX, ca.SX]:
-    """Symbolic configuration ``q`` (n,) and tool point ``p(q)`` (2,) of ``arm``.
+    r"""Symbolic configuration ``q`` (n,) and tool point ``p(q)`` (2,) of ``arm``.
 
     .. math::
 
-        p = \\sum_i r_i \\,(\\cos\\phi_i, \\sin\\phi_i), \\quad
-        \\phi_i = \\sum_{j \\le i,\\ j \\text{ revolute}} q_j, \\quad
-        r_i = L_i + [i \\text{ prismatic}]\\, q_i .
+        p = \sum_i r_i \,(\cos\phi_i, \sin\phi_i), \quad
+        \phi_i = \sum_{j \le i,\ j \text{ revolute}} q_j, \quad
+        r_i = L_i + [i \text{ prismatic}]\, q_i .
     """
     q = ca.SX.sym("q", arm.n)
     angle = 0

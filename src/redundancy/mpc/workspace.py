@@ -1,11 +1,11 @@
-"""Persistent, warm-started QP workspaces for the horizon QP, one per backend.
+r"""Persistent, warm-started QP workspaces for the horizon QP, one per backend.
 
 Every backend solves the same strictly convex dense QP in the scaled joint velocities ``z``:
 
 .. math::
 
-    \\min_z \\tfrac12 z^T H z + f^T z \\quad\\text{s.t.}\\quad A z \\le b,\\;
-    lb \\le z \\le ub .
+    \min_z \tfrac12 z^T H z + f^T z \quad\text{s.t.}\quad A z \le b,\;
+    lb \le z \le ub .
 
 Each workspace is set up once and then updated and re-solved every control tick, starting from
 the previous solution:

@@ -91,7 +91,7 @@ def resolve_batch(
     if kind == "condition" or (kind == "qp" and resolver._lex):
         # Sequences of scalar decisions (A.6; the task-exact line and its clipping): problem by
         # problem, through the single path (a few microseconds each on the thesis arm).
-        out = [resolver.step(q, x, dt) for q, x in zip(Q, XDOT, strict=False)]
+        out = [resolver.step(q, x, dt) for q, x in zip(Q, XDOT, strict=True)]
         return np.array([r.qdot for r in out]).reshape(B, n), np.array(
             [r.status for r in out], dtype=object
         )
@@ -102,7 +102,7 @@ def resolve_batch(
     else:
         J = np.broadcast_to(resolver._jac_fixed, (B, m, n))
     if kind == "condition":
-        out = [resolver.step(q, x, dt) for q, x in zip(Q, XDOT, strict=False)]
+        out = [resolver.step(q, x, dt) for q, x in zip(Q, XDOT, strict=True)]
         return np.array([r.qdot for r in out]).reshape(B, n), np.array(
             [r.status for r in out], dtype=object
         )
@@ -316,7 +316,7 @@ def _qp_rrp(resolver: Resolver, Q: np.ndarray, XDOT: np.ndarray, dt: float):
     levers = None
     for valve in fused._valves:
         levers = levers or _levers3(valve.cylinders, Q)
-        for i, (area, lever) in enumerate(zip(valve._area, levers, strict=False)):
+        for i, (area, lever) in enumerate(zip(valve._area, levers, strict=True)):
             with np.errstate(divide="ignore"):
                 v = valve.flow / np.abs(area * lever)
             np.minimum(hi[:, i], v, out=hi[:, i])

@@ -88,14 +88,14 @@ def condition_step(
     feasible = [
         c
         for c in candidates
-        if all(lo - tol <= v <= hi + tol for v, lo, hi in zip(c, lower, upper, strict=False))
+        if all(lo - tol <= v <= hi + tol for v, lo, hi in zip(c, lower, upper, strict=True))
     ]
     if feasible:
         best = min(feasible, key=lambda c: abs(c[2] - q[2]))
         return np.array(best)
 
     def error(c: tuple[float, float, float]) -> float:
-        t1, t2, d = (min(max(v, lo), hi) for v, lo, hi in zip(c, lower, upper, strict=False))
+        t1, t2, d = (min(max(v, lo), hi) for v, lo, hi in zip(c, lower, upper, strict=True))
         r = l2 + d
         return math.hypot(
             r * math.cos(t1 + t2) + l1 * math.cos(t1) - x,

@@ -49,13 +49,13 @@ class FusedLimits:
         self._other: list[BoxLimit] = []
         for lim in self.box:
             if isinstance(lim, JointVelocityLimit):
-                static_lo = [max(a, -v) for a, v in zip(static_lo, lim.limit, strict=False)]
-                static_hi = [min(a, v) for a, v in zip(static_hi, lim.limit, strict=False)]
+                static_lo = [max(a, -v) for a, v in zip(static_lo, lim.limit, strict=True)]
+                static_hi = [min(a, v) for a, v in zip(static_hi, lim.limit, strict=True)]
             elif isinstance(lim, (JointPositionLimit, CylinderStrokeLimit)):
                 key = (lim.gain, lim.recovery)
                 box = boxes.setdefault(key, [[-_INF] * n, [_INF] * n])
-                box[0] = [max(a, b) for a, b in zip(box[0], lim.lower, strict=False)]
-                box[1] = [min(a, b) for a, b in zip(box[1], lim.upper, strict=False)]
+                box[0] = [max(a, b) for a, b in zip(box[0], lim.lower, strict=True)]
+                box[1] = [min(a, b) for a, b in zip(box[1], lim.upper, strict=True)]
             elif isinstance(lim, ValveFlowLimit):
                 self._valves.append(lim)
             else:
@@ -101,7 +101,7 @@ class FusedLimits:
                     lo[i] = down
         for valve in self._valves:
             flow = valve.flow
-            for i, (area, lever) in enumerate(zip(valve._area, valve._levers(q), strict=False)):
+            for i, (area, lever) in enumerate(zip(valve._area, valve._levers(q), strict=True)):
                 m = abs(area * lever)
                 if m > 0.0:
                     v = flow / m
@@ -111,8 +111,8 @@ class FusedLimits:
                         lo[i] = -v
         for lim in self._other:
             a, b = lim._bounds(q, dt)
-            lo = [x if x > y else y for x, y in zip(lo, a, strict=False)]
-            hi = [x if x < y else y for x, y in zip(hi, b, strict=False)]
+            lo = [x if x > y else y for x, y in zip(lo, a, strict=True)]
+            hi = [x if x < y else y for x, y in zip(hi, b, strict=True)]
         return lo, hi
 
     def _bounds3(self, q: list[float], dt: float) -> tuple[list[float], list[float]]:
@@ -161,8 +161,8 @@ class FusedLimits:
                     return False
         for lim in self.other_rows:
             G, h = lim._row_lists(q, dt)
-            for g, hj in zip(G, h, strict=False):
-                if sum(a * b for a, b in zip(g, x, strict=False)) > hj:
+            for g, hj in zip(G, h, strict=True):
+                if sum(a * b for a, b in zip(g, x, strict=True)) > hj:
                     return False
         return True
 
@@ -175,7 +175,7 @@ class FusedLimits:
                 out += [([c0 * l0, c1 * l1, c2 * l2], 1.0) for c0, c1, c2 in lim._coef]
                 continue
             G, h = lim._row_lists(q, dt)
-            out += zip(G, h, strict=False)
+            out += zip(G, h, strict=True)
         return out
 
     def row_lists(

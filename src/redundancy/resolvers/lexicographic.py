@@ -267,7 +267,7 @@ def _nearest2(
     y0, y1 = u0, u1
     act: list[int] = []
     mult: list[float] = []
-    rows = [(g[0], g[1], hj, FEAS * (1.0 + abs(hj))) for g, hj in zip(G, h, strict=False)]
+    rows = [(g[0], g[1], hj, FEAS * (1.0 + abs(hj))) for g, hj in zip(G, h, strict=True)]
     iterations = 0
     while True:
         p = -1

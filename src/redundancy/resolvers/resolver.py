@@ -1,4 +1,4 @@
-"""The persistent resolver: one method, one task, its limits and its own QP backend.
+r"""The persistent resolver: one method, one task, its limits and its own QP backend.
 
 :class:`Resolver` is built once (``make_resolver``) and stepped every control period; it keeps
 its backend's warm-start workspace between steps. :func:`resolve` is the one-shot form.
@@ -17,7 +17,7 @@ the task ``J x = xdot*``:
 
   .. math::
 
-      \\min_x \\tfrac12\\|J x - \\dot x^*\\|^2 + \\tfrac12 \\lambda^2 \\|x - x_s\\|_W^2 .
+      \min_x \tfrac12\|J x - \dot x^*\|^2 + \tfrac12 \lambda^2 \|x - x_s\|_W^2 .
 
   Damping trades task error for velocity norm on purpose, so its status is defined on the
   task residual ``r = ||J x - xdot*||``: ``MET`` when no limit is active (then ``x`` is the
@@ -501,7 +501,7 @@ class Resolver:
         d = self._condition_weights(ql) if self._condition else self._d
         xs = self._secondary(q)
         t1 = time.perf_counter()
-        if any(a > b for a, b in zip(lo, hi, strict=False)):
+        if any(a > b for a, b in zip(lo, hi, strict=True)):
             x, met, found = None, False, False
         else:
             backend = self.backend
@@ -547,7 +547,7 @@ class Resolver:
         if xs is not None:
             f -= d * xs
         t1 = time.perf_counter()
-        if any(a > b for a, b in zip(lo, hi, strict=False)):
+        if any(a > b for a, b in zip(lo, hi, strict=True)):
             found, x, iterations = False, None, 0
         else:
             result = self.backend.solve(H, f, G, h, np.array(lo), np.array(hi))  # type: ignore[union-attr]
@@ -601,14 +601,14 @@ class Resolver:
                 if down <= tol * (1.0 + abs(a[i])):
                     active.append(ActiveLimit(name, i, down))
         for name, G, h in rows:
-            for j, (g, hj) in enumerate(zip(G, h, strict=False)):
-                margin = hj - sum(a * b for a, b in zip(g, xl, strict=False))
+            for j, (g, hj) in enumerate(zip(G, h, strict=True)):
+                margin = hj - sum(a * b for a, b in zip(g, xl, strict=True))
                 if margin <= tol * (1.0 + abs(hj)):
                     active.append(ActiveLimit(name, j, margin))
         res2 = 0.0
         norm2 = 0.0
-        for row, target in zip(Jl, xdl, strict=False):
-            e = sum(a * b for a, b in zip(row, xl, strict=False)) - target
+        for row, target in zip(Jl, xdl, strict=True):
+            e = sum(a * b for a, b in zip(row, xl, strict=True)) - target
             res2 += e * e
             norm2 += target * target
         residual = math.sqrt(res2)
@@ -695,23 +695,23 @@ class Resolver:
         else:
             Jl = J.tolist()
             xdl = _scaled_task(J, np.array(xl), self._vmax).tolist()
-            cols = list(zip(*Jl, strict=False))
+            cols = list(zip(*Jl, strict=True))
             H = [
-                [rho * sum(a * b for a, b in zip(ci, cj, strict=False)) for cj in cols]
+                [rho * sum(a * b for a, b in zip(ci, cj, strict=True)) for cj in cols]
                 for ci in cols
             ]
             for i in range(n):
                 H[i][i] += d[i]
-            f = [-rho * sum(a * b for a, b in zip(ci, xdl, strict=False)) for ci in cols]
+            f = [-rho * sum(a * b for a, b in zip(ci, xdl, strict=True)) for ci in cols]
             if xs is not None:
-                f = [fi - di * si for fi, di, si in zip(f, d, xs.tolist(), strict=False)]
+                f = [fi - di * si for fi, di, si in zip(f, d, xs.tolist(), strict=True)]
             Hinv = np.linalg.inv(np.array(H)).tolist()
-            x0 = [-sum(a * b for a, b in zip(row, f, strict=False)) for row in Hinv]
+            x0 = [-sum(a * b for a, b in zip(row, f, strict=True)) for row in Hinv]
         t1 = time.perf_counter()
         x = x0
         iterations = 0
         inside = True
-        for a, v, b in zip(lo, x0, hi, strict=False):
+        for a, v, b in zip(lo, x0, hi, strict=True):
             if v < a or v > b:
                 inside = False
                 break
@@ -722,7 +722,7 @@ class Resolver:
             and fused.rows_satisfied(ql, dt, x0, pumps=False)
         ):
             fractions = None
-            for a, b in zip(lo, hi, strict=False):
+            for a, b in zip(lo, hi, strict=True):
                 if a > b:
                     return self._failed(np.array(xl), t1 - t0, time.perf_counter() - t1)
             Grows: list[list[float]] = []
@@ -788,8 +788,8 @@ class Resolver:
             fractions = [p.fraction(ql, x) for p in fused.pumps]
         if fused.other_rows or any(fr >= 1.0 - tol for fr in fractions):
             for name, G, h in fused.row_lists(ql, dt):
-                for j, (g, hj) in enumerate(zip(G, h, strict=False)):
-                    margin = hj - sum(a * b for a, b in zip(g, x, strict=False))
+                for j, (g, hj) in enumerate(zip(G, h, strict=True)):
+                    margin = hj - sum(a * b for a, b in zip(g, x, strict=True))
                     if margin <= tol * (1.0 + abs(hj)):
                         active.append(ActiveLimit(name, j, margin))
         status = self._status_of(residual, norm, bool(active), met)
@@ -818,7 +818,7 @@ def _clip(x: list[float], lo: list[float], hi: list[float]) -> list[float]:
     This removes round-off beyond a bound, so ``q + qdot dt`` never leaves a position box by
     more than one ulp.
     """
-    return [b if v > b else (a if v < a else v) for v, a, b in zip(x, lo, hi, strict=False)]
+    return [b if v > b else (a if v < a else v) for v, a, b in zip(x, lo, hi, strict=True)]
 
 
 def make_resolver(method: str, arm: object, backend: str = "exact", **options: object) -> Resolver:

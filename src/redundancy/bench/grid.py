@@ -137,9 +137,14 @@ def _installed(module: str) -> bool:
     return True
 
 
-DEFAULT_TRAJECTORIES: tuple[str, ...] = ("hold", "circle", "square", "line-vertical")
-"""Paths of the default grid (``square-corners``, ``line-horizontal`` and ``thesis-sinusoid``
-run on request with ``--trajectories``)."""
+DEFAULT_TRAJECTORIES: tuple[str, ...] = (
+    "hold", "circle", "square", "line-vertical", "line-horizontal"
+)
+"""Paths of the default grid (``square-corners`` and ``thesis-sinusoid`` run on request with
+``--trajectories``)."""
+
+DEFAULT_SEA_STATES: tuple[str, ...] = ("calm", "moderate", "still")
+"""Sea states of the default grid (``rough`` and ``thesis-regular`` run on request)."""
 
 
 def default_grid(**overrides: object) -> Grid:
@@ -147,9 +152,9 @@ def default_grid(**overrides: object) -> Grid:
 
     Every installed reactive method and the three MPC variants (when :mod:`redundancy.mpc` is
     installed), kinematic and hydraulic (when :mod:`redundancy.plant` is), on the held point,
-    the circle, the square and the vertical line, in both sizes, in the moderate lab sea and at
-    rest, one seed, 20 s episodes with 5 s settling: 272 episodes, sized to finish in under 10
-    minutes on two cores (the MPC episodes take about two thirds of it).
+    the circle, the square and both lines, in both sizes, in the calm and moderate lab seas and
+    at rest, one seed, 20 s episodes with 5 s settling: 530 episodes with pink installed (500
+    without), about 5 minutes on two free cores, sized to stay under 10 minutes.
 
     Args:
         **overrides: Any :class:`Grid` field.
@@ -164,7 +169,7 @@ def default_grid(**overrides: object) -> Grid:
         plants=plants,
         trajectories=DEFAULT_TRAJECTORIES,
         sizes=SIZES,
-        sea_states=("moderate", "still"),
+        sea_states=DEFAULT_SEA_STATES,
         seeds=1,
         duration=20.0,
         settle=5.0,

@@ -488,16 +488,20 @@ class Resolver:
         residual = math.sqrt(e0 * e0 + e1 * e1)
         return self._report(ql, dt, x, residual, 0.0, lo, hi, t1 - t0, t2 - t1, 0, None, met=met)
 
+    def _row_limits(self, q: np.ndarray, dt: float) -> tuple[list, np.ndarray, np.ndarray]:
+        """The row limits at ``q``: ``(name, Constraint)`` pairs and their stacked ``G``, ``h``."""
+        row_parts = [(lim.name, lim._rows(q, dt)) for lim in self._rows]
+        if not row_parts:
+            return row_parts, np.zeros((0, self.n)), np.zeros(0)
+        G = np.concatenate([c.G for _, c in row_parts])
+        h = np.concatenate([c.h for _, c in row_parts])
+        return row_parts, G, h
+
     def _step_lex(self, q, xdot, dt, J, t0) -> Resolution:
         """The task-exact step for any task and backend (:func:`lexicographic_step`)."""
         ql = q.tolist()
         lo, hi, per = self._merged_bounds(ql, dt)
-        row_parts = [(lim.name, lim._rows(q, dt)) for lim in self._rows]
-        if row_parts:
-            G = np.concatenate([c.G for _, c in row_parts])
-            h = np.concatenate([c.h for _, c in row_parts])
-        else:
-            G, h = np.zeros((0, self.n)), np.zeros(0)
+        row_parts, G, h = self._row_limits(q, dt)
         d = self._condition_weights(ql) if self._condition else self._d
         xs = self._secondary(q)
         t1 = time.perf_counter()
@@ -532,12 +536,7 @@ class Resolver:
         n = self.n
         ql = q.tolist()
         lo, hi, per = self._merged_bounds(ql, dt)
-        row_parts = [(lim.name, lim._rows(q, dt)) for lim in self._rows]
-        if row_parts:
-            G = np.concatenate([c.G for _, c in row_parts])
-            h = np.concatenate([c.h for _, c in row_parts])
-        else:
-            G, h = np.zeros((0, n)), np.zeros(0)
+        row_parts, G, h = self._row_limits(q, dt)
         rho = self.task_weight
         d = self._condition_weights(ql) if self._condition else self._d
         H = rho * (J.T @ J)

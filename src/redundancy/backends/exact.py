@@ -258,23 +258,27 @@ def solve_small(
             del u[k]
 
 
-def _solve3(M: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Batched solve of ``(B, 3, 3)`` systems by Cramer's rule (faster than LAPACK per matrix)."""
-    a, bb, c = M[:, 0, 0], M[:, 0, 1], M[:, 0, 2]
+def inverse3(M: np.ndarray) -> np.ndarray:
+    """Batched inverse of ``(B, 3, 3)`` matrices by cofactors (faster than LAPACK per matrix).
+
+    A singular matrix gives non-finite entries (no warning); callers check the result.
+    """
+    a, b, c = M[:, 0, 0], M[:, 0, 1], M[:, 0, 2]
     d, e, f = M[:, 1, 0], M[:, 1, 1], M[:, 1, 2]
     g, h, i = M[:, 2, 0], M[:, 2, 1], M[:, 2, 2]
-    A, B_, C = e * i - f * h, f * g - d * i, d * h - e * g
-    det = a * A + bb * B_ + c * C
+    A, B, C = e * i - f * h, f * g - d * i, d * h - e * g
+    det = a * A + b * B + c * C
     inv = np.empty_like(M)
-    inv[:, 0, 0], inv[:, 1, 0], inv[:, 2, 0] = A, B_, C
-    inv[:, 0, 1] = c * h - bb * i
-    inv[:, 1, 1] = a * i - c * g
-    inv[:, 2, 1] = bb * g - a * h
-    inv[:, 0, 2] = bb * f - c * e
-    inv[:, 1, 2] = c * d - a * f
-    inv[:, 2, 2] = a * e - bb * d
+    inv[:, 0, 0], inv[:, 1, 0], inv[:, 2, 0] = A, B, C
+    inv[:, 0, 1], inv[:, 1, 1], inv[:, 2, 1] = c * h - b * i, a * i - c * g, b * g - a * h
+    inv[:, 0, 2], inv[:, 1, 2], inv[:, 2, 2] = b * f - c * e, c * d - a * f, a * e - b * d
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.einsum("bij,bj->bi", inv, b) / det[:, None]
+        return inv / det[:, None, None]
+
+
+def _solve3(M: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Batched solve of ``(B, 3, 3)`` systems through :func:`inverse3`."""
+    return np.einsum("bij,bj->bi", inverse3(M), b)
 
 
 def solve_batch(

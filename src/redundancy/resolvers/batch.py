@@ -14,27 +14,13 @@ from __future__ import annotations
 import numpy as np
 
 from .._validation import as_batch, as_scalar
-from ..backends.exact import solve_batch
+from ..backends.exact import inverse3, solve_batch
 from .resolver import TASK_SCALE_CAP, Resolver
 from .result import Status
 
 __all__ = ["resolve_batch"]
 
 _BIG = 1e30
-
-
-def _inverse3(H: np.ndarray) -> np.ndarray:
-    """Batched inverse of ``(B, 3, 3)`` matrices by cofactors."""
-    a, b, c = H[:, 0, 0], H[:, 0, 1], H[:, 0, 2]
-    d, e, f = H[:, 1, 0], H[:, 1, 1], H[:, 1, 2]
-    g, h, i = H[:, 2, 0], H[:, 2, 1], H[:, 2, 2]
-    A, B, C = e * i - f * h, f * g - d * i, d * h - e * g
-    det = a * A + b * B + c * C
-    inv = np.empty_like(H)
-    inv[:, 0, 0], inv[:, 1, 0], inv[:, 2, 0] = A, B, C
-    inv[:, 0, 1], inv[:, 1, 1], inv[:, 2, 1] = c * h - b * i, a * i - c * g, b * g - a * h
-    inv[:, 0, 2], inv[:, 1, 2], inv[:, 2, 2] = b * f - c * e, c * d - a * f, a * e - b * d
-    return inv / det[:, None, None]
 
 
 def _status_codes(
@@ -190,7 +176,7 @@ def _qp(resolver: Resolver, Q: np.ndarray, J: np.ndarray, XDOT: np.ndarray, dt: 
     if resolver.avoidance > 0.0 or resolver.manipulability_gain > 0.0:
         xs = np.array([resolver._secondary(q) for q in Q])
         f = f - d * xs
-    Hinv = _inverse3(H) if n == 3 else np.linalg.inv(H)
+    Hinv = inverse3(H) if n == 3 else np.linalg.inv(H)
     x = -np.einsum("bij,bj->bi", Hinv, f)
     found = np.ones(B, dtype=bool)
     viol = np.any(x > hi, axis=1) | np.any(x < lo, axis=1)

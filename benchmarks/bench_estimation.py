@@ -47,7 +47,7 @@ from redundancy.estimation import (  # noqa: E402
     vertical_acceleration,
 )
 from redundancy.estimation.bounds import causal_bound, prediction_bound, wiener_bound  # noqa: E402
-from redundancy.motion import Imu, platform_motion, sea_state, thesis_heave_test  # noqa: E402
+from redundancy.motion import Imu, platform_motion, sea_state, thesis_heave_case  # noqa: E402
 
 DT = 0.01
 SETTLE = 120.0  # [s] discarded before errors are measured
@@ -130,7 +130,7 @@ def main() -> None:
     )
     print(header)
     print("-" * len(header))
-    thesis = thesis_heave_test(duration=args.duration, dt=DT, seed=args.seed)
+    thesis = thesis_heave_case(duration=args.duration, dt=DT, seed=args.seed)
     mask = thesis.time > SETTLE
     sd_t = SpringDamperHeave(DT).run(thesis.acc_vertical)
     hp_t = HighPassHeave(DT).run(thesis.acc_vertical)

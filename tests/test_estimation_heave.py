@@ -14,7 +14,7 @@ from redundancy.estimation import (
     vertical_acceleration,
 )
 from redundancy.estimation.bounds import causal_bound
-from redundancy.motion import Imu, platform_motion, sea_state, thesis_heave_test
+from redundancy.motion import Imu, platform_motion, sea_state, thesis_heave_case
 
 DT = 0.01
 
@@ -35,7 +35,7 @@ def relative_rms(estimate, truth, mask):
 
 @pytest.fixture(scope="module")
 def thesis_case():
-    return thesis_heave_test(duration=600.0, dt=DT, seed=3)
+    return thesis_heave_case(duration=600.0, dt=DT, seed=3)
 
 
 @pytest.fixture(scope="module")
@@ -157,7 +157,7 @@ REGULAR = dict(accel_noise=0.2, model="oscillator", damping=0.003, frequency=0.1
 @pytest.mark.parametrize("seed", [0, 3])
 def test_estimator_on_the_thesis_wave_meets_5_percent(seed):
     """0.16 Hz, bias -0.03, N(0, 0.2) (sec. 4.2): <= 5 % of the heave RMS, >= 10x the baseline."""
-    case = thesis_heave_test(duration=600.0, dt=DT, seed=seed)
+    case = thesis_heave_case(duration=600.0, dt=DT, seed=seed)
     est = HeaveEstimator(DT, **REGULAR)
     heave = est.run(case.acc_vertical)
     settled = case.time > 300.0

@@ -12,7 +12,7 @@ from redundancy.motion import (
     Imu,
     MotionSamples,
     platform_motion,
-    thesis_heave_test,
+    thesis_heave_case,
 )
 
 IDEAL = dict(
@@ -152,8 +152,8 @@ def test_imu_rejects_bad_input():
         imu.measure(platform_motion("still"), np.arange(10) * 0.001)
 
 
-def test_thesis_heave_test_case():
-    case = thesis_heave_test(duration=600.0, dt=0.01, seed=1)
+def test_thesis_heave_case_case():
+    case = thesis_heave_case(duration=600.0, dt=0.01, seed=1)
     w = 2 * math.pi * 0.16
     assert case.time.shape == (60001,) and case.time[-1] == pytest.approx(600.0)
     np.testing.assert_allclose(case.heave, 0.15 * np.sin(w * case.time), atol=1e-15)
@@ -163,12 +163,12 @@ def test_thesis_heave_test_case():
     assert noise.std() == pytest.approx(0.2, rel=0.02)
     assert (case.bias, case.noise_sigma, case.frequency, case.dt) == (-0.03, 0.2, 0.16, 0.01)
     np.testing.assert_array_equal(
-        thesis_heave_test(seed=1).acc_vertical, thesis_heave_test(seed=1).acc_vertical
+        thesis_heave_case(seed=1).acc_vertical, thesis_heave_case(seed=1).acc_vertical
     )
     with pytest.raises(InvalidInputError):
-        thesis_heave_test(duration=-1.0)
+        thesis_heave_case(duration=-1.0)
     with pytest.raises(InvalidInputError):
-        thesis_heave_test(dt=0.0)
+        thesis_heave_case(dt=0.0)
 
 
 @settings(max_examples=50, deadline=None)

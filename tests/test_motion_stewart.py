@@ -17,7 +17,12 @@ from redundancy.errors import (  # noqa: E402
     OutsideWorkspaceError,
     UnknownOptionError,
 )
-from redundancy.motion import StewartPlatform, draw_joint_layout, rotation_matrix  # noqa: E402
+from redundancy.motion import (  # noqa: E402
+    StewartPlatform,
+    draw_joint_layout,
+    draw_platform,
+    rotation_matrix,
+)
 
 SP = StewartPlatform.thesis()
 SPAN = np.array([0.1, 0.1, 0.15, 0.1, 0.1, 0.15])
@@ -213,10 +218,10 @@ def test_bad_batch_and_construction():
 
 
 def test_drawings():
-    ax = SP.plot(SP.neutral_pose + [0.05, 0, 0.1, 0.05, 0.1, 0.2])
+    ax = draw_platform(SP, SP.neutral_pose + [0.05, 0, 0.1, 0.05, 0.1, 0.2])
     assert len(ax.lines) >= 8
     plt.close("all")
-    ax = SP.plot(SP.neutral_pose + [0, 0, 0.7, 0, 0, 0])  # outside: dashed legs
+    ax = draw_platform(SP, SP.neutral_pose + [0, 0, 0.7, 0, 0, 0])  # outside: dashed legs
     assert any(line.get_linestyle() == "--" for line in ax.lines)
     ax = draw_joint_layout(SP)
     assert len(ax.lines) >= 5

@@ -8,7 +8,7 @@
 * :class:`StewartPlatform`: the thesis geometry (eq. 2.1-2.13), IK, IK Jacobian, Newton FK,
   workspace checks and drawing (:func:`draw_platform`, :func:`draw_joint_layout`).
 * :class:`ArmMount`: the arm-base frame on the top platform and its world transforms.
-* :class:`Imu`: ADIS16350-like specific force and angular rate; :func:`thesis_heave_test` is
+* :class:`Imu`: ADIS16350-like specific force and angular rate; :func:`thesis_heave_case` is
   the sec. 4.2 heave-estimation case.
 
 Pose convention: ``(x, y, z, roll, pitch, yaw)`` [m, rad] of the top platform in the world,
@@ -16,7 +16,6 @@ Pose convention: ``(x, y, z, roll, pitch, yaw)`` [m, rad] of the top platform in
 """
 
 from .drawing import draw_joint_layout, draw_platform
-from .heave_test import ThesisHeaveTest, thesis_heave_test
 from .imu import Imu, ImuData
 from .mount import ArmMount
 from .platform_motion import MotionSamples, PlatformMotion, platform_motion
@@ -24,6 +23,7 @@ from .rotation import body_rates, rotation_matrix
 from .sea_states import SEA_STATES, SeaState, sea_state
 from .stewart import StewartPlatform
 from .tabulated import TabulatedMotion
+from .thesis_case import ThesisHeaveCase, thesis_heave_case
 from .waves import (
     GRAVITY,
     WaveComponents,
@@ -44,7 +44,7 @@ __all__ = [
     "SeaState",
     "StewartPlatform",
     "TabulatedMotion",
-    "ThesisHeaveTest",
+    "ThesisHeaveCase",
     "WaveComponents",
     "body_rates",
     "draw_joint_layout",
@@ -55,6 +55,6 @@ __all__ = [
     "platform_motion",
     "rotation_matrix",
     "sea_state",
-    "thesis_heave_test",
+    "thesis_heave_case",
     "wave_components",
 ]

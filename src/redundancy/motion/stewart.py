@@ -443,9 +443,3 @@ class StewartPlatform:
                 break
             x = x - step
         raise NotConvergedError("Stewart forward kinematics", residual, iteration, x)
-
-    def plot(self, pose: object = None, ax: object = None, **options: object) -> object:
-        """Draw the platform at ``pose`` (neutral by default); see :func:`draw_platform`."""
-        from .drawing import draw_platform
-
-        return draw_platform(self, self.neutral_pose if pose is None else pose, ax=ax, **options)

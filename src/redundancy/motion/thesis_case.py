@@ -16,11 +16,11 @@ import numpy as np
 from .._validation import as_scalar
 from .waves import _seed
 
-__all__ = ["ThesisHeaveTest", "thesis_heave_test"]
+__all__ = ["ThesisHeaveCase", "thesis_heave_case"]
 
 
 @dataclass(frozen=True)
-class ThesisHeaveTest:
+class ThesisHeaveCase:
     """The heave-estimation test case of thesis sec. 4.2.
 
     Attributes:
@@ -49,7 +49,7 @@ class ThesisHeaveTest:
     dt: float
 
 
-def thesis_heave_test(
+def thesis_heave_case(
     duration: float = 120.0,
     dt: float = 0.01,
     seed: int = 0,
@@ -58,7 +58,7 @@ def thesis_heave_test(
     amplitude: float = 0.15,
     bias: float = -0.03,
     noise_sigma: float = 0.2,
-) -> ThesisHeaveTest:
+) -> ThesisHeaveCase:
     r"""The thesis' heave test (sec. 4.2): a 0.16 Hz regular heave seen by a biased, noisy sensor.
 
     .. math:: x(t) = A \sin(2 \pi f t), \qquad a(t) = \ddot x(t) + b + n(t),
@@ -77,7 +77,7 @@ def thesis_heave_test(
         noise_sigma: White-noise sigma per sample [m/s^2].
 
     Returns:
-        :class:`ThesisHeaveTest`.
+        :class:`ThesisHeaveCase`.
 
     Raises:
         InvalidInputError: Non-positive duration, dt or frequency, negative amplitude or sigma.
@@ -95,7 +95,7 @@ def thesis_heave_test(
     heave = amplitude * np.sin(omega * time)
     acc_true = -(omega**2) * heave
     noise = np.random.default_rng(seed).normal(0.0, noise_sigma, count)
-    return ThesisHeaveTest(
+    return ThesisHeaveCase(
         time=time,
         heave=heave,
         velocity=amplitude * omega * np.cos(omega * time),

@@ -19,6 +19,7 @@ from .drawing import draw_joint_layout, draw_platform
 from .imu import Imu, ImuData
 from .mount import ArmMount
 from .platform_motion import MotionSamples, PlatformMotion, platform_motion
+from .record import HermiteRecord
 from .rotation import body_rates, rotation_matrix
 from .sea_states import SEA_STATES, SeaState, sea_state
 from .stewart import StewartPlatform
@@ -36,6 +37,7 @@ from .waves import (
 __all__ = [
     "ArmMount",
     "GRAVITY",
+    "HermiteRecord",
     "Imu",
     "ImuData",
     "MotionSamples",

@@ -146,54 +146,28 @@ def test_froude_scale_exponents():
         froude_scale(1.0, ratio=0.0)
 
 
-def test_components_are_deterministic_and_seed_dependent():
-    a = wave_components("moderate", seed=3)
-    b = wave_components("moderate", seed=3)
-    c = wave_components("moderate", seed=4)
-    np.testing.assert_array_equal(a.phases, b.phases)
-    np.testing.assert_array_equal(a.frequencies, b.frequencies)
-    assert not np.allclose(a.phases, c.phases)
-    assert len(a) == 150
-
-
-def test_components_carry_the_band_energy_and_stay_in_their_bins():
-    state = sea_state("rough")
-    comp = wave_components(state, seed=0, n_components=120)
-    fp = 1 / state.tp
-    band = quad(lambda f: jonswap_spectrum(f, state.hs, state.tp), 0.6 * fp, 4 * fp, limit=400)[0]
-    assert comp.m0 == pytest.approx(band, rel=1e-4)
-    # the band holds all but ~0.3 % of m0
-    assert comp.hs == pytest.approx(state.hs, rel=0.005)
-    edges = np.linspace(0.6 * fp, 4 * fp, 121)
-    assert np.all((comp.frequencies >= edges[:-1]) & (comp.frequencies <= edges[1:]))
-
-
-@pytest.mark.parametrize("seed", [0, 1, 2])
-@pytest.mark.parametrize("name", ["calm", "moderate"])
-def test_synthesised_sea_has_the_significant_height(name, seed):
-    comp = wave_components(name, seed=seed)
-    t = np.arange(0.0, 3600.0, 0.05)
-    eta = comp.elevation(t)
-    hs = 4 * eta.std()
-    # about 1900 waves: the variance estimate has a ~3 % (1 sigma) sampling error
-    assert hs == pytest.approx(sea_state(name).hs, rel=0.06)
-    assert abs(eta.mean()) < 0.05 * sea_state(name).hs
+def _random_lines(count=150, seed=1):
+    rng = np.random.default_rng(seed)
+    return WaveComponents(
+        rng.uniform(0.2, 2.0, count), rng.uniform(0.0, 0.01, count), rng.uniform(0, 6.3, count)
+    )
 
 
 def test_elevation_derivatives_against_finite_differences():
-    comp = wave_components("calm", seed=5)
+    comp = _random_lines()
     t = np.linspace(3.0, 40.0, 97)
     h = 1e-5
     fd_v = (comp.elevation(t + h) - comp.elevation(t - h)) / (2 * h)
     fd_a = (comp.velocity(t + h) - comp.velocity(t - h)) / (2 * h)
-    np.testing.assert_allclose(comp.velocity(t), fd_v, atol=1e-7)
-    np.testing.assert_allclose(comp.acceleration(t), fd_a, atol=1e-6)
+    np.testing.assert_allclose(comp.velocity(t), fd_v, atol=1e-8)
+    np.testing.assert_allclose(comp.acceleration(t), fd_a, atol=1e-7)
     assert isinstance(comp.elevation(1.0), float)
     assert comp.elevation(np.zeros((2, 2))).shape == (2, 2)
+    assert comp.m0 == pytest.approx(np.sum(comp.amplitudes**2) / 2)
 
 
 def test_uniform_grid_fast_path_matches_direct_sum():
-    comp = wave_components("moderate", seed=1)
+    comp = _random_lines()
     t = np.arange(5000) * 0.01 + 12.0
     fast = comp.elevation(t)
     direct = np.sum(
@@ -218,57 +192,40 @@ def test_regular_and_still_components():
     comp = wave_components("thesis-regular", seed=9)
     t = np.linspace(0, 20, 11)
     np.testing.assert_allclose(comp.elevation(t), 0.15 * np.sin(2 * np.pi * 0.16 * t), atol=1e-14)
+    assert np.all(wave_components("thesis-regular", heading=0.4).directions == 0.4)
     still = wave_components("still")
     assert len(still) == 0 and still.hs == 0.0
     np.testing.assert_array_equal(still.elevation(t), np.zeros_like(t))
 
 
-def test_long_crested_and_spread_directions():
-    assert np.all(wave_components("calm", spreading=math.inf, heading=0.4).directions == 0.4)
-    spread = wave_components("calm", spreading=10.0).directions
-    # cos-2s with s = 10: directional standard deviation about sqrt(2 / s) ~ 0.45 rad
-    assert 0.3 < spread.std() < 0.6
+def test_an_irregular_sea_is_not_a_set_of_lines():
+    with pytest.raises(InvalidInputError, match="continuous-spectrum record"):
+        wave_components("moderate", seed=0)
 
 
 @pytest.mark.parametrize(
     "kwargs,error",
     [
-        (dict(n_components=0), InvalidInputError),
-        (dict(n_components=2.5), InvalidInputError),
-        (dict(band=(1.2, 3.0)), InvalidInputError),
-        (dict(band=3.0), InvalidInputError),
-        (dict(spreading=-1.0), InvalidInputError),
+        (dict(n_components=150), UnknownOptionError),
+        (dict(band=(0.6, 4.0)), UnknownOptionError),
+        (dict(heading=np.nan), InvalidInputError),
         (dict(colour="blue"), UnknownOptionError),
     ],
 )
 def test_wave_components_rejects_bad_options(kwargs, error):
     with pytest.raises(error):
-        wave_components("calm", **kwargs)
+        wave_components("thesis-regular", **kwargs)
 
 
 @pytest.mark.parametrize("seed", [-1, 1.5, "a", True])
 def test_wave_components_rejects_bad_seed(seed):
     with pytest.raises(InvalidInputError):
-        wave_components("calm", seed=seed)
+        wave_components("thesis-regular", seed=seed)
 
 
 def test_elevation_rejects_nan_times():
     with pytest.raises(InvalidInputError):
-        wave_components("calm").elevation([0.0, np.nan])
-
-
-def test_random_bin_frequencies_avoid_the_comb_repetition():
-    comp = wave_components("moderate", seed=0)
-    fp = 1 / 2.21
-    period = 1.0 / ((4.0 - 0.6) * fp / 150)  # an equally spaced comb repeats after 1 / df
-    t = np.arange(0.0, 600.0, 0.05)
-    a, b = comp.elevation(t), comp.elevation(t + period)
-    assert abs(np.corrcoef(a, b)[0, 1]) < 0.2
-    df = (4.0 - 0.6) * fp / 150
-    comb = WaveComponents(
-        df * (round(0.6 * fp / df) + np.arange(150)), comp.amplitudes, comp.phases
-    )
-    assert np.corrcoef(comb.elevation(t), comb.elevation(t + period))[0, 1] > 0.999
+        wave_components("thesis-regular").elevation([0.0, np.nan])
 
 
 def test_wave_components_validates_its_arrays():

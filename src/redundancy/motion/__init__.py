@@ -1,10 +1,14 @@
 """Motion source: waves, the Stewart platform the arm stands on, and the IMU riding on it.
 
 * Waves: :func:`jonswap_spectrum`, :func:`pierson_moskowitz_spectrum`, :func:`froude_scale`,
-  the lab-scale :data:`SEA_STATES` (:func:`sea_state`), and :func:`wave_components`, the
-  seeded harmonic decomposition with analytic elevation and derivatives.
+  the lab-scale :data:`SEA_STATES` (:func:`sea_state`); an irregular sea is a continuous-spectrum
+  record (:class:`DirectionalSea`: FFT synthesis with Rayleigh amplitudes, component spacing
+  ``<= 1 / record length``, the JONSWAP tail to 10 f_p, cos-2s spreading); a regular wave is
+  one line (:func:`wave_components`).
 * :func:`platform_motion`: 6-DOF pose, velocity and acceleration of the top platform from a sea
-  state through documented response operators, limited to the leg strokes.
+  state through documented response operators, limited to the leg strokes, evaluable anywhere
+  in its record (:class:`HermiteRecord`), with the cross-spectral density it is a sample of
+  (:meth:`PlatformMotion.cross_spectrum`).
 * :class:`StewartPlatform`: the thesis geometry (eq. 2.1-2.13), IK, IK Jacobian, Newton FK,
   workspace checks and drawing (:func:`draw_platform`, :func:`draw_joint_layout`).
 * :class:`ArmMount`: the arm-base frame on the top platform and its world transforms.
@@ -22,6 +26,7 @@ from .platform_motion import MotionSamples, PlatformMotion, platform_motion
 from .record import HermiteRecord
 from .rotation import body_rates, rotation_matrix
 from .sea_states import SEA_STATES, SeaState, sea_state
+from .spectral_sea import DirectionalSea, spreading_moments
 from .stewart import StewartPlatform
 from .tabulated import TabulatedMotion
 from .thesis_case import ThesisHeaveCase, thesis_heave_case
@@ -36,6 +41,7 @@ from .waves import (
 
 __all__ = [
     "ArmMount",
+    "DirectionalSea",
     "GRAVITY",
     "HermiteRecord",
     "Imu",
@@ -57,6 +63,7 @@ __all__ = [
     "platform_motion",
     "rotation_matrix",
     "sea_state",
+    "spreading_moments",
     "thesis_heave_case",
     "wave_components",
 ]

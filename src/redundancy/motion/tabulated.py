@@ -1,11 +1,12 @@
 """Platform motion tabulated on a fixed time grid, for fast look-up inside a plant loop.
 
 A plant stepping at 1 kHz asks for the base motion at ten sub-step times per 100 Hz control
-call; evaluating the 150-component analytic sum each time costs about 80 us per call, more
-than the plant step itself. :class:`TabulatedMotion` evaluates the motion once on the whole
-grid (the evenly spaced fast path of :class:`~redundancy.motion.PlatformMotion`) and answers a
-request on grid times by slicing, returning the very same numbers. Times off the grid are
-evaluated analytically, so the answer is always exact.
+call. A :class:`~redundancy.motion.PlatformMotion` answers that from its record (quintic
+Hermite between record samples, tens of microseconds a call); :class:`TabulatedMotion`
+evaluates the motion once on the plant's whole grid (the motion's even-grid fast path) and
+answers a request on grid times by slicing, a few microseconds, returning the very same
+numbers. Other times (off the grid, outside it, not increasing) go to the source, so the answer
+is always the source's.
 """
 
 from __future__ import annotations
@@ -51,7 +52,7 @@ class TabulatedMotion:
         self._offsets: dict[int, np.ndarray] = {}
 
     def sample(self, t: object) -> MotionSamples:
-        """Pose, velocity and acceleration at the times ``t`` [s] (exact, see module docstring)."""
+        """Pose, velocity and acceleration at the times ``t`` [s] (the source's numbers)."""
         times = np.atleast_1d(np.asarray(t, dtype=float))
         if times.ndim != 1 or times.size == 0:
             raise InvalidInputError("t", f"expected a non-empty 1-D array, got shape {times.shape}")

@@ -1,15 +1,15 @@
-r"""Wave spectra, Froude scaling, and wave elevation as a sum of harmonic components.
+r"""Wave spectra, Froude scaling, and waves as sums of harmonic lines.
 
-The irregular sea is the linear superposition of ``M`` harmonic components with random phases
-(and, for a short-crested sea, random directions) drawn from a seed, so a time series is
-deterministic, defined analytically for every ``t``, and has analytic derivatives:
+:func:`jonswap_spectrum` and :func:`pierson_moskowitz_spectrum` are the elevation spectra;
+:func:`froude_scale` converts between full and lab scale. A regular wave is a line on purpose
+(the thesis' test wave): :class:`WaveComponents` holds harmonic lines with analytic elevation
+and derivatives,
 
-.. math:: \eta(t) = \sum_{i=1}^{M} a_i \cos(2 \pi f_i t + \varphi_i), \qquad
-          a_i = \sqrt{2 \int_{\text{bin } i} S(f)\, df}
+.. math:: \eta(t) = \sum_{i=1}^{M} a_i \cos(2 \pi f_i t + \varphi_i)
 
-The frequency band ``[0.6 f_p, 4 f_p]`` is split into ``M`` equal bins; each component's frequency
-is drawn uniformly inside its bin (which removes the ``1 / df`` repetition period of an equally
-spaced comb) and carries the exact energy of its bin.
+and :func:`wave_components` gives those of a regular wave or of still water. An irregular sea
+is not a few hundred lines (an estimator that tracks them beats the bounds of a real sea): it
+is a continuous-spectrum record, :mod:`redundancy.motion.spectral_sea`.
 """
 
 from __future__ import annotations
@@ -291,38 +291,19 @@ def _seed(seed: object) -> int:
     return int(seed)
 
 
-def _spread_directions(rng: np.random.Generator, count: int, spreading: float) -> np.ndarray:
-    """Draw directions (relative to the mean) from the cos-2s spreading function."""
-    if math.isinf(spreading):
-        return np.zeros(count)
-    grid = np.linspace(-np.pi, np.pi, 4097)
-    pdf = np.cos(grid / 2.0) ** (2.0 * spreading)
-    cdf = np.concatenate([[0.0], np.cumsum((pdf[1:] + pdf[:-1]) / 2.0)])
-    cdf /= cdf[-1]
-    return np.interp(rng.uniform(size=count), cdf, grid)
-
-
-_OPTIONS = ("band", "heading", "n_components", "spreading")
+_OPTIONS = ("heading",)
 
 
 def wave_components(state: str | SeaState, seed: int = 0, **options: object) -> WaveComponents:
-    """Harmonic components of a sea state, deterministic for a given seed.
+    """Harmonic lines of a regular wave (one) or of still water (none).
 
-    A JONSWAP state gives ``n_components`` components over ``band`` (in units of the peak
-    frequency) with bin-exact energies, random frequencies inside the bins, random phases and,
-    unless ``spreading`` is ``inf``, random directions from the cos-2s spreading function
-    ``D(theta) ~ cos^(2s)((theta - heading) / 2)``. A regular state gives one component,
-    ``eta = a sin(2 pi f t)`` (the thesis' sec. 4.2 test wave; the seed is not used), travelling
-    along ``heading``. Still water gives no component.
+    A regular state gives ``eta = a sin(2 pi f t)`` (the thesis' sec. 4.2 test wave; the seed is
+    not used), travelling along ``heading``.
 
     Args:
         state: A :class:`SeaState` or the name of one of :data:`SEA_STATES`.
-        seed: Non-negative integer seed of the random phases.
-        **options: ``n_components`` (int, default 150), ``band`` ((low, high) multiples of the
-            peak frequency, default (0.6, 4.0): below 0.6 f_p the JONSWAP energy is < 1e-4 of
-            m0, above 4 f_p about 0.3 %), ``heading`` (mean propagation direction from the
-            platform x axis [rad], default 0), ``spreading`` (cos-2s exponent s [-], default 10,
-            a directional standard deviation of about 25 deg; ``inf`` for long-crested waves).
+        seed: Non-negative integer seed (checked, unused: a regular wave has no random part).
+        **options: ``heading`` (propagation direction from the platform x axis [rad], default 0).
 
     Returns:
         The :class:`WaveComponents`.
@@ -330,26 +311,14 @@ def wave_components(state: str | SeaState, seed: int = 0, **options: object) -> 
     Raises:
         UnknownChoiceError: Unknown sea-state name.
         UnknownOptionError: Unknown keyword.
-        InvalidInputError: Bad seed or option value.
+        InvalidInputError: Bad seed or option value, or an irregular sea (its record comes from
+            :func:`~redundancy.motion.platform_motion` or
+            :class:`~redundancy.motion.spectral_sea.DirectionalSea`).
     """
     check_options("wave_components", options, _OPTIONS)
     state = sea_state(state)
-    seed = _seed(seed)
-    count = options.get("n_components", 150)
-    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
-        raise InvalidInputError("n_components", f"expected a positive integer, got {count!r}")
-    band = options.get("band", (0.6, 4.0))
-    try:
-        low, high = (float(b) for b in band)  # type: ignore[union-attr]
-    except (TypeError, ValueError):
-        raise InvalidInputError("band", f"expected (low, high), got {band!r}") from None
-    if not (math.isfinite(low) and math.isfinite(high) and 0.0 < low < 1.0 < high):
-        raise InvalidInputError("band", f"need 0 < low < 1 < high (finite), got {band!r}")
+    _seed(seed)
     heading = as_scalar("heading", options.get("heading", 0.0))
-    spreading = float(options.get("spreading", 10.0))  # type: ignore[arg-type]
-    if math.isnan(spreading) or spreading < 0.0:
-        raise InvalidInputError("spreading", f"must be >= 0 (or inf), got {spreading}")
-
     if state.kind == "still" or state.hs == 0.0:
         empty = np.zeros(0)
         return WaveComponents(empty, empty.copy(), empty.copy(), empty.copy())
@@ -358,15 +327,8 @@ def wave_components(state: str | SeaState, seed: int = 0, **options: object) -> 
         return WaveComponents(
             state.frequency * one, state.amplitude * one, -0.5 * np.pi * one, heading * one
         )
-
-    rng = np.random.default_rng(seed)
-    fp = 1.0 / state.tp
-    edges = np.linspace(low * fp, high * fp, int(count) + 1)
-    width = edges[1] - edges[0]
-    fine = edges[:-1, None] + width * np.linspace(0.0, 1.0, 33)[None, :]
-    density = jonswap_spectrum(fine, state.hs, state.tp, state.gamma)
-    energy = np.trapezoid(density, fine, axis=1)
-    frequencies = edges[:-1] + width * rng.uniform(size=int(count))
-    phases = rng.uniform(0.0, 2.0 * np.pi, size=int(count))
-    directions = heading + _spread_directions(rng, int(count), spreading)
-    return WaveComponents(frequencies, np.sqrt(2.0 * energy), phases, directions)
+    raise InvalidInputError(
+        "state",
+        f"{state.name!r} is an irregular sea: a continuous-spectrum record, not a set of lines "
+        "(use platform_motion or spectral_sea.DirectionalSea)",
+    )

@@ -104,6 +104,27 @@ def test_forward_inverts_inverse_over_random_poses():
     assert worst < 1e-9
 
 
+def test_forward_batch_equals_forward_row_by_row():
+    poses = random_poses(300, 12)
+    lengths = SP.inverse_batch(poses)
+    batch = SP.forward_batch(lengths)
+    np.testing.assert_allclose(batch, poses, atol=1e-9)
+    rows = np.stack([SP.forward(L) for L in lengths[:20]])
+    np.testing.assert_allclose(batch[:20], rows, atol=1e-12)
+    warm = SP.forward_batch(lengths, guess=poses + 1e-4)
+    np.testing.assert_allclose(warm, poses, atol=1e-9)
+    np.testing.assert_allclose(SP.forward_batch(lengths[:3], guess=SP.neutral_pose), poses[:3])
+    with pytest.raises(OutsideWorkspaceError, match="lengths\\[1\\]"):
+        SP.forward_batch(np.vstack([lengths[0], np.full(6, 2.0)]))
+    with pytest.raises(InvalidInputError, match="guess"):
+        SP.forward_batch(lengths, guess=poses[:5])
+    guesses = np.tile(SP.neutral_pose, (3, 1))
+    guesses[1] = 0.0  # legs horizontal: a singular Jacobian in that row only
+    with pytest.raises(NotConvergedError) as info:
+        SP.forward_batch(lengths[:3], guess=guesses)
+    assert info.value.last.shape == (6,)
+
+
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.floats(-1.0, 1.0), min_size=6, max_size=6))
 def test_forward_inverse_roundtrip_property(unit):

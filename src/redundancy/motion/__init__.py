@@ -11,6 +11,8 @@
   (:meth:`PlatformMotion.cross_spectrum`).
 * :class:`StewartPlatform`: the thesis geometry (eq. 2.1-2.13), IK, IK Jacobian, Newton FK,
   workspace checks and drawing (:func:`draw_platform`, :func:`draw_joint_layout`).
+* :class:`PlatformSensor`: the platform's own pose from its leg-length encoders (noise,
+  quantisation, forward kinematics at the controller's rate, latency, causal velocity).
 * :class:`ArmMount`: the arm-base frame on the top platform and its world transforms.
 * :class:`Imu`: ADIS16350-like specific force and angular rate; :func:`thesis_heave_case` is
   the sec. 4.2 heave-estimation case.
@@ -23,6 +25,7 @@ from .drawing import draw_joint_layout, draw_platform
 from .imu import Imu, ImuData
 from .mount import ArmMount
 from .platform_motion import MotionSamples, PlatformMotion, platform_motion
+from .platform_sensor import PlatformReading, PlatformSensor, PlatformSensorData
 from .record import HermiteRecord
 from .rotation import body_rates, rotation_matrix
 from .sea_states import SEA_STATES, SeaState, sea_state
@@ -48,6 +51,9 @@ __all__ = [
     "ImuData",
     "MotionSamples",
     "PlatformMotion",
+    "PlatformReading",
+    "PlatformSensor",
+    "PlatformSensorData",
     "SEA_STATES",
     "SeaState",
     "StewartPlatform",

@@ -443,3 +443,82 @@ class StewartPlatform:
                 break
             x = x - step
         raise NotConvergedError("Stewart forward kinematics", residual, iteration, x)
+
+    def forward_batch(
+        self,
+        lengths: object,
+        guess: object = None,
+        tol: float = 1e-12,
+        max_iterations: int = 50,
+    ) -> np.ndarray:
+        """Poses from ``(N, 6)`` leg lengths: :meth:`forward`'s Newton iteration, vectorised.
+
+        Every row iterates from its own guess until its largest leg-length residual is below
+        ``tol``; converged rows stop (the result of a row does not depend on the others).
+
+        Args:
+            lengths: ``(N, 6)`` leg lengths [m], inside the stroke.
+            guess: ``(6,)`` or ``(N, 6)`` starting poses; the neutral pose by default.
+            tol: Convergence tolerance on the largest leg-length residual [m].
+            max_iterations: Iteration limit.
+
+        Returns:
+            ``(N, 6)`` poses [m, rad].
+
+        Raises:
+            InvalidInputError: Wrong shapes or non-finite lengths or guesses.
+            OutsideWorkspaceError: A length outside the stroke.
+            NotConvergedError: Some row did not converge (carries the worst residual and its
+                last iterate).
+        """
+        target = as_batch("lengths", lengths, 6)
+        tol = as_scalar("tol", tol, positive=True)
+        out_of_stroke = (target < self.min_length) | (target > self.max_length)
+        if out_of_stroke.any():
+            row, leg = np.argwhere(out_of_stroke)[0]
+            raise OutsideWorkspaceError(
+                target[row],
+                f"lengths[{row}]: leg {leg + 1} length {target[row, leg]:.6f} m outside the "
+                f"stroke [{self.min_length}, {self.max_length}] m",
+            )
+        count = target.shape[0]
+        if guess is None:
+            x = np.tile(self.neutral_pose, (count, 1))
+        elif np.ndim(guess) == 1:
+            x = np.tile(as_vector("guess", guess, 6), (count, 1))
+        else:
+            x = as_batch("guess", guess, 6).copy()
+            if x.shape[0] != count:
+                raise InvalidInputError("guess", f"expected shape ({count}, 6), got {x.shape}")
+        active = np.arange(count)
+        residual = np.zeros(count)
+        for iteration in range(int(max_iterations) + 1):
+            error = self._lengths(x[active]) - target[active]
+            residual[active] = np.max(np.abs(error), axis=1)
+            keep = residual[active] > tol
+            active, error = active[keep], error[keep]
+            if active.size == 0:
+                return x
+            if iteration == max_iterations:
+                break
+            jac = self._jacobian(x[active])
+            try:
+                step = np.linalg.solve(jac, error[:, :, None])[:, :, 0]
+            except np.linalg.LinAlgError:  # some row singular: find it, then give up
+                step = np.stack([_solve_or_nan(j, e) for j, e in zip(jac, error, strict=True)])
+            if not np.all(np.isfinite(step)):
+                bad = ~np.all(np.isfinite(step), axis=1)
+                residual[active[bad]] = np.inf
+                break
+            x[active] -= step
+        worst = int(active[np.argmax(residual[active])]) if active.size else 0
+        raise NotConvergedError(
+            "Stewart forward kinematics (batch)", float(residual[worst]), iteration, x[worst]
+        )
+
+
+def _solve_or_nan(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    try:
+        return np.linalg.solve(matrix, rhs)
+    except np.linalg.LinAlgError:
+        return np.full(rhs.shape, np.nan)

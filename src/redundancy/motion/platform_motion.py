@@ -29,16 +29,18 @@ act on heave, surge or sway, so the heave RAO is exactly ``heave_gain``.
 
 Irregular (JONSWAP) seas are continuous-spectrum records (:mod:`.spectral_sea`): the responses
 are applied in the frequency domain to the record's directional amplitudes, pose, velocity and
-acceleration come from one inverse FFT each on the record grid (10 ms for the lab seas), and the
+acceleration come from one inverse FFT each on the record grid (20 ms for the lab seas), and the
 motion is the quintic Hermite interpolant of those samples (:class:`.record.HermiteRecord`:
-consistent pose, velocity and acceleration; error below 1e-6 of the motion at the band's top,
-far less where the energy is). The record covers ``[0, duration]``; a time outside it is an
-:class:`~redundancy.errors.InvalidInputError`. :meth:`PlatformMotion.cross_spectrum` is the
-one-sided cross-spectral density the record is a sample of (band, responses, spreading and
-workspace scaling included), the input of :mod:`redundancy.estimation.bounds`. With the default
-head sea (heading 0, cos-2s spreading s = 10) surge, heave and pitch dominate; sway, roll and
-yaw come from the directional spread only and are several times smaller; they are out of the
-arm's plane and reported separately.
+consistent pose, velocity and acceleration). Against the spectral truth (the record's lines
+summed exactly) the interpolation error between samples is at most 7e-9 of the RMS for the
+pose, 3e-7 for the velocity and 1.5e-5 for the acceleration (calm sea, whose cut-off has the
+fewest samples per period; tested); at the samples it is rounding. The record covers
+``[0, duration]``; a time outside it is an :class:`~redundancy.errors.InvalidInputError`.
+:meth:`PlatformMotion.cross_spectrum` is the one-sided cross-spectral density the record is a
+sample of (band, responses, spreading and workspace scaling included), the input of
+:mod:`redundancy.estimation.bounds`. With the default head sea (heading 0, cos-2s spreading
+s = 10) surge, heave and pitch dominate; sway, roll and yaw come from the directional spread
+only and are several times smaller; they are out of the arm's plane and reported separately.
 
 A regular state (``"thesis-regular"``) is the thesis' test motion, one line on purpose: a
 regular heave (sec. 4.2, the 0.16 Hz wave), analytic at every ``t``. Its gains other than
@@ -522,7 +524,7 @@ def platform_motion(state: str | SeaState, seed: int = 0, **options: object) -> 
             :mod:`.spectral_sea`), ``heading`` (mean wave direction from the platform x axis
             [rad], default 0), ``spreading`` (cos-2s exponent s [-], default 10, a directional
             standard deviation of about 25 deg; ``inf`` for long-crested waves),
-            ``record_step`` [s] (default 10 ms for the lab seas, see
+            ``record_step`` [s] (default 20 ms for the lab seas, see
             :func:`~redundancy.motion.spectral_sea.record_step`); ``platform`` (default
             ``StewartPlatform.thesis()``); ``neutral_height`` [m] (default the platform's);
             ``stroke_margin`` [m] kept from each stroke end (default 0.01); ``limit`` (default

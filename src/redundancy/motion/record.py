@@ -187,17 +187,20 @@ class HermiteRecord:
             empty = np.zeros((0, channels))
             return empty, empty.copy(), empty.copy()
         self._check_span(times)
-        position = (times - self.start) / self.step
         if count >= 2:
             spacing = (times[-1] - times[0]) / (count - 1)
             if spacing > 0.0:
-                even = times[0] + np.arange(count) * spacing
-                if float(np.max(np.abs(times - even))) <= _UNIFORM * max(spacing, self._tol):
+                deviation = np.arange(count, dtype=float)
+                deviation *= spacing
+                deviation += times[0]
+                deviation -= times
+                np.abs(deviation, out=deviation)
+                if float(deviation.max()) <= _UNIFORM * max(spacing, self._tol):
                     ratio = self.step / spacing
                     sub = round(ratio)
                     if sub >= 1 and abs(ratio - sub) <= 1e-9 * ratio:
-                        return self._even(float(position[0]), sub, count)
-        return self._anywhere(position)
+                        return self._even((times[0] - self.start) / self.step, sub, count)
+        return self._anywhere((times - self.start) / self.step)
 
     def _even(self, first: float, sub: int, count: int) -> tuple[np.ndarray, ...]:
         """Evenly spaced times ``step / sub`` apart starting at grid position ``first``."""

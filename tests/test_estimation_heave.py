@@ -192,7 +192,7 @@ def test_estimator_on_the_moderate_sea_with_estimated_attitude(moderate_case):
     error = relative_rms(est.run(acc), d.true_heave, settled)
     baseline = relative_rms(SpringDamperHeave(DT).run(acc), d.true_heave, settled)
     high_pass = relative_rms(HighPassHeave(DT).run(acc), d.true_heave, settled)
-    bound = causal_bound("moderate", 0.05, DT)
+    bound = causal_bound("moderate", 0.05, DT, band=(0.0, 10.0))  # the record's band: 0-10 f_p
     assert bound < error < 1.3 * bound
     assert error < 0.12
     assert baseline > 10 * error

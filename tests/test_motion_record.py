@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.interpolate import BPoly
 
 from redundancy.errors import InvalidInputError
@@ -68,6 +70,21 @@ def test_even_grid_path_equals_the_general_one(start, step, count):
     for order in range(3):
         scale = np.abs(general[order]).max()
         # the acceleration weights are ~1 / h^2: rounding of 1e-12 of the terms they sum
+        np.testing.assert_allclose(fast[order], general[order], rtol=0, atol=1e-10 * scale)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(0.0, 2.0), st.integers(1, 25), st.integers(1, 400), st.booleans())
+def test_even_grid_path_equals_the_general_one_property(offset, sub, count, periodic):
+    record = HermiteRecord(0.5, 0.01, TABLE, periodic=periodic)
+    start = 0.5 + offset
+    step = 0.01 / sub
+    count = min(count, int((record.end - start) / step) + 1)
+    t = start + np.arange(count) * step
+    fast = record.evaluate(t)
+    general = record._anywhere((t - record.start) / record.step)
+    for order in range(3):
+        scale = np.abs(general[order]).max()
         np.testing.assert_allclose(fast[order], general[order], rtol=0, atol=1e-10 * scale)
 
 

@@ -3,8 +3,12 @@ r"""Irregular seas as continuous-spectrum records: FFT synthesis of a directiona
 A record of length ``T`` is synthesised on the Fourier grid of its FFT period ``P >= T``
 (``P = n h``, ``n`` a fast FFT length, ``h`` the record step): component ``k`` sits at
 ``f_k = k / P``, so the spacing ``1 / P`` is never wider than ``1 / T`` and no estimator that sees
-the record can resolve its lines (the usual random-amplitude, random-phase synthesis; over one
-period it is a sample of the stationary Gaussian process, not an approximation of one).
+the record can resolve its lines (the usual random-amplitude, random-phase synthesis: its
+amplitudes are complex Gaussian, so over its length the record has the statistics of the
+stationary Gaussian sea, to the averaging of the spectrum over each bin). The signal is
+periodic with period ``P``: its end joins its start smoothly, and nothing inside ``[0, T]``
+repeats. A record is one realisation per seed *and* length: the same seed with another
+length gives another grid, another sea.
 
 Spectrum and cut-off. The elevation spectrum is JONSWAP (Pierson-Moskowitz for gamma = 1)
 between ``band = (low, high)`` multiples of the peak frequency, default ``(0, 10)``: the whole

@@ -106,11 +106,11 @@ def kinematics(args: argparse.Namespace) -> None:
     many = sp.inverse_batch(poses[:100_000])
     fk = timed(lambda: sp.forward_batch(many), max(3, args.repeats // 2))
     row(
-        "Stewart forward_batch, N = 100,000 (from neutral)",
+        f"Stewart forward_batch, N = {len(many):,} (from neutral)",
         fk,
         1e3,
         "ms",
-        f"{1e5 / np.median(fk):,.0f} poses/s",
+        f"{len(many) / np.median(fk):,.0f} poses/s",
     )
 
 
@@ -139,8 +139,21 @@ def one_hour(args: argparse.Namespace) -> None:
         for label, times in grids:
             sample = timed(lambda motion=motion, times=times: motion.sample(times), repeats)
             row(f"  sample, {label} ({times.size:,})", sample, 1e3, "ms")
-            total = np.median(build) + np.median(sample)
-            print(f"{'    build + sample':48s} {total * 1e3:10.3f} {'':15s}", verdict(total, limit))
+            cpu: list[float] = []
+            total = timed(
+                lambda name=name, times=times: platform_motion(
+                    name, seed=1, duration=duration
+                ).sample(times),
+                repeats,
+                cpu,
+            )
+            row(
+                "    build + sample",
+                total,
+                1e3,
+                "ms",
+                f"{verdict(float(np.median(total)), limit)}; CPU {np.median(cpu) * 1e3:.0f} ms",
+            )
         cpu: list[float] = []
         both = timed(lambda motion=motion: imu.measure(motion, slow), repeats, cpu)
         row(

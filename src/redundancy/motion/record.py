@@ -58,7 +58,7 @@ _BASIS = np.array(
 )
 _ON_GRID = 1e-9  # relative position (in steps) below which a time counts as a grid time
 _UNIFORM = 1e-9  # relative deviation of a time array from an even grid accepted as even
-_ROWS = 4096  # intervals per block of the even path
+_ROWS = 2048  # intervals per block of the even path (small products stay single-threaded)
 _CACHE = 16  # weight sets of the even path kept per record (a loop asks the same few)
 
 

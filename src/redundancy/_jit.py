@@ -1,0 +1,146 @@
+"""One source for interpreted and compiled hot loops: numba's ``njit``, or plain Python.
+
+The resolvers' steps, the limits' formulas and the project's own QP solver are written once,
+as plain Python over numpy arrays in the subset numba compiles. :func:`njit` compiles them
+(cached on disk, see below) when numba is installed; without numba, or with the environment
+variable ``NUMBA_DISABLE_JIT=1``, the very same functions run as ordinary Python with the same
+results (slower). There is no second, hand-kept copy of any of them.
+
+:func:`overload` gives a plain Python function a compiled implementation: compiled callers
+use the implementation, interpreted callers the Python function. The resolvers use it to call
+either the project's solver (compiled) or any other QP backend (interpreted) from one driver.
+
+Compiled code is cached on disk, under ``<cache root>/numba/<sources hash>`` (the cache root
+is ``REDUNDANCY_CACHE_DIR``, else ``$XDG_CACHE_HOME/redundancy``, else
+``~/.cache/redundancy``), unless ``NUMBA_CACHE_DIR`` is set. numba invalidates a cached function
+only when *its own* file changes, not when a function it calls from another file does; keying
+the directory by a hash of all the package's sources makes any change recompile everything.
+Older directories are evicted (:data:`KEEP_BUILDS` are kept). The first use in a fresh
+environment compiles, which takes a minute or two on a small machine; later processes load the
+cache in about a second.
+
+Conventions for code written for :func:`njit`: no division that can be by zero without a
+guard (compiled code uses numpy's error model, interpreted code would raise), ``math`` for
+scalars, explicit loops over small arrays.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import os
+import shutil
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TypeVar
+
+__all__ = ["COMPILED", "KEEP_BUILDS", "cache_root", "dual", "njit", "overload", "prange"]
+
+KEEP_BUILDS = 3
+"""Compiled-code directories kept per cache root (the newest ones)."""
+
+
+def cache_root() -> Path:
+    """Root of the project's on-disk caches (compiled kernels, the plant's generated code)."""
+    explicit = os.environ.get("REDUNDANCY_CACHE_DIR")
+    if explicit:
+        return Path(explicit)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "redundancy"
+
+
+def _sources_hash() -> str:
+    package = Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for path in sorted(package.rglob("*.py")):
+        digest.update(str(path.relative_to(package)).encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def _numba_cache_dir() -> Path | None:
+    """The hashed numba cache directory (created, older ones evicted), or None if unusable."""
+    folder = cache_root() / "numba"
+    target = folder / _sources_hash()
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+        os.utime(target)
+        builds = sorted(
+            (p for p in folder.iterdir() if p.is_dir()), key=lambda p: p.stat().st_mtime
+        )
+        for old in builds[:-KEEP_BUILDS]:
+            shutil.rmtree(old, ignore_errors=True)
+    except OSError:
+        return None
+    return target
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+try:  # pragma: no cover - depends on the environment
+    import numba as _numba
+    from numba.extending import overload as _numba_overload
+except ImportError:  # pragma: no cover
+    _numba = None
+    _numba_overload = None
+
+if _numba is not None and not os.environ.get("NUMBA_CACHE_DIR"):
+    _directory = _numba_cache_dir()
+    if _directory is not None:
+        _numba.config.CACHE_DIR = str(_directory)
+
+COMPILED: bool = _numba is not None and os.environ.get("NUMBA_DISABLE_JIT", "0") in ("", "0")
+"""Whether the hot loops run compiled (numba present and not disabled)."""
+
+_DEFAULTS = {"cache": True, "nogil": True, "error_model": "numpy"}
+
+
+def njit(function: F | None = None, **options: Any) -> Any:
+    """Compile ``function`` with ``numba.njit`` (cached, no GIL), or return it unchanged.
+
+    Usable bare (``@njit``) or with numba options (``@njit(inline="always")``).
+    """
+
+    def wrap(func: F) -> F:
+        if _numba is None:
+            return func
+        return _numba.njit(**{**_DEFAULTS, **options})(func)  # type: ignore[no-any-return]
+
+    return wrap(function) if function is not None else wrap
+
+
+def overload(python_function: Callable[..., Any]) -> Callable[[F], F]:
+    """Register the decorated factory as the compiled implementation of ``python_function``.
+
+    The factory receives the argument types and returns the implementation (numba's
+    ``numba.extending.overload`` protocol). Without numba the factory is not used.
+    """
+
+    def register(factory: F) -> F:
+        if _numba_overload is not None:
+            _numba_overload(python_function)(factory)
+        return factory
+
+    return register
+
+
+def dual(function: F) -> F:
+    """Keep ``function`` a plain Python function, and give it itself as compiled implementation.
+
+    Interpreted callers run it as Python (so it can take Python objects, e.g. a solver
+    workspace); compiled callers compile its body. The resolvers' drivers that hand a QP to a
+    backend are written this way, once, for both the compiled and the interpreted path.
+    """
+    if _numba_overload is not None:
+
+        @functools.wraps(function)  # numba reads the parameters through __wrapped__
+        def implementation(*args: Any) -> F:
+            return function
+
+        _numba_overload(function, jit_options={"nogil": True, "error_model": "numpy"})(
+            implementation
+        )
+    return function
+
+
+prange = _numba.prange if _numba is not None else range
+"""``numba.prange`` (a plain ``range`` unless a function is compiled with ``parallel=True``)."""

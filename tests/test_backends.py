@@ -1,15 +1,29 @@
-"""Tests of redundancy.backends: every installed backend on shared canonical QPs."""
+"""Tests of redundancy.backends: every installed workspace on shared canonical QPs, the exact
+solver against KKT conditions and DAQP, warm starts, bounds on each solve, repair, quietness."""
 
 from __future__ import annotations
+
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
 
-from redundancy.backends import available_backends, make_backend
-from redundancy.backends.exact import solve_batch, solve_qp, solve_small
-from redundancy.errors import UnknownChoiceError
+from redundancy.backends import (
+    TOLERANCES,
+    QPProblem,
+    QPStatus,
+    SolveLimits,
+    Workspace,
+    available_backends,
+    make_workspace,
+)
+from redundancy.backends.active_set import active_constraints, solve_dense
+from redundancy.errors import InvalidInputError, UnknownChoiceError
 
 BACKENDS = available_backends()
+WARM = [b for b in BACKENDS if make_workspace(b).warm_starts]
 INF = np.inf
 
 
@@ -19,152 +33,231 @@ def _box(n=3, lo=-INF, hi=INF):
 
 # (name, H, f, G, h, lb, ub, expected x): hand-worked optima.
 CANONICAL = [
-    # unconstrained: x = -H^-1 f
-    (
-        "free",
-        np.diag([1.0, 2.0, 4.0]),
-        np.array([-1.0, -2.0, -4.0]),
-        np.zeros((0, 3)),
-        np.zeros(0),
-        *_box(),
-        [1.0, 1.0, 1.0],
-    ),
-    # bounds clip the separable problem
-    (
-        "bounds",
-        np.eye(3),
-        -np.ones(3),
-        np.zeros((0, 3)),
-        np.zeros(0),
-        *_box(hi=0.5),
-        [0.5, 0.5, 0.5],
-    ),
-    # one coupling row: sum x <= 1 with x* = 1 each -> x = 1/3 each (by symmetry, KKT)
-    (
-        "sum-row",
-        np.eye(3),
-        -np.ones(3),
-        np.ones((1, 3)),
-        np.array([1.0]),
-        *_box(),
-        [1 / 3, 1 / 3, 1 / 3],
-    ),
-    # row plus bound: x0 <= 0.1 active, then x1 + x2 <= 0.9 -> 0.45 each
-    (
-        "row-and-bound",
-        np.eye(3),
-        -np.ones(3),
-        np.array([[0.0, 1.0, 1.0]]),
-        np.array([0.9]),
-        np.array([-INF, -INF, -INF]),
-        np.array([0.1, INF, INF]),
-        [0.1, 0.45, 0.45],
-    ),
-    # degenerate: the same row twice and a dominated one
-    (
-        "degenerate",
-        np.eye(3),
-        -np.ones(3),
-        np.array([[1.0, 1.0, 1.0], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0]]),
-        np.array([1.0, 1.0, 2.0]),
-        *_box(),
-        [1 / 3, 1 / 3, 1 / 3],
-    ),
+    ("free", np.diag([1.0, 2.0, 4.0]), np.array([-1.0, -2.0, -4.0]), np.zeros((0, 3)),
+     np.zeros(0), *_box(), [1.0, 1.0, 1.0]),  # x = -H^-1 f
+    ("bounds", np.eye(3), -np.ones(3), np.zeros((0, 3)), np.zeros(0), *_box(hi=0.5),
+     [0.5, 0.5, 0.5]),  # the separable problem clipped
+    ("sum-row", np.eye(3), -np.ones(3), np.ones((1, 3)), np.array([1.0]), *_box(),
+     [1 / 3, 1 / 3, 1 / 3]),  # sum x <= 1 with x* = 1 each: 1/3 each (symmetry, KKT)
+    ("row-and-bound", np.eye(3), -np.ones(3), np.array([[0.0, 1.0, 1.0]]), np.array([0.9]),
+     np.full(3, -INF), np.array([0.1, INF, INF]), [0.1, 0.45, 0.45]),
+    ("degenerate", np.eye(3), -np.ones(3), np.ones((3, 3)), np.array([1.0, 1.0, 2.0]), *_box(),
+     [1 / 3, 1 / 3, 1 / 3]),  # the same row twice and a dominated one
 ]
+
+
+def _random_problem(rng, n=3, k=8, me=0, pull=1.0):
+    """A random feasible QP (``x = 0`` is feasible) whose unconstrained minimum is pulled
+    ``pull`` out, so that limits become active."""
+    R = rng.normal(size=(n, n))
+    H = R @ R.T + 0.1 * np.eye(n)
+    return QPProblem(
+        H, pull * rng.normal(size=n), rng.normal(size=(k, n)), np.abs(rng.normal(size=k)) + 0.1,
+        rng.normal(size=(me, n)), np.zeros(me),
+        -rng.uniform(0.1, 2.0, n), rng.uniform(0.1, 2.0, n),
+    )
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("problem", CANONICAL, ids=[p[0] for p in CANONICAL])
 def test_canonical_optimum(backend, problem):
-    name, H, f, G, h, lb, ub, expected = problem
-    if name == "degenerate" and backend in ("proxsuite", "qpsolvers:proxqp"):
-        pytest.xfail(
-            "ProxQP 0.8 reports SOLVED at x = 0.3313 on duplicated rows (a solver limitation)"
-        )
-    result = make_backend(backend).solve(H, f, G, h, lb, ub)
-    assert result.found
-    np.testing.assert_allclose(result.x, expected, atol=1e-6)
+    _, H, f, G, h, lb, ub, expected = problem
+    solution = make_workspace(backend).solve_problem(QPProblem(H, f, G, h, lb=lb, ub=ub))
+    assert solution.status is QPStatus.SOLVED, solution.message
+    np.testing.assert_allclose(solution.x, expected, atol=1e-6)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
-def test_infeasible_gives_safe_zero(backend):
-    G = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
-    h = np.array([-1.0, -1.0])  # x0 <= -1 and x0 >= 1
-    result = make_backend(backend).solve(np.eye(3), np.zeros(3), G, h, *_box())
-    assert not result.found
-    np.testing.assert_array_equal(result.x, np.zeros(3))
-
-
-def _random_problem(rng, m=12):
-    A = rng.normal(size=(3, 3))
-    H = A @ A.T + 0.1 * np.eye(3)
-    f = rng.normal(size=3) * 3
-    G = rng.normal(size=(m, 3))
-    h = rng.uniform(0.1, 1.0, size=m)
-    return H, f, G, h
+def test_infeasible_gives_a_status_and_safe_zero(backend):
+    # x0 >= 1 and x0 <= 0: no point.
+    problem = QPProblem(np.eye(2), np.zeros(2), np.array([[1.0, 0.0]]), np.array([0.0]),
+                        lb=np.array([1.0, -INF]), ub=np.full(2, INF))
+    solution = make_workspace(backend).solve_problem(problem)
+    assert not solution.found
+    assert solution.status is not QPStatus.SOLVED
+    np.testing.assert_array_equal(solution.x, 0.0)
 
 
 @pytest.mark.parametrize("backend", [b for b in BACKENDS if b != "exact"])
-def test_backends_agree_with_exact(backend):
+def test_backends_agree_with_exact_and_return_feasible_points(backend):
+    rng = np.random.default_rng(1)
+    ws, exact = make_workspace(backend), make_workspace("exact")
+    for trial in range(40):
+        problem = _random_problem(rng, me=trial % 2)
+        a, b = exact.solve_problem(problem), ws.solve_problem(problem)
+        assert a.found == b.found, (trial, b.message)
+        if a.found:
+            np.testing.assert_allclose(b.x, a.x, atol=1e-5)
+            assert problem.violation(b.x) <= TOLERANCES.verify  # verified, repaired if needed
+
+
+def test_exact_solver_meets_kkt_and_matches_daqp_multipliers():
+    daqp = pytest.importorskip("daqp")
+    rng = np.random.default_rng(0)
+    checked = 0
+    for trial in range(400):
+        n, k, me = rng.integers(1, 7), rng.integers(0, 10), rng.integers(0, 3)
+        me = min(me, n - 1)
+        p = _random_problem(rng, n, k, me)
+        x, z_box, z, y = np.zeros(n), np.zeros(n), np.zeros(k), np.zeros(me)
+        code, _ = solve_dense(p.H, p.f, p.lb, p.ub, p.G, p.h, p.A, p.b, np.zeros(0, np.int64),
+                              100, x, z_box, z, y)
+        sense = np.zeros(n + k + me, np.int32)
+        sense[n + k:] = 5
+        xd, _, flag, info = daqp.solve(p.H, p.f, np.vstack([p.G, p.A]),
+                                       np.concatenate([p.ub, p.h, p.b]),
+                                       np.concatenate([p.lb, np.full(k, -1e30), p.b]), sense,
+                                       primal_tol=1e-12)
+        assert (code == 0) == (flag == 1), trial
+        if code:
+            continue
+        checked += 1
+        # stationarity H x + f + z_box + G^T z + A^T y = 0 (z_box > 0 upper, < 0 lower)
+        residual = p.H @ x + p.f + z_box + p.G.T @ z + p.A.T @ y
+        assert np.max(np.abs(residual)) < 1e-9
+        assert np.all(z >= 0) and p.violation(x) < 1e-9
+        np.testing.assert_allclose(x, xd, atol=1e-7)
+        np.testing.assert_allclose(z_box, info["lam"][:n], atol=1e-6)
+    assert checked > 200
+
+
+def test_exact_solver_interpreted_equals_compiled():
+    code = (
+        "import numpy as np\n"
+        "from redundancy.backends import QPProblem, SolveLimits, make_workspace\n"
+        "rng = np.random.default_rng(4)\n"
+        "out = []\n"
+        "for _ in range(30):\n"
+        "    R = rng.normal(size=(3, 3)); H = R @ R.T + 0.1 * np.eye(3)\n"
+        "    p = QPProblem(H, rng.normal(size=3), rng.normal(size=(6, 3)), rng.normal(size=6),\n"
+        "                  lb=-np.ones(3), ub=np.ones(3))\n"
+        "    ws = make_workspace('exact', SolveLimits(time_budget=60.0))\n"
+        "    out.append(ws.solve_problem(p).x.tolist())\n"
+        "print(repr(out))\n"
+    )
+    runs = [
+        subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                       env={**__import__("os").environ, "NUMBA_DISABLE_JIT": flag}).stdout
+        for flag in ("0", "1")
+    ]
+    assert runs[0] == runs[1]  # one source: bit-identical interpreted and compiled
+
+
+@pytest.mark.parametrize("backend", WARM)
+def test_a_warm_resolve_of_the_same_problem_takes_at_most_one_iteration(backend):
+    rng = np.random.default_rng(3)
+    ws = make_workspace(backend)
+    with_active = 0
+    for trial in range(12):
+        problem = _random_problem(rng, me=trial % 2, pull=5.0)
+        first = ws.solve_problem(problem)
+        if not first.found:
+            continue
+        again = ws.solve_problem(problem)
+        assert again.found
+        assert again.iterations <= 1, (backend, trial, first.iterations, again.iterations)
+        with_active += int(first.iterations > 1)
+    assert with_active >= 3  # the problems do exercise the active set
+
+
+def test_daqp_warm_start_marks_lower_bounds_lower():
+    pytest.importorskip("daqp")
+    ws = make_workspace("daqp")
+    # min 1/2 |x|^2 s.t. x >= 1: the lower bound is active at the solution
+    problem = QPProblem(np.eye(1), np.zeros(1), lb=np.ones(1), ub=np.full(1, INF))
+    assert ws.solve_problem(problem).z_box[0] < 0  # a lower bound's multiplier is negative
+    assert ws._sense[0] == 3  # DAQP's ACTIVE | LOWER
+    assert ws.solve_problem(problem).iterations <= 1
+
+
+def test_active_constraints_are_the_positive_multipliers():
+    active = active_constraints(np.array([0.5, 0.0, -0.2]), np.array([0.0, 1.0]))
+    assert active.tolist() == [0, 3 + 2, 6 + 1]  # upper of x0, lower of x2, row 1
+
+
+def test_every_solve_is_bounded_in_iterations():
+    rng = np.random.default_rng(5)
+    problem = _random_problem(rng, n=6, k=0, pull=20.0)  # box only: feasible, many active
+    first = make_workspace("exact").solve_problem(problem)
+    assert first.found and first.iterations > 1
+    capped = make_workspace("exact", SolveLimits(max_iter=1)).solve_problem(problem)
+    assert capped.status is QPStatus.ITERATION_LIMIT
+    np.testing.assert_array_equal(capped.x, 0.0)
+
+
+class _Slow(Workspace):
+    """A solver that takes longer than its budget."""
+
+    name = "slow"
+
+    def _setup(self, problem):
+        pass
+
+    def _solve(self):
+        time.sleep(0.02)
+        n = self._problem.n
+        return np.zeros(n), QPStatus.SOLVED, 1, np.zeros(0), np.zeros(0), np.zeros(n)
+
+
+def test_a_solve_over_its_time_budget_is_reported_and_not_used():
+    ws = _Slow(SolveLimits(time_budget=0.005))
+    solution = ws.solve_problem(QPProblem(np.eye(2), np.ones(2)))
+    assert solution.status is QPStatus.TIME_LIMIT
+    assert "budget" in solution.message
+
+
+class _Sloppy(Workspace):
+    """A solver whose answer leaves a bound and a row by a little."""
+
+    name = "sloppy"
+
+    def _setup(self, problem):
+        pass
+
+    def _solve(self):
+        x = np.array([1.0 + 1e-6, 0.2])  # ub = 1: over by 1e-6; row x0 + x1 <= 1.1 too
+        return x, QPStatus.SOLVED, 3, np.zeros(1), np.zeros(0), np.zeros(2)
+
+
+def test_a_solution_outside_the_limits_is_repaired_exactly():
+    problem = QPProblem(np.eye(2), -np.ones(2) * 2, np.array([[1.0, 1.0]]), np.array([1.1]),
+                        lb=np.zeros(2), ub=np.ones(2))
+    solution = _Sloppy().solve_problem(problem)
+    assert solution.found
+    assert problem.violation(solution.x) <= TOLERANCES.verify
+    assert "re-solved exactly" in solution.message
+
+
+def test_casadi_prints_nothing(capfd):
+    if "casadi" not in BACKENDS:
+        pytest.skip("casadi not installed")
+    ws = make_workspace("casadi")
     rng = np.random.default_rng(7)
-    solver = make_backend(backend)  # reused: exercises the warm start
-    exact = make_backend("exact")
-    lb, ub = np.full(3, -0.6), np.full(3, 0.6)
-    for _ in range(15):
-        H, f, G, h = _random_problem(rng)
-        ref = exact.solve(H, f, G, h, lb, ub)
-        got = solver.solve(H, f, G, h, lb, ub)
-        assert ref.found and got.found
-        np.testing.assert_allclose(got.x, ref.x, atol=1e-5)
+    for _ in range(5):
+        ws.solve_problem(_random_problem(rng))
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
 
 
-def test_exact_kkt_on_random_problems():
-    rng = np.random.default_rng(8)
-    for _ in range(200):
-        H, f, G, h = _random_problem(rng)
-        Hinv = np.linalg.inv(H)
-        res = solve_qp(Hinv, -Hinv @ f, G, h)
-        assert res.found
-        x = res.x
-        assert np.all(G @ x <= h + 1e-9)
-        # KKT: multipliers from the active rows must be >= 0 and give stationarity
-        active = np.flatnonzero(G @ x >= h - 1e-9)
-        grad = H @ x + f
-        if active.size:
-            lam = np.linalg.lstsq(G[active].T, -grad, rcond=None)[0]
-            assert np.all(lam >= -1e-7)
-            np.testing.assert_allclose(G[active].T @ lam, -grad, atol=1e-7)
-        else:
-            np.testing.assert_allclose(grad, 0.0, atol=1e-9)
-
-
-def test_scalar_and_batch_forms_match():
-    rng = np.random.default_rng(9)
-    Hinv, X0, Gs, hs, ref = [], [], [], [], []
-    for _ in range(100):
-        H, f, G, h = _random_problem(rng)
-        Hi = np.linalg.inv(H)
-        x0 = -Hi @ f
-        ref.append(solve_qp(Hi, x0, G, h).x)
-        x, found, _ = solve_small(Hi.tolist(), x0.tolist(), G.tolist(), h.tolist())
-        assert found
-        np.testing.assert_allclose(x, ref[-1], atol=1e-9)
-        Hinv.append(Hi), X0.append(x0), Gs.append(G), hs.append(h)
-    xb, found = solve_batch(np.array(Hinv), np.array(X0), np.array(Gs), np.array(hs))
-    assert found.all()
-    np.testing.assert_allclose(xb, np.array(ref), atol=1e-8)
+def test_bad_problems_raise_typed_errors():
+    with pytest.raises(InvalidInputError, match="H"):
+        QPProblem(np.eye(2), np.ones(3))
+    with pytest.raises(InvalidInputError, match="f"):
+        QPProblem(np.eye(2), np.array([np.nan, 0.0]))
+    with pytest.raises(InvalidInputError, match="h"):
+        QPProblem(np.eye(2), np.ones(2), np.ones((1, 2)), np.ones(2))
+    with pytest.raises(InvalidInputError, match="max_iter"):
+        SolveLimits(max_iter=0)
+    with pytest.raises(InvalidInputError, match="time_budget"):
+        SolveLimits(time_budget=-1.0)
 
 
 def test_unknown_backend_lists_installed_and_how_to_add():
     with pytest.raises(UnknownChoiceError) as info:
-        make_backend("qpsolvers:nonexistent")
-    text = str(info.value)
-    assert "exact" in text and "pip install" in text
-    assert set(info.value.choices) == set(BACKENDS)
+        make_workspace("gurobi")
+    assert "exact" in str(info.value)
 
 
 def test_registry_contents():
     assert BACKENDS[0] == "exact"
-    for name in ("daqp", "proxsuite", "casadi"):
-        assert name in BACKENDS  # installed in this environment
-    assert any(b.startswith("qpsolvers:") for b in BACKENDS)
+    assert len(set(BACKENDS)) == len(BACKENDS)

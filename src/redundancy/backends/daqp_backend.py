@@ -1,65 +1,80 @@
-"""DAQP called directly, warm-started from the previous step's active set."""
+"""DAQP (a dual active-set solver), warm-started from the previous active set.
+
+The warm start is DAQP's own: every bound and row active at the previous solution is passed
+as active in ``sense``, at its lower side when its multiplier is negative (DAQP's constants
+``ACTIVE = 1``, ``LOWER = 2``, so ``3`` for a lower bound and ``1`` for an upper one);
+equality rows are ``ACTIVE | IMMUTABLE = 5``. Re-solving the same problem then takes one
+iteration. Absent bounds are DAQP's infinity, ``1e30``.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from .base import Backend, QPResult, failed
+from .problem import TOLERANCES, QPProblem, QPStatus
+from .workspace import RawSolution, Workspace
 
-__all__ = ["DaqpBackend"]
+__all__ = ["DaqpWorkspace"]
+
+DAQP_INF = 1e30
+"""DAQP's infinity (``DAQP_INF`` in its ``constants.h``)."""
+ACTIVE, LOWER, IMMUTABLE = 1, 2, 4
+"""DAQP's constraint masks (``DAQP_ACTIVE``, ``DAQP_LOWER``, ``DAQP_IMMUTABLE``)."""
+_STATUS = {1: QPStatus.SOLVED, 2: QPStatus.SOLVED, -1: QPStatus.INFEASIBLE,
+           -4: QPStatus.ITERATION_LIMIT, -7: QPStatus.TIME_LIMIT}
 
 
-class DaqpBackend(Backend):
-    """DAQP (a dual active-set solver) with simple bounds passed natively.
-
-    The previous solution's active set is passed as ``sense`` (value 1: active inequality), the
-    warm start DAQP documents; problems whose size changed start cold.
-    """
+class DaqpWorkspace(Workspace):
+    """``daqp.solve`` with simple bounds passed natively and the active set carried over."""
 
     name = "daqp"
 
-    def __init__(self) -> None:
-        import daqp  # noqa: F401  (fails early when missing)
+    def __init__(self, limits=None) -> None:  # noqa: ANN001
+        super().__init__(limits)
+        import daqp
 
         self._daqp = daqp
         self._sense: np.ndarray | None = None
 
-    def reset(self) -> None:  # noqa: D102
+    def _reset(self) -> None:
         self._sense = None
 
-    def solve(self, H, f, G, h, lb, ub, A=None, b=None) -> QPResult:  # noqa: D102
-        n = f.shape[0]
-        bupper = np.concatenate([np.where(np.isfinite(ub), ub, 1e30), h])
-        blower = np.concatenate([np.where(np.isfinite(lb), lb, -1e30), np.full(h.shape[0], -1e30)])
-        rows = G
-        k = 0
-        if A is not None and A.shape[0]:  # equality rows: sense 5 (active, immutable)
-            k = A.shape[0]
-            rows = np.vstack([G, A]) if G.shape[0] else np.asarray(A, dtype=float)
-            bupper = np.concatenate([bupper, b])
-            blower = np.concatenate([blower, b])
+    def _setup(self, problem: QPProblem) -> None:
+        self._update(problem)
+
+    def _update(self, problem: QPProblem) -> None:
+        n, k, me = problem.n, problem.h.shape[0], problem.b.shape[0]
+        self._rows = np.ascontiguousarray(np.vstack([problem.G, problem.A])) if k + me else (
+            np.zeros((0, n)))
+        self._upper = np.minimum(np.concatenate([problem.ub, problem.h, problem.b]), DAQP_INF)
+        self._lower = np.maximum(
+            np.concatenate([problem.lb, np.full(k, -DAQP_INF), problem.b]), -DAQP_INF
+        )
+        self._me = me
+
+    def _solve(self) -> RawSolution:
+        p = self._problem
+        assert p is not None
+        n, k, me = p.n, p.h.shape[0], self._me
+        total = n + k + me
         sense = self._sense
-        if sense is None or sense.shape[0] != bupper.shape[0]:
-            sense = np.zeros(bupper.shape[0], dtype=np.int32)
-        if k:
+        if sense is None or sense.shape[0] != total:
+            sense = np.zeros(total, dtype=np.int32)
+        else:
             sense = sense.copy()
-            sense[-k:] = 5
-        try:
-            x, _, flag, info = self._daqp.solve(
-                np.ascontiguousarray(H),
-                f,
-                np.ascontiguousarray(rows),
-                bupper,
-                blower,
-                sense,
-                primal_tol=1e-10,
-            )
-        except Exception:  # the extension raises plain exceptions on bad data
-            self._sense = None
-            return failed(n)
-        if flag < 1 or not np.all(np.isfinite(x)):
-            self._sense = None
-            return failed(n)
-        lam = np.asarray(info.get("lam", np.zeros(bupper.shape[0])))
-        self._sense = (np.abs(lam) > 0).astype(np.int32)
-        return QPResult(np.asarray(x, dtype=float), True, int(info.get("iterations", -1)))
+        if me:
+            sense[n + k :] = ACTIVE | IMMUTABLE
+        x, _, flag, info = self._daqp.solve(
+            p.H, p.f, self._rows, self._upper, self._lower, sense,
+            primal_tol=TOLERANCES.solver, iter_limit=int(self.limits.max_iter),
+            time_limit=float(self.limits.time_budget),
+        )
+        status = _STATUS.get(int(flag), QPStatus.FAILED)
+        lam = np.asarray(info.get("lam", np.zeros(total)), dtype=float)
+        if status is QPStatus.SOLVED:
+            active = lam != 0.0
+            self._sense = np.where(active, ACTIVE, 0).astype(np.int32) | np.where(
+                lam < 0.0, LOWER, 0
+            ).astype(np.int32)
+        return (np.asarray(x, dtype=float), status, int(info.get("iterations", -1)),
+                np.maximum(lam[n : n + k], 0.0), lam[n + k :], lam[:n])

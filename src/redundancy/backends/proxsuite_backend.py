@@ -1,81 +1,88 @@
-"""ProxQP (proxsuite) called directly with a persistent, warm-started dense workspace."""
+"""ProxQP (proxsuite) dense, with a persistent workspace warm-started from its last result.
+
+Bounds go in as inequality rows, not through ProxQP's box-constraint mode: with the box flag
+proxsuite 0.8 can loop without end on some of the resolvers' problems (observed: 425 s on one
+step), while the same QP with the bounds as rows solves at once. ``max_iter`` and
+``max_iter_in`` cap the outer and inner iterations. Absent bounds are ``1e20`` (ProxQP's
+convention for infinity).
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from .base import Backend, QPResult, failed
+from .problem import TOLERANCES, QPProblem, QPStatus
+from .workspace import RawSolution, Workspace
 
-__all__ = ["ProxsuiteBackend"]
+__all__ = ["ProxsuiteWorkspace"]
+
+PROXQP_INF = 1e20
 
 
-class ProxsuiteBackend(Backend):
-    """proxsuite's dense ProxQP; the workspace is built once per problem size and updated.
-
-    Later solves start from the previous primal and dual solution
-    (``WARM_START_WITH_PREVIOUS_RESULT``).
-
-    Args:
-        eps_abs: Absolute accuracy of the solution.
-    """
+class ProxsuiteWorkspace(Workspace):
+    """proxsuite's dense ProxQP (module docstring)."""
 
     name = "proxsuite"
 
-    def __init__(self, eps_abs: float = 1e-9) -> None:
+    def __init__(self, limits=None) -> None:  # noqa: ANN001
+        super().__init__(limits)
         import proxsuite
 
-        self._proxsuite = proxsuite
+        self._proxqp = proxsuite.proxqp
         self._qp = None
-        self._shape: tuple[int, int, int] | None = None
-        self.eps_abs = eps_abs
+        self._solved = False
 
-    def reset(self) -> None:  # noqa: D102
+    def _reset(self) -> None:
         self._qp = None
-        self._shape = None
+        self._solved = False
 
-    def solve(self, H, f, G, h, lb, ub, A=None, b=None) -> QPResult:  # noqa: D102
-        warm = self._qp is not None
-        result = self._solve(H, f, G, h, lb, ub, A, b)
-        if not result.found and warm:  # a warm start can stall: retry once from cold
-            self.reset()
-            result = self._solve(H, f, G, h, lb, ub, A, b)
-        return result
+    def _data(self, p: QPProblem):  # noqa: ANN202
+        n = p.n
+        eye = np.eye(n)
+        C = np.vstack([eye, p.G]) if p.h.shape[0] else eye
+        upper = np.minimum(np.concatenate([p.ub, p.h]), PROXQP_INF)
+        lower = np.maximum(np.concatenate([p.lb, np.full(p.h.shape[0], -PROXQP_INF)]),
+                           -PROXQP_INF)
+        A = p.A if p.b.shape[0] else None
+        b = p.b if p.b.shape[0] else None
+        return A, b, np.ascontiguousarray(C), lower, upper
 
-    def _solve(self, H, f, G, h, lb, ub, A=None, b=None) -> QPResult:
-        n, m = f.shape[0], h.shape[0]
-        dense = self._proxsuite.proxqp.dense
-        lower = np.full(m, -1e20)
-        l_box = np.where(np.isfinite(lb), lb, -1e20)
-        u_box = np.where(np.isfinite(ub), ub, 1e20)
-        if A is None or A.shape[0] == 0:
-            no_eq, no_b = np.zeros((0, n)), np.zeros(0)
+    def _setup(self, problem: QPProblem) -> None:
+        self._qp = None
+        self._solved = False
+
+    def _update(self, problem: QPProblem) -> None:
+        pass
+
+    def _solve(self) -> RawSolution:
+        p = self._problem
+        assert p is not None
+        A, b, C, lower, upper = self._data(p)
+        if self._qp is None:
+            qp = self._proxqp.dense.QP(p.n, p.b.shape[0], C.shape[0], False)
+            small = p.n <= TOLERANCES.small
+            qp.settings.eps_abs = TOLERANCES.solver if small else TOLERANCES.proximal
+            qp.settings.eps_rel = 0.0
+            qp.settings.verbose = False
+            qp.settings.max_iter = int(self.limits.max_iter)
+            qp.settings.max_iter_in = int(self.limits.max_iter)
+            qp.init(p.H, p.f, A, b, C, lower, upper)
+            self._qp = qp
         else:
-            no_eq, no_b = np.ascontiguousarray(A, dtype=float), np.asarray(b, dtype=float)
-        k = no_eq.shape[0]
-        try:
-            if self._qp is None or self._shape != (n, k, m):
-                qp = dense.QP(n, k, m, True)
-                qp.settings.eps_abs = self.eps_abs
-                qp.settings.eps_rel = 0.0
-                qp.settings.verbose = False
-                qp.settings.max_iter = 10000
-                qp.init(H, f, no_eq, no_b, G, lower, h, l_box, u_box)
-                qp.solve()
-                # Warm start only once a previous result exists (proxsuite 0.8 crashes otherwise).
-                qp.settings.initial_guess = (
-                    self._proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-                )
-                self._qp, self._shape = qp, (n, k, m)
-            else:
-                qp = self._qp
-                qp.update(H, f, no_eq, no_b, G, lower, h, l_box, u_box)
-                qp.solve()
-        except Exception:  # the extension raises plain exceptions on bad data
-            self.reset()
-            return failed(n)
-        x = np.array(qp.results.x)
-        solved = qp.results.info.status == self._proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
-        if not solved or not np.all(np.isfinite(x)):
-            self.reset()
-            return failed(n)
-        return QPResult(x, True, int(qp.results.info.iter))
+            qp = self._qp
+            # A previous result exists: warm start from it (proxsuite 0.8 crashes otherwise).
+            qp.settings.initial_guess = self._proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            qp.update(p.H, p.f, A, b, C, lower, upper)
+        qp.solve()
+        res = qp.results
+        solved = res.info.status == self._proxqp.QPSolverOutput.PROXQP_SOLVED
+        status = QPStatus.SOLVED if solved else (
+            QPStatus.ITERATION_LIMIT
+            if res.info.status == self._proxqp.QPSolverOutput.PROXQP_MAX_ITER_REACHED
+            else QPStatus.INFEASIBLE
+        )
+        n = p.n
+        z = np.asarray(res.z, dtype=float)
+        y = np.asarray(res.y, dtype=float) if p.b.shape[0] else np.zeros(0)
+        return (np.asarray(res.x, dtype=float).copy(), status, int(res.info.iter),
+                np.maximum(z[n:], 0.0), y, z[:n])

@@ -1,4 +1,9 @@
-"""Any QP solver that qpsolvers offers and that is installed."""
+"""Any QP solver that qpsolvers offers and that is installed (stateless: rebuilt every call).
+
+qpsolvers builds the solver's problem on every call, so this backend does not warm-start; it
+is the way to try a solver the project does not wrap itself. Absent bounds are passed as
+``1e20``.
+"""
 
 from __future__ import annotations
 
@@ -6,9 +11,12 @@ import warnings
 
 import numpy as np
 
-from .base import Backend, QPResult, failed
+from .problem import TOLERANCES, QPProblem, QPStatus, SolveLimits
+from .workspace import RawSolution, Workspace
 
-__all__ = ["QpsolversBackend", "qpsolvers_solvers"]
+__all__ = ["QpsolversWorkspace", "qpsolvers_solvers"]
+
+_BIG = 1e20
 
 
 def qpsolvers_solvers() -> list[str]:
@@ -20,53 +28,62 @@ def qpsolvers_solvers() -> list[str]:
     return sorted(qpsolvers.available_solvers)
 
 
-class QpsolversBackend(Backend):
-    """``qpsolvers.solve_problem`` with the named solver (rebuilds the solver every call).
+class QpsolversWorkspace(Workspace):
+    """``qpsolvers.solve_problem`` with the named solver (module docstring).
 
     Args:
         solver: A name from :func:`qpsolvers_solvers`.
+        limits: Iteration cap (where the solver takes one) and time budget.
     """
 
-    def __init__(self, solver: str) -> None:
+    warm_starts = False
+
+    def __init__(self, solver: str, limits: SolveLimits | None = None) -> None:
+        super().__init__(limits)
         import qpsolvers
 
         self._qpsolvers = qpsolvers
         self.solver = solver
         self.name = f"qpsolvers:{solver}"
-        self._settings: dict = {}
-        if solver == "osqp":
-            self._settings = {"eps_abs": 1e-9, "eps_rel": 1e-9, "verbose": False}
-        elif solver == "proxqp":
-            self._settings = {"eps_abs": 1e-9, "eps_rel": 0.0}
+        tol = TOLERANCES.solver
+        cap = int(self.limits.max_iter)
+        self._settings: dict = {
+            "osqp": {"eps_abs": TOLERANCES.admm, "eps_rel": TOLERANCES.admm, "verbose": False,
+                     "max_iter": 4 * cap, "polishing": True},
+            "proxqp": {"eps_abs": TOLERANCES.proximal, "eps_rel": 0.0, "max_iter": cap},
+            "daqp": {"primal_tol": tol, "iter_limit": cap},
+        }.get(solver, {})
 
-    def solve(self, H, f, G, h, lb, ub, A=None, b=None) -> QPResult:  # noqa: D102
-        n = f.shape[0]
-        eq = A is not None and A.shape[0] > 0
-        if (
-            self.solver in self._qpsolvers.sparse_solvers
-            and self.solver not in self._qpsolvers.dense_solvers
-        ):
+    def _setup(self, problem: QPProblem) -> None:
+        pass
+
+    def _solve(self) -> RawSolution:
+        p = self._problem
+        assert p is not None
+        qp = self._qpsolvers
+        n = p.n
+        H, G, A = p.H, p.G, p.A
+        if self.solver in qp.sparse_solvers and self.solver not in qp.dense_solvers:
             from scipy import sparse
 
-            H, G = sparse.csc_matrix(H), sparse.csc_matrix(G)
-            if eq:
-                A = sparse.csc_matrix(A)
-        problem = self._qpsolvers.Problem(
-            H,
-            f,
-            G if h.shape[0] else None,
-            h if h.shape[0] else None,
-            A if eq else None,
-            np.asarray(b, dtype=float) if eq else None,
-            lb=np.where(np.isfinite(lb), lb, -1e20),
-            ub=np.where(np.isfinite(ub), ub, 1e20),
+            H, G, A = sparse.csc_matrix(H), sparse.csc_matrix(G), sparse.csc_matrix(A)
+        k, me = p.h.shape[0], p.b.shape[0]
+        problem = qp.Problem(
+            H, p.f, G if k else None, np.minimum(p.h, _BIG) if k else None,
+            A if me else None, p.b if me else None,
+            lb=np.maximum(p.lb, -_BIG), ub=np.minimum(p.ub, _BIG),
         )
-        try:
-            with warnings.catch_warnings():  # failures are reported through the result
-                warnings.simplefilter("ignore")
-                solution = self._qpsolvers.solve_problem(problem, self.solver, **self._settings)
-        except Exception:  # qpsolvers re-raises the solvers' own exception types
-            return failed(n)
-        if not solution.found or solution.x is None or not np.all(np.isfinite(solution.x)):
-            return failed(n)
-        return QPResult(np.asarray(solution.x, dtype=float), True, -1)
+        settings = dict(self._settings)
+        if n <= TOLERANCES.small:  # small problems are solved to the active-set accuracy
+            for key in ("eps_abs", "eps_rel"):
+                if key in settings and settings[key]:
+                    settings[key] = TOLERANCES.solver
+        with warnings.catch_warnings():  # failures are reported through the result
+            warnings.simplefilter("ignore")
+            solution = qp.solve_problem(problem, self.solver, **settings)
+        if not solution.found or solution.x is None:
+            return np.zeros(n), QPStatus.FAILED, -1, np.zeros(k), np.zeros(me), np.zeros(n)
+        z = solution.z if solution.z is not None else np.zeros(k)
+        y = solution.y if solution.y is not None else np.zeros(me)
+        z_box = solution.z_box if solution.z_box is not None else np.zeros(n)
+        return np.asarray(solution.x, dtype=float), QPStatus.SOLVED, -1, z, y, z_box

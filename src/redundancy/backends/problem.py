@@ -1,0 +1,251 @@
+r"""The one QP every backend solves, its result, the solve limits and the tolerance table.
+
+.. math::
+
+    \min_x \tfrac12 x^T H x + f^T x \quad \text{s.t.}\quad G x \le h,\;
+    A x = b,\; lb \le x \le ub ,
+
+with ``H`` symmetric positive definite. An absent bound is ``-inf``/``+inf`` (the one infinity
+of the project: :data:`INFINITY`); a row with ``h = +inf`` is inactive. Each backend translates
+that to its solver's own convention (DAQP's ``1e30``, ProxQP's ``1e20``, ...) at its boundary.
+
+Every solve is bounded by :class:`SolveLimits` (an iteration cap and a wall-time budget) and
+returns a :class:`QPSolution` whose :attr:`QPSolution.status` says what happened; a backend
+never raises on a solver failure and never returns NaN.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._validation import as_scalar
+from ..errors import InvalidInputError
+
+__all__ = [
+    "INFINITY",
+    "TOLERANCES",
+    "QPProblem",
+    "QPSolution",
+    "QPStatus",
+    "SolveLimits",
+    "Tolerances",
+]
+
+INFINITY = math.inf
+"""An absent bound or an inactive row (``h = +inf``). Backends translate it."""
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """The project's numerical tolerances, in one place.
+
+    Attributes:
+        feasibility: The own solver counts a row ``g^T x <= h`` as violated when
+            ``g^T x - h > feasibility (1 + |h|)``.
+        solver: Primal accuracy asked of the external active-set solvers (DAQP ``primal_tol``,
+            qpOASES through CasADi).
+        proximal: Accuracy asked of ProxQP (``eps_abs``) on problems of more than
+            :attr:`small` variables (smaller ones get :attr:`solver`). A proximal method pays
+            for every digit; beyond 1e-8 its warm start stops helping on the MPC's horizon
+            QPs, and the verification holds the hard limits to :attr:`verify` whatever its
+            accuracy.
+        admm: Accuracy asked of OSQP (``eps_abs`` = ``eps_rel``), with polishing, which
+            recovers the active-set solution; ADMM converges linearly, so each digit costs a
+            constant number of iterations.
+        small: Problems with at most this many variables (the resolvers') are solved to
+            :attr:`solver` by every backend and checked for termination every iteration.
+        stationarity: A solution whose KKT stationarity residual ``||H x + f + z_box + G^T z
+            + A^T y||_inf`` exceeds this times ``1 + ||H x||_inf + ||f||_inf`` is not optimal
+            (a solver that reports success at a wrong point), or where a positive multiplier
+            sits on a row with more slack than that, the layer re-solves exactly.
+        verify: Largest violation of a bound or row a returned solution may have, relative to
+            ``1 + |right-hand side|`` (:meth:`QPProblem.violation`); beyond it the layer
+            repairs the solution (projection onto the bounds, then the exact solver) or
+            reports failure. Hard limits are rows and bounds, so no command leaves a hard limit
+            by more than this (a resolver's position bound of ``(q_max - q) / dt`` is kept to
+            1e-9 of itself: the position after the step to about 1e-11 rad or m).
+        dual: A bound or row counts as active when its multiplier exceeds this [cost units].
+        singular: Relative pivot below which a matrix counts as singular in the own solver.
+    """
+
+    feasibility: float = 1e-10
+    solver: float = 1e-10
+    proximal: float = 1e-8
+    admm: float = 1e-7
+    small: int = 12
+    stationarity: float = 1e-5
+    verify: float = 1e-9
+    dual: float = 1e-10
+    singular: float = 1e-13
+
+
+TOLERANCES = Tolerances()
+"""The tolerance table used by every backend."""
+
+
+class QPStatus(enum.Enum):
+    """What one QP solve found.
+
+    Attributes:
+        SOLVED: An optimal solution (verified against the bounds and rows).
+        INFEASIBLE: The constraints admit no point (or the equality rows are dependent).
+        ITERATION_LIMIT: The iteration cap was reached first.
+        TIME_LIMIT: The wall-time budget was exceeded.
+        FAILED: The solver failed otherwise (bad data, numerical breakdown, an exception).
+    """
+
+    SOLVED = "solved"
+    INFEASIBLE = "infeasible"
+    ITERATION_LIMIT = "iteration_limit"
+    TIME_LIMIT = "time_limit"
+    FAILED = "failed"
+
+
+@dataclass(frozen=True)
+class SolveLimits:
+    """Bounds on one solve.
+
+    Attributes:
+        max_iter: Iteration cap passed to the solver (active-set changes, ADMM or proximal
+            iterations, by solver).
+        time_budget: Wall-time budget of one solve [s]. Solvers that take a time limit get it;
+            every solve is timed and one that overruns is reported as
+            :attr:`QPStatus.TIME_LIMIT` (its answer is not used). The default, 50 ms (five
+            periods of the episodes' 100 Hz control), guards against a solver that does not
+            return; normal solves take microseconds to a millisecond, so it does not trip on a
+            loaded machine. A controller with a hard real-time deadline sets its own (e.g. half
+            its period).
+    """
+
+    max_iter: int = 1000
+    time_budget: float = 0.05
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.max_iter, (int, np.integer)) or self.max_iter < 1:
+            raise InvalidInputError("max_iter", f"expected an integer >= 1, got {self.max_iter!r}")
+        as_scalar("time_budget", self.time_budget, positive=True)
+
+
+@dataclass
+class QPProblem:
+    """One QP (module docstring); arrays are float64 and C-contiguous.
+
+    Attributes:
+        H: ``(n, n)`` symmetric positive definite Hessian.
+        f: ``(n,)`` linear cost.
+        G: ``(k, n)`` inequality rows (``k`` may be 0).
+        h: ``(k,)`` their right-hand sides (``+inf``: inactive).
+        A: ``(me, n)`` equality rows (``me`` may be 0).
+        b: ``(me,)`` their right-hand sides.
+        lb: ``(n,)`` lower bounds (``-inf``: none).
+        ub: ``(n,)`` upper bounds (``+inf``: none).
+    """
+
+    H: np.ndarray
+    f: np.ndarray
+    G: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    h: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    A: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    b: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    lb: np.ndarray | None = None
+    ub: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        self.H = np.ascontiguousarray(self.H, dtype=float)
+        self.f = np.ascontiguousarray(self.f, dtype=float).ravel()
+        n = self.f.shape[0]
+        if self.H.shape != (n, n):
+            raise InvalidInputError("H", f"expected shape ({n}, {n}), got {self.H.shape}")
+        self.G = _rows("G", self.G, n)
+        self.h = np.ascontiguousarray(self.h, dtype=float).ravel()
+        self.A = _rows("A", self.A, n)
+        self.b = np.ascontiguousarray(self.b, dtype=float).ravel()
+        if self.h.shape[0] != self.G.shape[0]:
+            raise InvalidInputError("h", f"expected {self.G.shape[0]} entries, got {self.h.shape}")
+        if self.b.shape[0] != self.A.shape[0]:
+            raise InvalidInputError("b", f"expected {self.A.shape[0]} entries, got {self.b.shape}")
+        self.lb = np.full(n, -INFINITY) if self.lb is None else _vector("lb", self.lb, n)
+        self.ub = np.full(n, INFINITY) if self.ub is None else _vector("ub", self.ub, n)
+        for name in ("H", "f", "G", "A", "b"):
+            if not np.all(np.isfinite(getattr(self, name))):
+                raise InvalidInputError(name, "has non-finite entries")
+        if np.any(np.isnan(self.h)) or np.any(self.h == -INFINITY):
+            raise InvalidInputError("h", "entries must be finite or +inf")
+
+    @property
+    def n(self) -> int:
+        """Number of variables."""
+        return int(self.f.shape[0])
+
+    def violation(self, x: np.ndarray) -> float:
+        """Largest violation of ``x`` over bounds, rows and equalities (0 when feasible).
+
+        Each is relative to ``1 + |right-hand side|``.
+        """
+        worst = 0.0
+        with np.errstate(invalid="ignore"):
+            if self.n:
+                worst = max(
+                    worst,
+                    float(np.max((self.lb - x) / (1.0 + np.abs(self.lb)))),
+                    float(np.max((x - self.ub) / (1.0 + np.abs(self.ub)))),
+                )
+            if self.h.shape[0]:
+                worst = max(worst, float(np.max((self.G @ x - self.h) / (1.0 + np.abs(self.h)))))
+        if self.b.shape[0]:
+            worst = max(worst, float(np.max(np.abs(self.A @ x - self.b) / (1.0 + np.abs(self.b)))))
+        return 0.0 if np.isnan(worst) else max(worst, 0.0)
+
+
+def _rows(name: str, value: object, n: int) -> np.ndarray:
+    array = np.ascontiguousarray(value, dtype=float)
+    if array.size == 0:
+        return np.zeros((0, n))
+    if array.ndim != 2 or array.shape[1] != n:
+        raise InvalidInputError(name, f"expected shape (k, {n}), got {array.shape}")
+    return array
+
+
+def _vector(name: str, value: object, n: int) -> np.ndarray:
+    array = np.ascontiguousarray(value, dtype=float).ravel()
+    if array.shape != (n,):
+        raise InvalidInputError(name, f"expected {n} entries, got {array.shape}")
+    if np.any(np.isnan(array)):
+        raise InvalidInputError(name, "has NaN entries")
+    return array
+
+
+@dataclass(frozen=True)
+class QPSolution:
+    """The outcome of one solve.
+
+    Attributes:
+        x: ``(n,)`` solution; zeros unless :attr:`status` is ``SOLVED``.
+        status: A :class:`QPStatus`.
+        iterations: Solver iterations (-1 when the solver does not say).
+        z: ``(k,)`` multipliers of the rows ``G x <= h`` (>= 0; zero when unknown).
+        y: ``(me,)`` multipliers of the equality rows.
+        z_box: ``(n,)`` multipliers of the bounds: > 0 at an upper bound, < 0 at a lower one.
+        setup_time: Time to set up or update the workspace [s].
+        solve_time: Time in the solver [s].
+        message: Why a solve did not succeed, or what repair was applied ("" when clean).
+    """
+
+    x: np.ndarray
+    status: QPStatus
+    iterations: int = -1
+    z: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    y: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    z_box: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    setup_time: float = 0.0
+    solve_time: float = 0.0
+    message: str = ""
+
+    @property
+    def found(self) -> bool:
+        """Whether an optimal solution was found."""
+        return self.status is QPStatus.SOLVED

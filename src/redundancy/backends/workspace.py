@@ -1,0 +1,262 @@
+"""The one solver interface: a persistent, warm-started, bounded workspace per QP backend.
+
+Every backend (the project's own exact active set, DAQP, ProxQP, OSQP, CasADi's conic
+interface, any qpsolvers solver) is a :class:`Workspace`. The resolvers and the MPC both use it:
+
+* :meth:`Workspace.setup` builds the solver's structures for a problem's dimensions;
+* :meth:`Workspace.update` gives new data of the same dimensions (it sets up again when they
+  changed), keeping the warm start;
+* :meth:`Workspace.solve` solves and returns a :class:`~redundancy.backends.QPSolution`.
+
+Around every solve the base class adds what the solvers do not all do:
+
+* a bound: the iteration cap and time budget of :class:`~redundancy.backends.SolveLimits` go
+  to the solver where it takes them, and the call is timed; an overrun is
+  :attr:`~redundancy.backends.QPStatus.TIME_LIMIT`;
+* verification and repair: a solution is checked against every bound, row and equality, and
+  for the KKT conditions with the solver's multipliers; a violation beyond
+  :attr:`~redundancy.backends.Tolerances.verify` is repaired by projecting onto the bounds, and
+  if rows are still violated, or the point is not stationary (a solver reporting success at a
+  wrong point, as ProxQP 0.8 does on duplicated rows), by re-solving with the exact solver; what
+  was done is in :attr:`~redundancy.backends.QPSolution.message`;
+* no exceptions and no NaN: a solver error becomes ``FAILED`` with a zero solution.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import sys
+import time
+from abc import ABC, abstractmethod
+from collections.abc import Iterator
+
+import numpy as np
+
+from .problem import TOLERANCES, QPProblem, QPSolution, QPStatus, SolveLimits
+
+__all__ = ["RawSolution", "Workspace", "quiet_output"]
+
+RawSolution = tuple[np.ndarray, QPStatus, int, np.ndarray, np.ndarray, np.ndarray]
+"""What a backend's ``_solve`` returns: ``(x, status, iterations, z, y, z_box)``."""
+
+
+class Workspace(ABC):
+    """A QP solver with persistent state (module docstring).
+
+    Args:
+        limits: Iteration cap and time budget of each solve.
+
+    Attributes:
+        name: The backend's registry name.
+        warm_starts: Whether a solve starts from the previous one.
+    """
+
+    name: str = "workspace"
+    warm_starts: bool = True
+
+    def __init__(self, limits: SolveLimits | None = None) -> None:
+        self.limits = limits if limits is not None else SolveLimits()
+        self._problem: QPProblem | None = None
+        self._dims: tuple[int, int, int] | None = None
+        self.last: QPSolution | None = None
+        """The last solution (its ``message`` says why a solve failed)."""
+
+    # ------------------------------------------------------------------ public interface
+    def setup(self, problem: QPProblem) -> None:
+        """Build the solver's structures for ``problem`` (forgets any warm start)."""
+        self._problem = problem
+        self._dims = _dims(problem)
+        self.reset()
+        with quiet_output(self.prints):
+            self._setup(problem)
+
+    def update(self, problem: QPProblem) -> None:
+        """New data for the next solve; sets up again when the dimensions changed."""
+        if self._dims != _dims(problem):
+            self.setup(problem)
+            return
+        self._problem = problem
+        self._update(problem)
+
+    def solve(self) -> QPSolution:
+        """Solve the current problem: bounded, verified and repaired (module docstring)."""
+        problem = self._problem
+        if problem is None:
+            raise RuntimeError(f"{self.name}: solve() before setup()")
+        start = time.perf_counter()
+        try:
+            with quiet_output(self.prints):
+                x, status, iterations, z, y, z_box = self._solve()
+        except Exception as error:  # solvers raise their own types on bad data
+            self.reset()
+            return _failure(problem, QPStatus.FAILED, time.perf_counter() - start, repr(error))
+        elapsed = time.perf_counter() - start
+        if status is not QPStatus.SOLVED:
+            self.reset()
+            return _failure(problem, status, elapsed, f"{self.name}: {status.value}", iterations)
+        if elapsed > self.limits.time_budget:
+            self.reset()
+            return _failure(
+                problem,
+                QPStatus.TIME_LIMIT,
+                elapsed,
+                f"{self.name}: {elapsed * 1e3:.3g} ms, over the budget of "
+                f"{self.limits.time_budget * 1e3:.3g} ms",
+                iterations,
+            )
+        x = np.asarray(x, dtype=float).copy()
+        message = ""
+        if not np.all(np.isfinite(x)):
+            self.reset()
+            return _failure(problem, QPStatus.FAILED, elapsed, f"{self.name}: non-finite x")
+        z, y, z_box = _clean(z), _clean(y), _clean(z_box)
+        if problem.violation(x) > TOLERANCES.verify or not _stationary(problem, x, z, y, z_box):
+            x, message, duals = self._repair(problem, x)
+            if x is None:
+                self.reset()
+                return _failure(problem, QPStatus.FAILED, elapsed, message, iterations)
+            if duals is not None:
+                z, y, z_box = duals
+        return QPSolution(x, QPStatus.SOLVED, int(iterations), z, y, z_box, 0.0, elapsed, message)
+
+    def solve_problem(self, problem: QPProblem) -> QPSolution:
+        """:meth:`update` (or :meth:`setup`) with ``problem``, then :meth:`solve`."""
+        start = time.perf_counter()
+        try:
+            self.update(problem)
+        except Exception as error:
+            self.reset()
+            self.last = _failure(problem, QPStatus.FAILED, 0.0, repr(error))
+            return self.last
+        setup = time.perf_counter() - start
+        solution = self.solve()
+        self.last = QPSolution(
+            solution.x, solution.status, solution.iterations, solution.z, solution.y,
+            solution.z_box, setup, solution.solve_time, solution.message,
+        )
+        return self.last
+
+    def reset(self) -> None:
+        """Forget the warm start (the next solve starts cold)."""
+        self._reset()
+
+    # ------------------------------------------------------------------ backend hooks
+    prints: bool = False
+    """Whether the solver may write to stdout/stderr (the layer then silences it)."""
+
+    @abstractmethod
+    def _setup(self, problem: QPProblem) -> None:
+        """Build the solver structures for these dimensions."""
+
+    def _update(self, problem: QPProblem) -> None:
+        """Take new data of the same dimensions (default: set up again)."""
+        self._setup(problem)
+
+    @abstractmethod
+    def _solve(self) -> RawSolution:
+        """Solve the current problem; may raise (the base class catches)."""
+
+    def _reset(self) -> None:  # noqa: B027  (stateless backends keep it empty)
+        """Forget the warm start."""
+
+    # ------------------------------------------------------------------ repair
+    def _repair(
+        self, problem: QPProblem, x: np.ndarray
+    ) -> tuple[np.ndarray | None, str, tuple | None]:
+        """Bring ``x`` inside the bounds or re-solve exactly (module docstring).
+
+        Returns the repaired point, what was done, and new multipliers (``None``: keep).
+        """
+        before = problem.violation(x)
+        if before > TOLERANCES.verify:
+            clipped = np.minimum(np.maximum(x, problem.lb), problem.ub)
+            if problem.violation(clipped) <= TOLERANCES.verify:
+                return clipped, f"{self.name}: left a bound by {before:.2g}; projected", None
+            why = f"left a limit by {before:.2g}"
+        else:
+            why = "reported an optimum that is not stationary"
+        from .exact import ExactWorkspace
+
+        solution = ExactWorkspace(self.limits).solve_problem(problem)
+        if solution.found:
+            duals = (solution.z, solution.y, solution.z_box)
+            return solution.x, f"{self.name}: {why}; re-solved exactly", duals
+        return None, f"{self.name}: {why}, and the exact re-solve failed", None
+
+
+def _dims(problem: QPProblem) -> tuple[int, int, int]:
+    return problem.n, int(problem.h.shape[0]), int(problem.b.shape[0])
+
+
+def _stationary(
+    p: QPProblem, x: np.ndarray, z: np.ndarray, y: np.ndarray, z_box: np.ndarray
+) -> bool:
+    """Whether ``x`` with the solver's multipliers meets the KKT conditions (tolerance table).
+
+    Stationarity, and complementarity (no positive multiplier on a row or bound with slack).
+    Solvers that do not report multipliers (zeros of the wrong length) are not checked.
+    """
+    if z.shape[0] != p.h.shape[0] or y.shape[0] != p.b.shape[0] or z_box.shape[0] != p.n:
+        return True
+    Hx = p.H @ x
+    residual = Hx + p.f + z_box + p.G.T @ z + p.A.T @ y
+    scale = 1.0 + float(np.max(np.abs(Hx), initial=0.0)) + float(np.max(np.abs(p.f), initial=0.0))
+    tol = TOLERANCES.stationarity * scale
+    if float(np.max(np.abs(residual), initial=0.0)) > tol:
+        return False
+    with np.errstate(invalid="ignore"):  # inf - x on absent bounds and inactive rows
+        slack = np.concatenate([p.h - p.G @ x, p.ub - x, x - p.lb])
+    duals = np.concatenate([z, np.maximum(z_box, 0.0), np.maximum(-z_box, 0.0)])
+    both = np.minimum(duals, np.where(np.isfinite(slack), slack, np.inf))
+    return float(np.max(both, initial=0.0)) <= tol
+
+
+def _clean(values: np.ndarray) -> np.ndarray:
+    values = np.asarray(values, dtype=float).ravel()
+    return np.where(np.isfinite(values), values, 0.0)
+
+
+def _failure(
+    problem: QPProblem, status: QPStatus, elapsed: float, message: str, iterations: int = -1
+) -> QPSolution:
+    return QPSolution(
+        np.zeros(problem.n),
+        status,
+        int(iterations),
+        np.zeros(problem.h.shape[0]),
+        np.zeros(problem.b.shape[0]),
+        np.zeros(problem.n),
+        0.0,
+        elapsed,
+        message,
+    )
+
+
+@contextlib.contextmanager
+def quiet_output(active: bool = True) -> Iterator[None]:
+    """Silence everything written to the process's stdout and stderr (file descriptors 1, 2).
+
+    C solvers print from native code (caught only by redirecting the descriptors to
+    ``/dev/null``) or through Python's ``sys.stdout`` (CasADi routes qpOASES's messages there;
+    caught by redirecting the streams); both are done for the duration.
+    """
+    if not active:
+        yield
+        return
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    null = os.open(os.devnull, os.O_WRONLY)
+    sink = io.StringIO()
+    try:
+        os.dup2(null, 1)
+        os.dup2(null, 2)
+        with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+            yield
+    finally:
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in (*saved, null):
+            os.close(fd)

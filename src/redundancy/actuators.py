@@ -29,7 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validation import as_scalar, as_vector
+from ._jit import njit
+from ._validation import as_batch, as_scalar, as_vector
 from .errors import InvalidInputError, OutsideWorkspaceError
 
 __all__ = [
@@ -37,6 +38,7 @@ __all__ = [
     "HydraulicSupply",
     "LinearCylinder",
     "RevoluteCylinder",
+    "cylinder_levers",
     "design_mounting",
     "thesis_cylinders",
 ]
@@ -124,9 +126,10 @@ class RevoluteCylinder(_CylinderBody):
         return np.sqrt(self.a**2 + self.b**2 - 2.0 * self.a * self.b * np.cos(gamma))
 
     def length_rate(self, q: float | np.ndarray) -> float | np.ndarray:
-        """dc/dq [m/rad] (eq. 3.4 times dgamma/dq = sign)."""
-        gamma = self.sign * np.asarray(q) + self.alpha
-        return self.sign * self.a * self.b * np.sin(gamma) / self.length(q)
+        """dc/dq [m/rad] (eq. 3.4 times dgamma/dq = sign); see :func:`cylinder_levers`."""
+        values = np.asarray(q, dtype=float)
+        out = _lever_array(self.a, self.b, self.alpha, self.sign, values.ravel())
+        return out.reshape(values.shape) if values.ndim else float(out[0])
 
     def joint(self, c: float | np.ndarray) -> float | np.ndarray:
         """Joint angle q [rad] at pin-to-pin length c [m]: the inverse of :meth:`length`."""
@@ -174,6 +177,45 @@ class LinearCylinder(_CylinderBody):
 
 
 Cylinder = RevoluteCylinder | LinearCylinder
+
+
+@njit
+def _revolute_lever(a: float, b: float, alpha: float, sign: float, q: float) -> float:
+    """dc/dq of a revolute cylinder at joint angle ``q`` (eq. 3.4): the one formula."""
+    gamma = sign * q + alpha
+    c = math.sqrt(a * a + b * b - 2.0 * a * b * math.cos(gamma))
+    return sign * a * b * math.sin(gamma) / c
+
+
+@njit
+def _lever_array(a: float, b: float, alpha: float, sign: float, q: np.ndarray) -> np.ndarray:
+    out = np.empty(q.shape[0])
+    for i in range(q.shape[0]):
+        out[i] = _revolute_lever(a, b, alpha, sign, q[i])
+    return out
+
+
+@njit
+def cylinder_levers(geometry: np.ndarray, q: np.ndarray, out: np.ndarray) -> None:
+    """Write ``dc_i/dq_i`` of every cylinder at configuration ``q`` (n,) into ``out`` (n,).
+
+    ``geometry`` is :attr:`CylinderSet.geometry`: per cylinder ``(revolute, a, b, alpha,
+    sign)``; a linear cylinder's lever is 1 (eq. 3.4 for the revolute ones).
+    """
+    for i in range(q.shape[0]):
+        if geometry[i, 0] > 0.5:
+            g = geometry[i]
+            out[i] = _revolute_lever(g[1], g[2], g[3], g[4], q[i])
+        else:
+            out[i] = 1.0
+
+
+@njit
+def _levers_batch(geometry: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    out = np.empty(Q.shape)
+    for b in range(Q.shape[0]):
+        cylinder_levers(geometry, Q[b], out[b])
+    return out
 
 
 def design_mounting(
@@ -224,6 +266,17 @@ class CylinderSet:
         """Joint positions at which a cylinder reaches an end of its stroke (lower side)."""
         self.joint_upper = np.array(hi)
         """Joint positions at which a cylinder reaches an end of its stroke (upper side)."""
+        self.geometry = np.array(
+            [
+                (1.0, c.a, c.b, c.alpha, c.sign)
+                if isinstance(c, RevoluteCylinder)
+                else (0.0, 0.0, 0.0, 0.0, 1.0)
+                for c in self.cylinders
+            ],
+            dtype=float,
+        ).reshape(self.n, 5)
+        """``(n, 5)`` per cylinder ``(revolute, a, b, alpha, sign)``: what
+        :func:`cylinder_levers` needs."""
 
     def _q(self, q: object) -> np.ndarray:
         return as_vector("q", q, self.n)
@@ -239,8 +292,13 @@ class CylinderSet:
 
     def length_rates(self, q: object) -> np.ndarray:
         """dc_i/dq_i [m/rad or m/m]; the actuator Jacobian is ``diag`` of this."""
-        q = self._q(q)
-        return np.array([float(c.length_rate(qi)) for c, qi in zip(self.cylinders, q, strict=True)])
+        out = np.empty(self.n)
+        cylinder_levers(self.geometry, self._q(q), out)
+        return out
+
+    def length_rates_batch(self, Q: object) -> np.ndarray:
+        """:meth:`length_rates` at every configuration of ``Q (B, n)``: ``(B, n)``."""
+        return _levers_batch(self.geometry, as_batch("Q", Q, self.n))
 
     def joints(self, lengths: object) -> np.ndarray:
         """Configuration q from cylinder lengths c [m]."""

@@ -25,6 +25,7 @@ from typing import Literal
 
 import numpy as np
 
+from ._jit import njit
 from ._validation import as_batch, as_scalar, as_vector, check_bounds
 from .errors import InvalidInputError, UnreachableError
 
@@ -92,6 +93,80 @@ class Workspace:
         return float(self.reachable.sum()) * dx * dy
 
 
+@njit
+def tool_point(revolute: np.ndarray, lengths: np.ndarray, q: np.ndarray, out: np.ndarray) -> None:
+    r"""Write the tool point ``(X, Y)`` [m] of configuration ``q`` into ``out``.
+
+    .. math::
+
+        p = \sum_i r_i (\cos\phi_i, \sin\phi_i),\quad \phi_i = \sum_{j \le i,\ j\
+        \text{revolute}} q_j,\quad r_i = L_i + [i\ \text{prismatic}]\, q_i
+
+    (eq. 3.26-3.27 for the thesis arm). ``revolute`` is 1.0 for a revolute joint.
+    """
+    angle = 0.0
+    x = 0.0
+    y = 0.0
+    for i in range(q.shape[0]):
+        if revolute[i] > 0.5:
+            angle += q[i]
+            reach = lengths[i]
+        else:
+            reach = lengths[i] + q[i]
+        x += reach * math.cos(angle)
+        y += reach * math.sin(angle)
+    out[0] = x
+    out[1] = y
+
+
+@njit
+def tool_jacobian(
+    revolute: np.ndarray, lengths: np.ndarray, q: np.ndarray, out: np.ndarray
+) -> None:
+    """Write the tool-point Jacobian ``(2, n)`` of configuration ``q`` into ``out`` (eq. 3.29).
+
+    Column ``i`` is ``z x (p_tool - p_i)`` for a revolute joint and the unit link direction for
+    a prismatic one: one backward pass accumulates the tool offset from each joint.
+    """
+    n = q.shape[0]
+    c = np.empty(n)
+    s = np.empty(n)
+    angle = 0.0
+    for i in range(n):
+        if revolute[i] > 0.5:
+            angle += q[i]
+        c[i] = math.cos(angle)
+        s[i] = math.sin(angle)
+    dx = 0.0
+    dy = 0.0
+    for i in range(n - 1, -1, -1):
+        reach = lengths[i] if revolute[i] > 0.5 else lengths[i] + q[i]
+        dx += reach * c[i]
+        dy += reach * s[i]
+        if revolute[i] > 0.5:
+            out[0, i] = -dy
+            out[1, i] = dx
+        else:
+            out[0, i] = c[i]
+            out[1, i] = s[i]
+
+
+@njit
+def _forward_batch(revolute: np.ndarray, lengths: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    out = np.empty((Q.shape[0], 2))
+    for b in range(Q.shape[0]):
+        tool_point(revolute, lengths, Q[b], out[b])
+    return out
+
+
+@njit
+def _jacobian_batch(revolute: np.ndarray, lengths: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    out = np.empty((Q.shape[0], 2, Q.shape[1]))
+    for b in range(Q.shape[0]):
+        tool_jacobian(revolute, lengths, Q[b], out[b])
+    return out
+
+
 class PlanarArm:
     """A planar serial arm of revolute and prismatic joints with position and velocity limits.
 
@@ -124,6 +199,11 @@ class PlanarArm:
         self._revolute = tuple(bool(r) for r in self.is_revolute)
         self._length = tuple(float(v) for v in self.lengths)
         self._rrp = self._revolute == (True, True, False)
+        self.revolute_mask = self.is_revolute.astype(float)
+        """``(n,)`` 1.0 for a revolute joint, 0.0 for a prismatic one (the compiled kernels'
+        description of the arm, with :attr:`lengths`)."""
+        self.revolute_mask.flags.writeable = False
+        self.lengths.flags.writeable = False
 
     def __repr__(self) -> str:
         kinds = "".join("R" if r else "P" for r in self._revolute)
@@ -166,27 +246,10 @@ class PlanarArm:
         return self._forward(self.check_configuration(q))
 
     def _forward(self, q: np.ndarray) -> np.ndarray:
-        """:meth:`forward` without input checks, for resolver hot paths."""
-        if self._rrp:
-            t1, t2, d = q.tolist()
-            l1, l2, l3 = self._length
-            r = l2 + l3 + d
-            return np.array(
-                [
-                    l1 * math.cos(t1) + r * math.cos(t1 + t2),
-                    l1 * math.sin(t1) + r * math.sin(t1 + t2),
-                ]
-            )
-        angle = x = y = 0.0
-        for qi, revolute, length in zip(q.tolist(), self._revolute, self._length, strict=True):
-            if revolute:
-                angle += qi
-                reach = length
-            else:
-                reach = length + qi
-            x += reach * math.cos(angle)
-            y += reach * math.sin(angle)
-        return np.array([x, y])
+        """:meth:`forward` without input checks."""
+        out = np.empty(2)
+        tool_point(self.revolute_mask, self.lengths, q, out)
+        return out
 
     def frames(self, q: object) -> np.ndarray:
         """Positions [m] of the base, every joint and the tool, shape ``(n + 2, 2)``.
@@ -210,13 +273,7 @@ class PlanarArm:
 
     def forward_batch(self, q: object) -> np.ndarray:
         """Tool points ``(B, 2)`` [m] of a batch of configurations ``(B, n)``."""
-        q = as_batch("q", q, self.n)
-        angles = np.cumsum(np.where(self.is_revolute, q, 0.0), axis=1)
-        reach = self.lengths + np.where(self.is_revolute, 0.0, q)
-        return np.stack(
-            [np.sum(reach * np.cos(angles), axis=1), np.sum(reach * np.sin(angles), axis=1)],
-            axis=1,
-        )
+        return _forward_batch(self.revolute_mask, self.lengths, as_batch("q", q, self.n))
 
     # ------------------------------------------------------------------ Jacobian
     def jacobian(self, q: object) -> np.ndarray:
@@ -229,55 +286,14 @@ class PlanarArm:
         return self._jacobian(self.check_configuration(q))
 
     def _jacobian(self, q: np.ndarray) -> np.ndarray:
-        """:meth:`jacobian` without input checks, for resolver hot paths."""
-        if self._rrp:
-            return self._jacobian_rrp(q)
-        n = self.n
-        values = q.tolist()
-        jac = np.empty((2, n))
-        cos_sin = []
-        angle = 0.0
-        for qi, revolute in zip(values, self._revolute, strict=True):
-            if revolute:
-                angle += qi
-            cos_sin.append((math.cos(angle), math.sin(angle)))
-        # Backward pass: accumulate the tool offset from each joint.
-        dx = dy = 0.0
-        for i in range(n - 1, -1, -1):
-            c, s = cos_sin[i]
-            reach = self._length[i] + (0.0 if self._revolute[i] else values[i])
-            dx += reach * c
-            dy += reach * s
-            if self._revolute[i]:
-                jac[0, i] = -dy
-                jac[1, i] = dx
-            else:
-                jac[0, i] = c
-                jac[1, i] = s
-        return jac
-
-    def _jacobian_rrp(self, q: np.ndarray) -> np.ndarray:
-        """Closed-form Jacobian of a revolute-revolute-prismatic arm (the thesis arm)."""
-        t1, t2, d = q.tolist()
-        l1, l2, l3 = self._length
-        c1, s1 = math.cos(t1), math.sin(t1)
-        c12, s12 = math.cos(t1 + t2), math.sin(t1 + t2)
-        r = l2 + l3 + d
-        return np.array([[-r * s12 - l1 * s1, -r * s12, c12], [r * c12 + l1 * c1, r * c12, s12]])
+        """:meth:`jacobian` without input checks."""
+        out = np.empty((2, self.n))
+        tool_jacobian(self.revolute_mask, self.lengths, q, out)
+        return out
 
     def jacobian_batch(self, q: object) -> np.ndarray:
         """Analytic Jacobians of a batch ``(B, n)`` of configurations, shape ``(B, 2, n)``."""
-        q = as_batch("q", q, self.n)
-        angles = np.cumsum(np.where(self.is_revolute, q, 0.0), axis=1)
-        reach = self.lengths + np.where(self.is_revolute, 0.0, q)
-        c, s = np.cos(angles), np.sin(angles)
-        # Offset of the tool from the start of each link: reversed cumulative sums.
-        tail_x = np.cumsum((reach * c)[:, ::-1], axis=1)[:, ::-1]
-        tail_y = np.cumsum((reach * s)[:, ::-1], axis=1)[:, ::-1]
-        jac = np.empty((q.shape[0], 2, self.n))
-        jac[:, 0, :] = np.where(self.is_revolute, -tail_y, c)
-        jac[:, 1, :] = np.where(self.is_revolute, tail_x, s)
-        return jac
+        return _jacobian_batch(self.revolute_mask, self.lengths, as_batch("q", q, self.n))
 
     def manipulability(self, q: object) -> float:
         """Yoshikawa's manipulability ``sqrt(det(J J^T))`` [m^2/rad or similar]."""

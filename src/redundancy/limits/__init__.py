@@ -1,30 +1,52 @@
 """Limits on the arm's motion, each turning itself into QP rows ``G qdot <= h``.
 
-One module per limit: :mod:`.joint_position`, :mod:`.joint_velocity`, :mod:`.cylinder_stroke`,
-:mod:`.valve_flow`, :mod:`.pump_flow`, :mod:`.joint_damper`. :func:`default_limits` assembles
-the standard set for an arm and its cylinders. A new limit is a new :class:`Limit` subclass.
+One module per limit: :mod:`.joint_position` (any position box), :mod:`.joint_velocity`,
+:mod:`.cylinder_stroke`, :mod:`.valve_flow`, :mod:`.pump_flow`, :mod:`.joint_damper`; their
+compiled formulas are dispatched by :mod:`.compiled`. :func:`default_limits` assembles the
+standard set for an arm and its cylinders. A new limit is a new :class:`Limit` subclass (see
+:mod:`.base`).
 """
 
 from __future__ import annotations
 
-from .base import BoxLimit, Constraint, Limit
+from typing import TYPE_CHECKING
+
+from .base import (
+    POSITION,
+    VELOCITY,
+    BoxLimit,
+    Configuration,
+    Constraint,
+    Limit,
+    as_configuration,
+)
 from .cylinder_stroke import CylinderStrokeLimit
 from .joint_damper import JointDamperLimit
-from .joint_position import JointPositionLimit
+from .joint_position import JointPositionLimit, PositionLimit
 from .joint_velocity import JointVelocityLimit
 from .pump_flow import PumpFlowLimit
 from .valve_flow import ValveFlowLimit
 
+if TYPE_CHECKING:
+    from ..actuators import CylinderSet
+    from ..arm import PlanarArm
+
 __all__ = [
+    "POSITION",
+    "RECOVERY_FRACTION",
+    "VELOCITY",
     "BoxLimit",
+    "Configuration",
     "Constraint",
     "CylinderStrokeLimit",
     "JointDamperLimit",
     "JointPositionLimit",
     "JointVelocityLimit",
     "Limit",
+    "PositionLimit",
     "PumpFlowLimit",
     "ValveFlowLimit",
+    "as_configuration",
     "default_limits",
 ]
 
@@ -36,7 +58,9 @@ pump flow and stay below each valve's limit, so recovery never contradicts the f
 """
 
 
-def default_limits(arm: object, cylinders: object = None, damper: bool = False) -> list[Limit]:
+def default_limits(
+    arm: PlanarArm, cylinders: CylinderSet | None = None, damper: bool = False
+) -> list[Limit]:
     """The standard limits of an arm and its cylinders.
 
     Joint position and joint velocity; with cylinders also stroke, valve and pump flow;
@@ -47,10 +71,10 @@ def default_limits(arm: object, cylinders: object = None, damper: bool = False) 
         cylinders: A :class:`redundancy.actuators.CylinderSet` for the same joints, or ``None``.
         damper: Also add a :class:`JointDamperLimit` on the joint limits.
     """
-    recovery = RECOVERY_FRACTION * arm.velocity_limit  # type: ignore[attr-defined]
+    recovery = RECOVERY_FRACTION * arm.velocity_limit
     limits: list[Limit] = [
-        JointPositionLimit(arm.lower, arm.upper, recovery=recovery),  # type: ignore[attr-defined]
-        JointVelocityLimit(arm.velocity_limit),  # type: ignore[attr-defined]
+        JointPositionLimit(arm.lower, arm.upper, recovery=recovery),
+        JointVelocityLimit(arm.velocity_limit),
     ]
     if cylinders is not None:
         limits += [
@@ -60,11 +84,6 @@ def default_limits(arm: object, cylinders: object = None, damper: bool = False) 
         ]
     if damper:
         limits.append(
-            JointDamperLimit(
-                arm.lower,
-                arm.upper,
-                gain=arm.velocity_limit,
-                recovery=recovery,  # type: ignore[attr-defined]
-            )
+            JointDamperLimit(arm.lower, arm.upper, gain=arm.velocity_limit, recovery=recovery)
         )
     return limits

@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
-from .joint_position import JointPositionLimit
+from typing import TYPE_CHECKING
+
+from .joint_position import PositionLimit
+
+if TYPE_CHECKING:
+    from ..actuators import CylinderSet
 
 __all__ = ["CylinderStrokeLimit"]
 
 
-class CylinderStrokeLimit(JointPositionLimit):
+class CylinderStrokeLimit(PositionLimit):
     """Keep each cylinder extension inside ``[0, stroke]`` at ``q + qdot dt``.
 
     Each cylinder length ``c(q_i)`` is monotone over the joint range (eq. 3.3), so the stroke
@@ -25,16 +30,12 @@ class CylinderStrokeLimit(JointPositionLimit):
 
     def __init__(
         self,
-        cylinders: object,
+        cylinders: CylinderSet,
         gain: float = 1.0,
         recovery: object = None,
         name: str = "cylinder_stroke",
     ) -> None:
         super().__init__(
-            cylinders.joint_lower,  # type: ignore[attr-defined]
-            cylinders.joint_upper,  # type: ignore[attr-defined]
-            gain=gain,
-            recovery=recovery,
-            name=name,
+            cylinders.joint_lower, cylinders.joint_upper, gain=gain, recovery=recovery, name=name
         )
         self.cylinders = cylinders

@@ -1,41 +1,62 @@
-"""Two-sided velocity damper: slow down the approach to each joint limit."""
+r"""Two-sided velocity damper: slow down the approach to each joint limit.
+
+The damper of Faverjon and Tournassoud, on both sides of each joint range: with ``d`` the
+distance to a limit, ``d_i`` the influence and ``d_s`` the safety distance, the speed toward that
+limit is bounded once ``d < d_i``:
+
+.. math::
+
+    \dot q_{\text{toward}} \le \xi \frac{d - d_s}{d_i - d_s} .
+
+Both the lower and the upper side are kept (robotics-toolbox's NEO keeps one). Inside the
+safety distance the bound asks for motion away, capped at ``recovery``.
+"""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from .._validation import as_scalar, check_bounds
+from .._jit import njit
+from .._validation import check_bounds
 from ..errors import InvalidInputError
-from .base import BoxLimit, as_tuple, attribute_arrays, recovery_tuple
+from .base import CompiledBoxLimit, frozen, recovery_speeds
 
-__all__ = ["JointDamperLimit"]
+__all__ = ["JointDamperLimit", "damper_box"]
 
-_BATCH_ATTRIBUTES = ("lower", "upper", "influence", "safety", "gain", "recovery")
+KIND = 4
 
 
-class JointDamperLimit(BoxLimit):
-    r"""Velocity damper of Faverjon and Tournassoud, on both sides of each joint range.
+@njit
+def damper_box(p: np.ndarray, q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+    """The damper's bounds; ``p = [lower, upper, influence, safety, gain, recovery]``."""
+    n = q.shape[0]
+    for i in range(n):
+        lower, upper = p[i], p[n + i]
+        di, ds = p[2 * n + i], p[3 * n + i]
+        xi, r = p[4 * n + i], p[5 * n + i]
+        up = upper - q[i]
+        down = q[i] - lower
+        hi[i] = max(xi * (up - ds) / (di - ds), -r) if up < di else math.inf
+        lo[i] = -max(xi * (down - ds) / (di - ds), -r) if down < di else -math.inf
 
-    With ``d`` the distance to a limit, ``d_i`` the influence and ``d_s`` the safety distance,
-    the speed toward that limit is bounded once ``d < d_i``:
 
-    .. math::
-
-        \dot q_{\text{toward}} \le \xi \frac{d - d_s}{d_i - d_s} .
-
-    Both the lower and the upper side are kept (robotics-toolbox's NEO keeps one). Inside the
-    safety distance the bound asks for motion away, capped at ``recovery``.
+class JointDamperLimit(CompiledBoxLimit):
+    """The velocity damper of the module docstring.
 
     Args:
         lower: ``(n,)`` lower joint limits [rad or m].
         upper: ``(n,)`` upper joint limits.
-        influence: Influence distance, scalar or ``(n,)``; default 10 % of each range.
-        safety: Safety distance (< influence); default 1 % of each range.
         gain: ``xi``, the approach speed at the edge of the influence zone, scalar or ``(n,)``
             [rad/s or m/s].
+        influence: Influence distance, scalar or ``(n,)``; default 10 % of each range.
+        safety: Safety distance (< influence); default 1 % of each range.
         recovery: Largest speed asked for away from a limit, scalar or ``(n,)``.
         name: Label in the resolvers' active-limit report.
     """
+
+    kind = KIND
 
     def __init__(
         self,
@@ -47,49 +68,24 @@ class JointDamperLimit(BoxLimit):
         recovery: object = None,
         name: str = "joint_damper",
     ) -> None:
-        lo = np.atleast_1d(np.asarray(lower, dtype=float))
-        self.n = n = int(lo.size)
-        self.lower = as_tuple("lower", lo, n)
-        self.upper = as_tuple("upper", upper, n)
-        check_bounds("lower", np.array(self.lower), np.array(self.upper))
-        span = np.array(self.upper) - np.array(self.lower)
-        di = (
-            0.1 * span if influence is None else np.broadcast_to(np.asarray(influence, float), (n,))
-        )
-        ds = 0.01 * span if safety is None else np.broadcast_to(np.asarray(safety, float), (n,))
-        self.influence = as_tuple("influence", di, n)
-        self.safety = as_tuple("safety", ds, n)
-        if any(s < 0 or s >= i for s, i in zip(self.safety, self.influence, strict=True)):
+        n = int(np.asarray(lower, dtype=float).size)
+        self.n = n
+        self.lower = frozen(lower, "lower", n)
+        self.upper = frozen(upper, "upper", n)
+        check_bounds("lower", self.lower, self.upper)
+        span = self.upper - self.lower
+        self.influence = frozen(0.1 * span if influence is None else influence, "influence", n)
+        self.safety = frozen(0.01 * span if safety is None else safety, "safety", n)
+        if np.any(self.safety < 0) or np.any(self.safety >= self.influence):
             raise InvalidInputError("safety", "need 0 <= safety < influence for every joint")
-        self.gain = as_tuple("gain", np.broadcast_to(np.asarray(gain, float), (n,)), n)
-        if min(self.gain) <= 0:
-            as_scalar("gain", min(self.gain), positive=True)
-        self.recovery = recovery_tuple(recovery, n)
+        self.gain = frozen(gain, "gain", n)
+        if np.any(self.gain <= 0):
+            raise InvalidInputError("gain", f"approach speeds must be > 0, got {self.gain}")
+        self.recovery = recovery_speeds(recovery, n)
         self.name = name
+        self._parameters = np.concatenate(
+            [self.lower, self.upper, self.influence, self.safety, self.gain, self.recovery]
+        )
 
-    def _bounds(self, q: list[float], dt: float) -> tuple[list[float], list[float]]:
-        inf = float("inf")
-        lo, hi = [], []
-        for qi, a, b, di, ds, xi, r in zip(
-            q,
-            self.lower,
-            self.upper,
-            self.influence,
-            self.safety,
-            self.gain,
-            self.recovery,
-            strict=True,
-        ):
-            up = b - qi
-            down = qi - a
-            hi.append(max(xi * (up - ds) / (di - ds), -r) if up < di else inf)
-            lo.append(-max(xi * (down - ds) / (di - ds), -r) if down < di else -inf)
-        return lo, hi
-
-    def _bounds_batch(self, Q: np.ndarray, dt: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        lower, upper, di, ds, xi, r = attribute_arrays(self, _BATCH_ATTRIBUTES)
-        up = upper - Q
-        down = Q - lower
-        hi = np.where(up < di, np.maximum(xi * (up - ds) / (di - ds), -r), np.inf)
-        lo = np.where(down < di, -np.maximum(xi * (down - ds) / (di - ds), -r), -np.inf)
-        return lo, hi
+    def parameters(self) -> np.ndarray:  # noqa: D102
+        return self._parameters

@@ -1,39 +1,82 @@
-"""Joint position limits through one control period, with a gain and safe recovery."""
+r"""Position boxes through one control period, with a gain and safe recovery.
+
+.. math::
+
+    \max\!\Big(\frac{g (q_{lo} - q)}{\Delta t},\, -r\Big)\ \text{capped at } r
+    \;\le\; \dot q \;\le\;
+    \frac{g (q_{hi} - q)}{\Delta t}\ \text{raised to at least } -r
+
+keeps ``q + qdot dt`` inside ``[q_lo, q_hi]`` (pink's ``ConfigurationLimit`` shape) with a gain
+``0 < g <= 1``; from outside the box the bound that asks for motion back is capped at the
+recovery speed ``r``.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from .._validation import check_bounds
-from .base import (
-    BoxLimit,
-    as_tuple,
-    attribute_arrays,
-    check_gain,
-    position_bounds,
-    position_bounds_batch,
-    recovery_tuple,
-)
+from .._jit import njit
+from .._validation import as_scalar, check_bounds
+from .base import POSITION, CompiledBoxLimit, frozen, recovery_speeds
 
-__all__ = ["JointPositionLimit"]
+__all__ = ["JointPositionLimit", "PositionLimit", "position_box"]
+
+KIND = 0
 
 
-class JointPositionLimit(BoxLimit):
-    r"""Keep ``q + qdot dt`` inside ``[lower, upper]`` (pink's ``ConfigurationLimit`` shape).
+@njit
+def position_box(p: np.ndarray, q: np.ndarray, dt: float, lo: np.ndarray, hi: np.ndarray) -> None:
+    """The module's bounds at ``q`` for a step ``dt``; ``p = [lower, upper, gain, recovery]``."""
+    n = q.shape[0]
+    scale = p[2 * n] / dt
+    for i in range(n):
+        r = p[2 * n + 1 + i]
+        up = (p[n + i] - q[i]) * scale
+        down = (p[i] - q[i]) * scale
+        hi[i] = up if up > -r else -r
+        lo[i] = down if down < r else r
 
-    .. math::
 
-        g (q_{lo} - q) / \Delta t \le \dot q \le g (q_{hi} - q) / \Delta t
+class PositionLimit(CompiledBoxLimit):
+    """Keep ``q + qdot dt`` inside ``[lower, upper]`` (module docstring).
 
     Args:
-        lower: ``(n,)`` lower joint limits [rad or m].
-        upper: ``(n,)`` upper joint limits [rad or m].
+        lower: ``(n,)`` lower limits [rad or m].
+        upper: ``(n,)`` upper limits [rad or m].
         gain: Fraction ``(0, 1]`` of the remaining distance allowed in one step.
         recovery: Largest speed [rad/s or m/s] asked for to return from outside the box,
-            scalar or ``(n,)``; ``None`` leaves it uncapped (may then contradict a velocity
+            scalar or ``(n,)``; ``None`` leaves it uncapped (it may then contradict a velocity
             limit). :func:`redundancy.limits.default_limits` sets a tenth of the speed limit.
         name: Label in the resolvers' active-limit report.
     """
+
+    level = POSITION
+    kind = KIND
+
+    def __init__(
+        self,
+        lower: object,
+        upper: object,
+        gain: float = 1.0,
+        recovery: object = None,
+        name: str = "position",
+    ) -> None:
+        n = int(np.asarray(lower, dtype=float).size)
+        self.n = n
+        self.lower = frozen(lower, "lower", n)
+        self.upper = frozen(upper, "upper", n)
+        check_bounds("lower", self.lower, self.upper)
+        self.gain = as_scalar("gain", gain, positive=True, high=1.0)
+        self.recovery = recovery_speeds(recovery, n)
+        self.name = name
+        self._parameters = np.concatenate([self.lower, self.upper, [self.gain], self.recovery])
+
+    def parameters(self) -> np.ndarray:  # noqa: D102
+        return self._parameters
+
+
+class JointPositionLimit(PositionLimit):
+    """The joint limits of an arm as a :class:`PositionLimit` named ``"joint_position"``."""
 
     def __init__(
         self,
@@ -43,18 +86,4 @@ class JointPositionLimit(BoxLimit):
         recovery: object = None,
         name: str = "joint_position",
     ) -> None:
-        lo = np.asarray(lower, dtype=float)
-        self.n = int(lo.size)
-        self.lower = as_tuple("lower", lo, self.n)
-        self.upper = as_tuple("upper", upper, self.n)
-        check_bounds("lower", np.array(self.lower), np.array(self.upper))
-        self.gain = check_gain(gain)
-        self.recovery = recovery_tuple(recovery, self.n)
-        self.name = name
-
-    def _bounds(self, q: list[float], dt: float) -> tuple[list[float], list[float]]:
-        return position_bounds(q, dt, self.lower, self.upper, self.gain, self.recovery)
-
-    def _bounds_batch(self, Q: np.ndarray, dt: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        lower, upper, recovery = attribute_arrays(self, ("lower", "upper", "recovery"))
-        return position_bounds_batch(Q, dt, lower, upper, self.gain, recovery)
+        super().__init__(lower, upper, gain=gain, recovery=recovery, name=name)

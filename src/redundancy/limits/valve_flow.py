@@ -2,15 +2,36 @@
 
 from __future__ import annotations
 
+import math
+from typing import TYPE_CHECKING
+
 import numpy as np
 
+from .._jit import njit
 from ..errors import InvalidInputError
-from .base import BoxLimit, attribute_arrays, levers_of
+from .base import CompiledBoxLimit
 
-__all__ = ["ValveFlowLimit"]
+if TYPE_CHECKING:
+    from ..actuators import CylinderSet
+
+__all__ = ["ValveFlowLimit", "valve_box"]
+
+KIND = 2
 
 
-class ValveFlowLimit(BoxLimit):
+@njit
+def valve_box(p: np.ndarray, lever: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+    """``|A_i lever_i qdot_i| <= Q``; ``p = [A_1 .. A_n, Q]`` [m^2, m^3/s]."""
+    n = lever.shape[0]
+    flow = p[n]
+    for i in range(n):
+        arm = abs(p[i] * lever[i])
+        bound = flow / arm if arm > 0.0 else math.inf
+        hi[i] = bound
+        lo[i] = -bound
+
+
+class ValveFlowLimit(CompiledBoxLimit):
     """``|A1 (dc_i/dq_i) qdot_i| <= Q_valve`` for each cylinder (eq. 3.4, 3.11).
 
     The piston side of each cylinder goes through its servo valve (fig. 3.9), so the valve
@@ -23,29 +44,20 @@ class ValveFlowLimit(BoxLimit):
         name: Label in the resolvers' active-limit report.
     """
 
+    kind = KIND
+    uses_levers = True
+
     def __init__(
-        self, cylinders: object, flow: float | None = None, name: str = "valve_flow"
+        self, cylinders: CylinderSet, flow: float | None = None, name: str = "valve_flow"
     ) -> None:
         self.cylinders = cylinders
-        self.n = int(cylinders.n)  # type: ignore[attr-defined]
-        q_max = cylinders.supply.valve_no_load_flow if flow is None else flow  # type: ignore[attr-defined]
+        self.n = int(cylinders.n)
+        q_max = cylinders.supply.valve_no_load_flow if flow is None else flow
         if not q_max > 0.0:
             raise InvalidInputError("flow", f"valve flow must be > 0, got {q_max}")
         self.flow = float(q_max)
-        self._area = tuple(float(a) for a in cylinders.piston_area)  # type: ignore[attr-defined]
-        self._levers = levers_of(cylinders)
         self.name = name
+        self._parameters = np.concatenate([cylinders.piston_area, [self.flow]])
 
-    def _bounds(self, q: list[float], dt: float) -> tuple[list[float], list[float]]:
-        hi = []
-        for area, rate in zip(self._area, self._levers(q), strict=True):
-            lever = abs(area * rate)
-            hi.append(self.flow / lever if lever > 0.0 else float("inf"))
-        return [-v for v in hi], hi
-
-    def _bounds_batch(self, Q: np.ndarray, dt: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        (area,) = attribute_arrays(self, ("_area",))
-        lever = np.abs(area * self._levers.batch(Q))
-        with np.errstate(divide="ignore"):
-            hi = self.flow / lever  # flow > 0 and lever >= 0: inf where the lever is zero
-        return -hi, hi
+    def parameters(self) -> np.ndarray:  # noqa: D102
+        return self._parameters

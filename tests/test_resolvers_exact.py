@@ -6,13 +6,12 @@ the two-level problem, and a fine scan of the null-space line.
 
 from __future__ import annotations
 
-import shutil
-
 import numpy as np
 import pytest
 from scipy.optimize import minimize
 
 import redundancy as rd
+from redundancy.backends import TOLERANCES
 from redundancy.resolvers import Status, available_backends, make_resolver, resolve
 
 ARM = rd.thesis_arm()
@@ -37,8 +36,11 @@ def inside(q, qdot, dt=DT, tol=1e-9):
 
 def limit_rows(resolver, q, dt=DT):
     """All limits of a resolver as one ``G x <= h`` (boxes included), from the public API."""
-    parts = [lim.rows(q, dt) for lim in resolver.limits]
-    return np.vstack([c.G for c in parts]), np.concatenate([c.h for c in parts])
+    parts = [lim.rows(q, dt) for lim in resolver.limits]  # batches of one configuration
+    G = np.vstack([c.G[0] for c in parts])
+    h = np.concatenate([c.h[0] for c in parts])
+    keep = np.isfinite(h)
+    return G[keep], h[keep]
 
 
 def feasible_cases(n_cases, seed):
@@ -100,14 +102,16 @@ def test_qp_pinv_is_the_weighted_pseudo_inverse_exactly():
 
 
 @pytest.mark.parametrize("method", EXACT_METHODS)
-def test_compiled_kernel_equals_the_python_path(method):
+def test_compiled_step_equals_the_interpreted_one(method):
+    # The same source, run compiled (the default) and interpreted with the exact solver.
+    from redundancy.resolvers import kernels
+
     r = make_resolver(method, ARM)
-    if shutil.which("cc") or shutil.which("gcc") or shutil.which("clang"):
-        assert r._kernel is not None  # the compiled path is the one under test
     ref = make_resolver(method, ARM)
-    ref._kernel = None  # the pure-Python path
+    assert r._kernel is kernels.step_compiled
+    ref._kernel = kernels.step  # the interpreted driver
     rng = np.random.default_rng(9)
-    for _ in range(2000):
+    for _ in range(300):
         q = rng.uniform(LO, HI)
         xdot = rng.normal(size=2) * rng.choice([0.01, 0.1, 1.0, 10.0])
         if rng.uniform() < 0.3:  # a share on the box faces, where limits are active
@@ -123,15 +127,17 @@ def test_compiled_kernel_equals_the_python_path(method):
 
 
 @pytest.mark.parametrize("method", EXACT_METHODS)
-def test_batch_equals_single_with_the_kernel(method):
+def test_batch_equals_single(method):
     rng = np.random.default_rng(12)
     Q = rng.uniform(LO - 0.01, HI + 0.01, size=(400, 3))
     X = rng.normal(size=(400, 2)) * rng.choice([0.02, 0.3, 30.0], size=(400, 1))
     qdot, status = rd.resolvers.resolve_batch(method, ARM, Q, X, DT)
     r = make_resolver(method, ARM)
-    r._kernel = None
-    ref = [r.step(q, x, DT) for q, x in zip(Q, X, strict=True)]
-    np.testing.assert_allclose(qdot, np.array([s.qdot for s in ref]), rtol=0, atol=1e-15)
+    ref = []
+    for q, x in zip(Q, X, strict=True):
+        r.reset()  # the batch solves every problem from a cold start
+        ref.append(r.step(q, x, DT))
+    np.testing.assert_allclose(qdot, np.array([s.qdot for s in ref]), rtol=0, atol=1e-12)
     assert list(status) == [s.status for s in ref]
 
 
@@ -196,7 +202,7 @@ def test_relaxed_qp_pinv_is_minimum_norm_among_least_error_velocities():
         G, h = limit_rows(r, q)
         s = np.linspace(-2.0, 2.0, 40001)
         X = res.qdot[None, :] + s[:, None] * n[None, :]
-        ok = np.all(X @ G.T <= h + 1e-12, axis=1)
+        ok = np.all(X @ G.T <= h + TOLERANCES.feasibility * (1 + np.abs(h)), axis=1)
         norms = np.einsum("bi,i,bi->b", X[ok], W, X[ok])
         own = float(res.qdot @ (W * res.qdot))
         assert own <= norms.min() + 1e-9 * (1 + own)

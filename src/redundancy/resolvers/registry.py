@@ -17,7 +17,7 @@ COMMON_OPTIONS = (
     "upper",
     "velocity_limit",
 )
-QP_OPTIONS = ("task_weight", "avoidance", "manipulability", "active_tolerance")
+QP_OPTIONS = ("task_weight", "avoidance", "manipulability", "solve_limits")
 
 
 @dataclass(frozen=True)
@@ -47,7 +47,7 @@ _QP_DEFAULTS = {
     "task_weight": 1e4,
     "avoidance": 0.0,
     "manipulability": 0.0,
-    "active_tolerance": 1e-7,
+    "solve_limits": None,
 }
 
 _LEX_DEFAULTS = {k: v for k, v in _QP_DEFAULTS.items() if k != "task_weight"}

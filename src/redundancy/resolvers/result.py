@@ -28,12 +28,15 @@ class Status(enum.Enum):
 
 
 class ActiveLimit(NamedTuple):
-    """One limit row at (or within ``active_tolerance`` of) its bound at the solution.
+    """One limit row that binds the solution (its multiplier is positive).
 
     Attributes:
         name: The limit's name, e.g. ``"joint_position"``.
         index: Joint index for per-joint limits, row index for row limits.
         margin: ``h - g^T qdot`` >= 0 (up to round-off), in the row's unit.
+
+    A limit is active when its multiplier at the solution is positive (the solver's duals), so
+    a row that merely touches its bound without shaping the answer is not reported.
     """
 
     name: str
@@ -46,13 +49,17 @@ class Resolution:
 
     Attributes:
         qdot: ``(n,)`` joint velocity [rad/s, m/s]; finite always, zero when ``FAILED``.
-        status: A :class:`Status`.
+        status: A :class:`Status`; ``LIMITED`` and ``MET`` differ in whether a limit is
+            active (has a positive multiplier).
         task_residual: ``||J qdot - xdot||`` [m/s] (for position-level methods, the tool-point
             error of the step divided by ``dt``).
         active_limits: The active limit rows with their margins.
         build_time: Time spent forming the Jacobian, rows and cost [s].
         solve_time: Time spent in the solver [s].
-        iterations: Active-set changes (QP methods), 0 otherwise.
+        iterations: Solver iterations (QP methods; active-set changes for the exact
+            solver), 0 otherwise.
+        message: Why a step failed (e.g. a solve over its time budget), or what repair the
+            solver layer applied; empty when clean.
     """
 
     __slots__ = (
@@ -63,6 +70,7 @@ class Resolution:
         "build_time",
         "solve_time",
         "iterations",
+        "message",
     )
 
     def __init__(
@@ -74,6 +82,7 @@ class Resolution:
         build_time: float = 0.0,
         solve_time: float = 0.0,
         iterations: int = 0,
+        message: str = "",
     ) -> None:
         self.qdot = qdot
         self.status = status
@@ -82,6 +91,7 @@ class Resolution:
         self.build_time = build_time
         self.solve_time = solve_time
         self.iterations = iterations
+        self.message = message
 
     def __repr__(self) -> str:
         names = sorted({a.name for a in self.active_limits})

@@ -1,0 +1,655 @@
+r"""Every resolution method, once: build the problem, solve it, judge it; single and batched.
+
+:func:`step` is the whole of one resolution step of any method, for any arm or plain
+Jacobian: :func:`prepare` forms the Jacobian, the cylinder levers, the merged limit bounds and
+rows (:func:`redundancy.limits.compiled.evaluate`), the scaled task and the secondary velocity;
+then the method's own part runs (:mod:`.classic`, :mod:`.condition`, :mod:`.lexicographic`, or
+the damped least-squares QP below); :func:`status_of` judges the answer. :func:`step_batch` is
+a loop over :func:`solve_step`. Everything here is written for :func:`redundancy._jit.njit`:
+the default backend runs :data:`step_compiled`; another backend runs the same :func:`step`
+interpreted (the drivers that solve QPs are :func:`redundancy._jit.dual`; the rest stays
+compiled), its solves going through that backend's workspace.
+
+The resolver's constant data travel as one tuple (``spec``, built by
+:class:`~redundancy.resolvers.resolver.Resolver`):
+
+``(revolute, lengths, geometry, kinds, offsets, params, weights, mid, box_lo, box_hi, vmax,
+options)``
+
+* ``revolute``, ``lengths``: the arm (empty for a plain Jacobian task);
+* ``geometry``: cylinder geometry for the levers (``(0, 5)`` without cylinders);
+* ``kinds``, ``offsets``, ``params``: the compiled limits (:mod:`redundancy.limits.compiled`);
+* ``weights``: the joint weighting ``W`` (diagonal); ``mid``: the joint-box centre;
+* ``box_lo``, ``box_hi``: the position box (joint and stroke limits intersected);
+* ``vmax``: the static speed limits (for the task scaling of :data:`TASK_SCALE_CAP`);
+* ``options``: the method's scalar options, indexed by the ``O_*`` constants.
+
+qp-dls is damped least squares with hard limits (eq. 3.32-3.33):
+
+.. math::
+
+    \min_x \tfrac12 \rho \|J x - \dot x^*\|^2 + \tfrac12 \lambda^2 \|x - x_s\|_W^2
+    \quad\text{s.t.}\quad lb \le x \le ub,\; G x \le h ;
+
+qp-pinv and qp-condition are task-exact (:mod:`.lexicographic`) with ``D = W`` and with the
+condition weights of :func:`condition_weights` respectively.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._jit import dual, njit
+from .._linalg import dot, matvec, rmatvec, transpose_product
+from ..actuators import cylinder_levers
+from ..arm import tool_jacobian, tool_point
+from ..backends.bridge import qp_solve
+from ..backends.problem import TOLERANCES
+from ..limits.compiled import evaluate, row_count
+from .classic import adaptive_damping, damped_least_squares, pseudo_inverse
+from .condition import condition_faithful, condition_step
+from .lexicographic import lexicographic
+
+__all__ = [
+    "FAILED",
+    "LIMITED",
+    "MET",
+    "TASK_RELAXED",
+    "TASK_SCALE_CAP",
+    "condition_weights",
+    "prepare",
+    "qp_terms",
+    "no_extra",
+    "out_buffer",
+    "pack",
+    "row_capacity",
+    "solve_step",
+    "status_of",
+    "step",
+    "step_batch",
+    "step_compiled",
+    "unpack",
+]
+
+MET, LIMITED, TASK_RELAXED, FAILED = 0, 1, 2, 3
+"""Status codes (:class:`~redundancy.resolvers.result.Status` in the same order)."""
+
+PINV, DLS, CONDITION, QP_PINV, QP_DLS, QP_CONDITION = 0, 1, 2, 3, 4, 5
+"""Method codes (:data:`redundancy.resolvers.registry.METHODS` order)."""
+
+(
+    O_METHOD,
+    O_TASK_WEIGHT,
+    O_DAMPING,
+    O_ADAPTIVE,
+    O_THRESHOLD,
+    O_RCOND,
+    O_TASK_TOLERANCE,
+    O_AVOIDANCE,
+    O_MANIPULABILITY,
+    O_REDUNDANT_WEIGHT,
+    O_REDUNDANT_JOINT,
+    O_INFLUENCE,
+    O_FAITHFUL,
+    O_MAX_ITER,
+) = range(14)
+OPTION_COUNT = 14
+
+TASK_SCALE_CAP = 10.0
+"""Task velocities faster than this many times the joints' reach (``sum_i |J_ri| v_i`` per task
+row, at the speed limits) are first scaled down along their direction, as in Drake's DiffIK.
+Such a task is unreachable anyway and the answer hardly changes, but the QP stays well
+conditioned (a 1e6 m/s request otherwise costs round-off in the limit rows)."""
+
+ABSOLUTE_TOLERANCE = 1e-9
+"""Added to ``task_tolerance * ||xdot||`` when judging the residual [m/s]."""
+
+_DUAL = TOLERANCES.dual
+_GRADIENT_STEP = 1e-6
+"""Central-difference step of the manipulability gradient [rad, m]."""
+
+
+@njit
+def row_capacity(kinds: np.ndarray, offsets: np.ndarray, params: np.ndarray, n: int) -> int:
+    """Number of rows the compiled row limits give per configuration."""
+    total = 0
+    for limit in range(kinds.shape[0]):
+        if kinds[limit] == 3:  # the only compiled row kind: the pump budget
+            total += row_count(kinds[limit], params[offsets[limit] : offsets[limit + 1]], n)
+    return total
+
+
+@njit
+def _norm(v: np.ndarray) -> float:
+    s = 0.0
+    for i in range(v.shape[0]):
+        s += v[i] * v[i]
+    return math.sqrt(s)
+
+
+@njit
+def _manipulability(revolute: np.ndarray, lengths: np.ndarray, q: np.ndarray) -> float:
+    J = np.empty((2, q.shape[0]))
+    tool_jacobian(revolute, lengths, q, J)
+    a, b, c = dot(J[0], J[0]), dot(J[0], J[1]), dot(J[1], J[1])
+    return math.sqrt(max(a * c - b * b, 0.0))
+
+
+@njit
+def condition_weights(
+    weights: np.ndarray, q: np.ndarray, box_lo: np.ndarray, box_hi: np.ndarray,
+    redundant: int, strength: float, influence: float,
+) -> np.ndarray:
+    r"""The weights ``D`` of qp-condition at ``q``: the intent of App. A.6 as a weighting.
+
+    With ``p_i = clip(1 - d_i / (influence\, span_i), 0, 1)`` the proximity of joint ``i`` to
+    its nearer limit (``d_i`` the distance), each other joint's weight grows as
+    ``W_i (1 + strength p_i^2)`` and the redundant joint's shrinks from
+    ``W_r (1 + strength)`` to ``W_r`` as the worst proximity goes to one: the redundant joint
+    stays still until another joint nears a limit, then takes the motion over.
+    """
+    n = q.shape[0]
+    d = weights.copy()
+    worst = 0.0
+    for i in range(n):
+        if i == redundant:
+            continue
+        span = box_hi[i] - box_lo[i]
+        dist = min(q[i] - box_lo[i], box_hi[i] - q[i])
+        p = max(0.0, 1.0 - dist / (influence * span)) if span > 0.0 else 1.0
+        p = min(p, 1.0)
+        d[i] *= 1.0 + strength * p * p
+        worst = max(worst, p)
+    d[redundant] *= 1.0 + strength * (1.0 - worst) ** 2
+    return d
+
+
+@njit
+def prepare(
+    spec: tuple,
+    q: np.ndarray,
+    xdot: np.ndarray,
+    dt: float,
+    J_given: np.ndarray,
+    use_given: bool,
+    extra_lo: np.ndarray,
+    extra_hi: np.ndarray,
+    extra_owner: np.ndarray,
+    extra_G: np.ndarray,
+    extra_h: np.ndarray,
+    extra_row_owner: np.ndarray,
+) -> tuple:
+    """Everything a step needs at ``q``: Jacobian, limits, scaled task, secondary velocity.
+
+    ``extra_*`` are the bounds and rows of the limits evaluated in Python (their owners
+    numbered after the compiled limits; ``-1`` where none). Returns ``(J, u, xs, lo, hi,
+    lo_owner, hi_owner, G, h, row_owner)`` with ``u`` the task after the reach scaling.
+    """
+    revolute, lengths, geometry, kinds, offsets, params, weights, mid, box_lo, box_hi, vmax, o = (
+        spec
+    )
+    n = q.shape[0]
+    m = xdot.shape[0]
+    J = np.empty((m, n))
+    if use_given or revolute.shape[0] == 0:
+        J[:, :] = J_given
+    else:
+        tool_jacobian(revolute, lengths, q, J)
+    lever = np.ones(n)
+    if geometry.shape[0] == n:
+        cylinder_levers(geometry, q, lever)
+    lo = extra_lo.copy()
+    hi = extra_hi.copy()
+    lo_owner = extra_owner[:n].copy()
+    hi_owner = extra_owner[n:].copy()
+    k_compiled = row_capacity(kinds, offsets, params, n)
+    k_extra = extra_h.shape[0]
+    G = np.zeros((k_compiled + k_extra, n))
+    h = np.empty(k_compiled + k_extra)
+    row_owner = np.empty(k_compiled + k_extra, dtype=np.int64)
+    evaluate(kinds, offsets, params, q, lever, dt, lo, hi, lo_owner, hi_owner, G, h, row_owner)
+    for j in range(k_extra):
+        G[k_compiled + j] = extra_G[j]
+        h[k_compiled + j] = extra_h[j]
+        row_owner[k_compiled + j] = extra_row_owner[j]
+    # Task scaling: a task far beyond the joints' reach is scaled along its direction.
+    u = xdot.copy()
+    finite = True
+    for i in range(n):
+        if not math.isfinite(vmax[i]):
+            finite = False
+    if finite:
+        reach = 0.0
+        for r in range(m):
+            s = 0.0
+            for i in range(n):
+                s += abs(J[r, i]) * vmax[i]
+            reach += s * s
+        cap = TASK_SCALE_CAP * math.sqrt(reach)
+        speed = _norm(xdot)
+        if speed > cap > 0.0:
+            u = xdot * (cap / speed)
+    xs = np.zeros(n)
+    if o[O_AVOIDANCE] > 0.0:
+        for i in range(n):
+            xs[i] = -o[O_AVOIDANCE] * (q[i] - mid[i])
+    if o[O_MANIPULABILITY] > 0.0 and revolute.shape[0] == n:
+        for i in range(n):
+            qp = q.copy()
+            qm = q.copy()
+            qp[i] += _GRADIENT_STEP
+            qm[i] -= _GRADIENT_STEP
+            grad = (_manipulability(revolute, lengths, qp) - _manipulability(revolute, lengths, qm))
+            xs[i] += o[O_MANIPULABILITY] * grad / (2.0 * _GRADIENT_STEP) / weights[i]
+    return J, u, xs, lo, hi, lo_owner, hi_owner, G, h, row_owner
+
+
+@njit
+def qp_terms(spec: tuple, q: np.ndarray, J: np.ndarray, u: np.ndarray, xs: np.ndarray) -> tuple:
+    """The QP cost of a QP method: ``(H, f, D, exact)``.
+
+    ``exact`` is True for the task-exact methods (then ``H = D``, ``f = -D x_s`` is level 2 of
+    :mod:`.lexicographic`, whose equality rows are ``J x = u``); for qp-dls
+    ``H = rho J^T J + lambda^2 W`` and ``f = -rho J^T u - lambda^2 W x_s``.
+    """
+    weights, box_lo, box_hi, o = spec[6], spec[8], spec[9], spec[11]
+    method = int(o[O_METHOD])
+    n = q.shape[0]
+    if method == QP_CONDITION:
+        D = condition_weights(
+            weights, q, box_lo, box_hi, int(o[O_REDUNDANT_JOINT]), o[O_REDUNDANT_WEIGHT],
+            o[O_INFLUENCE],
+        )
+    elif method == QP_DLS:
+        D = weights * (o[O_DAMPING] * o[O_DAMPING])
+    else:
+        D = weights.copy()
+    H = np.zeros((n, n))
+    f = np.empty(n)
+    if method == QP_DLS:
+        rho = o[O_TASK_WEIGHT]
+        H[:, :] = rho * transpose_product(J)
+        g = rmatvec(J, u)
+        for i in range(n):
+            H[i, i] += D[i]
+            f[i] = -rho * g[i] - D[i] * xs[i]
+        return H, f, D, False
+    for i in range(n):
+        H[i, i] = D[i]
+        f[i] = -D[i] * xs[i]
+    return H, f, D, True
+
+
+@njit
+def status_of(met: bool, active: bool, found: bool) -> int:
+    """The status of a step: the one rule for every method.
+
+    FAILED without an answer; TASK_RELAXED when the task is not met; else LIMITED with a limit
+    active, MET without.
+    """
+    if not found:
+        return FAILED
+    if not met:
+        return TASK_RELAXED
+    return LIMITED if active else MET
+
+
+@njit
+def _met_by_residual(residual: float, xdot: np.ndarray, tolerance: float) -> bool:
+    return residual <= tolerance * _norm(xdot) + ABSOLUTE_TOLERANCE
+
+
+@dual
+def solve_step(
+    workspace: object,
+    spec: tuple,
+    q: np.ndarray,
+    xdot: np.ndarray,
+    dt: float,
+    J_given: np.ndarray,
+    use_given: bool,
+    extra_lo: np.ndarray,
+    extra_hi: np.ndarray,
+    extra_owner: np.ndarray,
+    extra_G: np.ndarray,
+    extra_h: np.ndarray,
+    extra_row_owner: np.ndarray,
+    warm: np.ndarray,
+) -> tuple:
+    """One resolution step of the method in ``spec`` (module docstring), on unpacked data.
+
+    Returns:
+        ``(x, status, residual, iterations, z_box, z, lo, hi, lo_owner, hi_owner, G, h,
+        row_owner, active)``: the joint velocity (zero when FAILED), status code, task
+        residual ``||J x - xdot||`` [m/s] (for condition, the tool-point miss of the step over
+        ``dt``), solver iterations, the multipliers of the bounds (> 0 upper, < 0 lower) and
+        rows, the merged bounds and rows with the limit owning each side and row, and the
+        active stacked rows (the next warm start).
+    """
+    o = spec[11]
+    method = int(o[O_METHOD])
+    n = q.shape[0]
+    J, u, xs, lo, hi, lo_owner, hi_owner, G, h, row_owner = prepare(
+        spec, q, xdot, dt, J_given, use_given, extra_lo, extra_hi, extra_owner, extra_G,
+        extra_h, extra_row_owner,
+    )
+    k = h.shape[0]
+    z_box = np.zeros(n)
+    z = np.zeros(k)
+    none = np.zeros(0, dtype=np.int64)
+    tolerance = o[O_TASK_TOLERANCE]
+    if method == PINV or method == DLS:
+        scale = 1.0 / np.sqrt(spec[6])
+        if method == PINV:
+            x = pseudo_inverse(J, u, scale, o[O_RCOND])
+        else:
+            lam = adaptive_damping(J * scale, o[O_DAMPING], int(o[O_ADAPTIVE]), o[O_THRESHOLD])
+            x = damped_least_squares(J, u, lam, scale)
+        finite = True
+        for i in range(n):
+            if not math.isfinite(x[i]):
+                finite = False
+        if not finite:
+            return (np.zeros(n), FAILED, _norm(xdot), 0, z_box, z, lo, hi, lo_owner, hi_owner,
+                    G, h, row_owner, none)
+        residual = _norm(matvec(J, x) - xdot)
+        status = status_of(_met_by_residual(residual, xdot, tolerance), False, True)
+        return (x, status, residual, 0, z_box, z, lo, hi, lo_owner, hi_owner, G, h, row_owner,
+                none)
+    if method == CONDITION:
+        revolute, lengths, box_lo, box_hi = spec[0], spec[1], spec[8], spec[9]
+        p = np.empty(2)
+        tool_point(revolute, lengths, q, p)
+        tx = p[0] + xdot[0] * dt  # a position-level method: the target itself, never scaled
+        ty = p[1] + xdot[1] * dt
+        l1 = lengths[0]
+        l2 = lengths[1] + lengths[2]
+        if o[O_FAITHFUL] > 0.5:
+            q_next = condition_faithful(tx, ty, l1, l2, box_lo, box_hi)
+        else:
+            q_next = condition_step(tx, ty, q, l1, l2, box_lo, box_hi)
+        x = (q_next - q) / dt
+        active = False
+        for i in range(n):
+            # A joint outside its position box (after an overshoot or a disturbance) comes back
+            # at the recovery speed of the limits, inside the speed limit, as in the QP methods;
+            # inside the box the thesis algorithm's own step is kept.
+            if q[i] < box_lo[i] or q[i] > box_hi[i]:
+                if x[i] > hi[i]:
+                    x[i] = hi[i]
+                    active = True
+                elif x[i] < lo[i]:
+                    x[i] = lo[i]
+                    active = True
+        reached = np.empty(2)
+        tool_point(revolute, lengths, q + x * dt, reached)
+        residual = math.hypot(reached[0] - tx, reached[1] - ty) / dt
+        for i in range(n):
+            if min(q[i] + x[i] * dt - box_lo[i], box_hi[i] - q[i] - x[i] * dt) <= 1e-9:
+                active = True
+        status = status_of(_met_by_residual(residual, xdot, tolerance), active, True)
+        return (x, status, residual, 0, z_box, z, lo, hi, lo_owner, hi_owner, G, h, row_owner,
+                none)
+    for i in range(n):
+        if lo[i] > hi[i]:  # contradictory limits: no velocity satisfies them
+            return (np.zeros(n), FAILED, _norm(xdot), 0, z_box, z, lo, hi, lo_owner,
+                    hi_owner, G, h, row_owner, none)
+    H, f, D, exact = qp_terms(spec, q, J, u, xs)
+    max_iter = int(o[O_MAX_ITER])
+    if exact:
+        x, met, code, iterations, z_box, z, active = lexicographic(
+            workspace, J, u, D, xs, lo, hi, G, h, warm, max_iter
+        )
+    else:
+        no_A = np.zeros((0, n))
+        no_b = np.zeros(0)
+        x, code, iterations, z_box, z, y, active = qp_solve(
+            workspace, H, f, lo, hi, G, h, no_A, no_b, warm, max_iter
+        )
+        met = True
+    if code != 0:
+        return (np.zeros(n), FAILED, _norm(xdot), iterations, np.zeros(n), np.zeros(k), lo, hi,
+                lo_owner, hi_owner, G, h, row_owner, none)
+    for i in range(n):  # remove round-off beyond a bound: q + x dt stays inside a position box
+        if x[i] > hi[i]:
+            x[i] = hi[i]
+        elif x[i] < lo[i]:
+            x[i] = lo[i]
+    residual = _norm(matvec(J, x) - xdot)
+    if not exact:
+        met = _met_by_residual(residual, xdot, tolerance)
+    elif _norm(u - xdot) > 0.0:  # a task beyond ten times the reach was scaled: not met
+        met = False
+    binding = False
+    for i in range(n):
+        if abs(z_box[i]) > _DUAL:
+            binding = True
+    for j in range(k):
+        if z[j] > _DUAL:
+            binding = True
+    status = status_of(met, binding, True)
+    return (x, status, residual, iterations, z_box, z, lo, hi, lo_owner, hi_owner, G, h, row_owner,
+            active)
+
+
+# ---------------------------------------------------------------------- packed data
+# Crossing from Python into compiled code costs about half a microsecond per array argument,
+# so the step's constant data, inputs and outputs cross as a few flat arrays. ``pack`` lays
+# them out (one place), ``unpack`` and the ``OUT_*`` offsets read them back (one place).
+
+HEADER = 12
+"""Integer header of ``ints``: n, m, compiled limits L, their rows, then reserved."""
+OUT_STATUS, OUT_RESIDUAL, OUT_ITERATIONS, OUT_WARM_COUNT, OUT_ROWS, OUT_CAPACITY = range(6)
+OUT_HEADER = 6
+
+
+def pack(
+    n: int,
+    m: int,
+    revolute: np.ndarray,
+    lengths: np.ndarray,
+    geometry: np.ndarray,
+    kinds: np.ndarray,
+    param_offsets: np.ndarray,
+    params: np.ndarray,
+    weights: np.ndarray,
+    mid: np.ndarray,
+    box_lo: np.ndarray,
+    box_hi: np.ndarray,
+    vmax: np.ndarray,
+    options: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Lay out a resolver's constant data as ``(data float64, ints int64)`` for :func:`step`.
+
+    ``revolute``/``lengths`` may be empty (a plain Jacobian task) and ``geometry`` ``(0, 5)``
+    (no cylinder levers); see the module docstring for the meaning of each part.
+    """
+    L = int(kinds.shape[0])
+    ints = np.zeros(HEADER + L + L + 1, dtype=np.int64)
+    ints[0], ints[1], ints[2] = n, m, L
+    ints[3] = row_capacity(kinds, param_offsets, params, n)
+    ints[4] = revolute.shape[0]
+    ints[5] = geometry.shape[0]
+    ints[6] = params.shape[0]
+    ints[HEADER : HEADER + L] = kinds
+    ints[HEADER + L :] = param_offsets
+    parts = [
+        np.zeros(n) if revolute.shape[0] == 0 else revolute,
+        np.zeros(n) if lengths.shape[0] == 0 else lengths,
+        np.zeros(5 * n) if geometry.shape[0] == 0 else geometry.ravel(),
+        weights, mid, box_lo, box_hi, vmax, options, params,
+    ]
+    data = np.ascontiguousarray(np.concatenate([np.asarray(p, dtype=float) for p in parts]))
+    return data, ints
+
+
+@njit
+def unpack(data: np.ndarray, ints: np.ndarray) -> tuple:
+    """The ``spec`` tuple of :func:`solve_step` as views into ``data`` and ``ints``."""
+    n, L = ints[0], ints[2]
+    has_arm, has_geometry, P = ints[4], ints[5], ints[6]
+    kinds = ints[HEADER : HEADER + L]
+    offsets = ints[HEADER + L : HEADER + L + L + 1]
+    revolute = data[0:n] if has_arm else data[0:0]
+    lengths = data[n : 2 * n] if has_arm else data[0:0]
+    geometry = data[2 * n : 7 * n].reshape((n, 5)) if has_geometry else np.zeros((0, 5))
+    weights = data[7 * n : 8 * n]
+    mid = data[8 * n : 9 * n]
+    box_lo = data[9 * n : 10 * n]
+    box_hi = data[10 * n : 11 * n]
+    vmax = data[11 * n : 12 * n]
+    options = data[12 * n : 12 * n + OPTION_COUNT]
+    params = data[12 * n + OPTION_COUNT : 12 * n + OPTION_COUNT + P]
+    return (revolute, lengths, geometry, kinds, offsets, params, weights, mid, box_lo, box_hi,
+            vmax, options)
+
+
+def extra_size(n: int, m: int, k: int) -> int:
+    """Length of the ``extra`` input of :func:`step` with ``k`` Python-limit rows."""
+    return 2 + m * n + 4 * n + k * (n + 2)
+
+
+def no_extra(n: int, m: int, J: np.ndarray | None = None) -> np.ndarray:
+    """The ``extra`` input with no Python limits (and the given Jacobian ``J``, if any)."""
+    extra = np.zeros(extra_size(n, m, 0))
+    if J is not None:
+        extra[0] = 1.0
+        extra[2 : 2 + m * n] = J.ravel()
+    extra[2 + m * n : 2 + m * n + n] = -math.inf
+    extra[2 + m * n + n : 2 + m * n + 2 * n] = math.inf
+    extra[2 + m * n + 2 * n : 2 + m * n + 4 * n] = -1.0
+    return extra
+
+
+def out_size(n: int, capacity: int) -> int:
+    """Length of the ``out`` buffer of :func:`step` for ``capacity`` rows."""
+    return OUT_HEADER + 6 * n + capacity * (n + 3) + 2 * n + capacity
+
+
+def out_buffer(n: int, capacity: int) -> np.ndarray:
+    """A fresh ``out`` buffer of :func:`step` (no warm start yet)."""
+    out = np.zeros(out_size(n, capacity))
+    out[OUT_CAPACITY] = capacity
+    return out
+
+
+@njit
+def _unpack_extra(extra: np.ndarray, n: int, m: int) -> tuple:
+    use_given = extra[0] > 0.5
+    k = int(extra[1])
+    o = 2
+    J = extra[o : o + m * n].reshape((m, n))
+    o += m * n
+    lo = extra[o : o + n]
+    hi = extra[o + n : o + 2 * n]
+    owner = extra[o + 2 * n : o + 4 * n].astype(np.int64)
+    o += 4 * n
+    G = extra[o : o + k * n].reshape((k, n))
+    o += k * n
+    h = extra[o : o + k]
+    row_owner = extra[o + k : o + 2 * k].astype(np.int64)
+    return J, use_given, lo, hi, owner, G, h, row_owner
+
+
+@njit
+def out_views(out: np.ndarray, n: int) -> tuple:
+    """Views of ``out``: ``(x, z_box, lo, hi, lo_owner, hi_owner, z, h, row_owner, G, warm)``."""
+    K = int(out[OUT_CAPACITY])
+    o = OUT_HEADER
+    x = out[o : o + n]
+    z_box = out[o + n : o + 2 * n]
+    lo = out[o + 2 * n : o + 3 * n]
+    hi = out[o + 3 * n : o + 4 * n]
+    lo_owner = out[o + 4 * n : o + 5 * n]
+    hi_owner = out[o + 5 * n : o + 6 * n]
+    o += 6 * n
+    z = out[o : o + K]
+    h = out[o + K : o + 2 * K]
+    row_owner = out[o + 2 * K : o + 3 * K]
+    G = out[o + 3 * K : o + 3 * K + K * n].reshape((K, n))
+    o += 3 * K + K * n
+    warm = out[o : o + 2 * n + K]
+    return x, z_box, lo, hi, lo_owner, hi_owner, z, h, row_owner, G, warm
+
+
+def step(
+    workspace: object, data: np.ndarray, ints: np.ndarray, q: np.ndarray, xdot: np.ndarray,
+    dt: float, extra: np.ndarray, out: np.ndarray,
+) -> int:
+    """One resolution step (:func:`solve_step`) on packed data; results written into ``out``.
+
+    ``out`` also carries the exact solver's warm start from one step to the next (the active
+    rows of the last step; ``out[OUT_WARM_COUNT] = 0`` starts cold).
+
+    Returns:
+        The status code.
+    """
+    n, m = ints[0], ints[1]
+    spec = unpack(data, ints)
+    J, use_given, elo, ehi, eowner, eG, eh, erow = _unpack_extra(extra, n, m)
+    x_o, zb_o, lo_o, hi_o, lown_o, hown_o, z_o, h_o, row_o, G_o, warm_o = out_views(out, n)
+    count = int(out[OUT_WARM_COUNT])
+    warm = np.empty(count, dtype=np.int64)
+    for i in range(count):
+        warm[i] = int(warm_o[i])
+    (x, status, residual, iterations, z_box, z, lo, hi, lo_owner, hi_owner, G, h, row_owner,
+     active) = solve_step(workspace, spec, q, xdot, dt, J, use_given, elo, ehi, eowner, eG, eh,
+                          erow, warm)
+    k = h.shape[0]
+    out[OUT_STATUS] = status
+    out[OUT_RESIDUAL] = residual
+    out[OUT_ITERATIONS] = iterations
+    out[OUT_ROWS] = k
+    for i in range(n):
+        x_o[i] = x[i]
+        zb_o[i] = z_box[i]
+        lo_o[i] = lo[i]
+        hi_o[i] = hi[i]
+        lown_o[i] = lo_owner[i]
+        hown_o[i] = hi_owner[i]
+    for j in range(k):
+        z_o[j] = z[j]
+        h_o[j] = h[j]
+        row_o[j] = row_owner[j]
+        for i in range(n):
+            G_o[j, i] = G[j, i]
+    count = min(active.shape[0], warm_o.shape[0])
+    for i in range(count):
+        warm_o[i] = active[i]
+    out[OUT_WARM_COUNT] = count
+    return status
+
+
+step_compiled = njit(step)
+""":func:`step` compiled, with the project's solver (``workspace = 0``): the default path."""
+
+
+@njit
+def step_batch(
+    data: np.ndarray, ints: np.ndarray, Q: np.ndarray, XDOT: np.ndarray, dt: float,
+    J: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`solve_step` (exact solver, cold) at every row of ``Q``, ``XDOT``: ``(X, status)``.
+
+    ``J`` is the task's fixed Jacobian (used when the task has no arm).
+    """
+    B = Q.shape[0]
+    n = ints[0]
+    spec = unpack(data, ints)
+    X = np.empty((B, n))
+    status = np.empty(B, dtype=np.int64)
+    inf = np.full(n, math.inf)
+    owner = np.full(2 * n, -1, dtype=np.int64)
+    no_G = np.zeros((0, n))
+    no_h = np.zeros(0)
+    no_owner = np.zeros(0, dtype=np.int64)
+    cold = np.zeros(0, dtype=np.int64)
+    exact = np.int64(0)
+    for b in range(B):
+        out = solve_step(exact, spec, Q[b], XDOT[b], dt, J, False, -inf, inf, owner, no_G, no_h,
+                         no_owner, cold)
+        X[b] = out[0]
+        status[b] = out[1]
+    return X, status

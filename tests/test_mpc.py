@@ -10,6 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import redundancy as rd
+from redundancy.backends import QPProblem, SolveLimits, make_workspace
 from redundancy.controller import Controller, Observation
 from redundancy.errors import InvalidInputError, UnknownChoiceError, UnknownOptionError
 from redundancy.limits import (
@@ -24,10 +25,8 @@ from redundancy.mpc import (
     HorizonGrid,
     HorizonKinematics,
     MPCController,
-    available_mpc_backends,
     make_mpc,
 )
-from redundancy.mpc.workspace import make_workspace
 from redundancy.resolvers import Status
 
 ARM = rd.thesis_arm()
@@ -35,7 +34,7 @@ CYL = rd.thesis_cylinders()
 DT = 0.01
 LOWER = np.maximum(ARM.lower, CYL.joint_lower)
 UPPER = np.minimum(ARM.upper, CYL.joint_upper)
-BACKENDS = available_mpc_backends()
+BACKENDS = [b for b in ("daqp", "proxsuite", "osqp", "exact") if b in rd.available_backends()]
 
 
 def circle(t: np.ndarray | float, centre=(1.25, 1.05), radius=0.08, freq=0.25) -> np.ndarray:
@@ -163,8 +162,9 @@ def _check_plan_inside(mpc: MPCController, q0: np.ndarray, limits) -> None:
     assert np.all(np.abs(plan.qdot) <= ARM.velocity_limit * (1 + 1e-9))
     # The commanded interval satisfies every limit's rows exactly (valve and pump flow too).
     for limit in limits:
-        G, h = limit.rows(q0, DT)
-        assert np.all(G @ plan.qdot[0] <= h + 1e-7 * (1 + np.abs(h))), limit.name
+        rows = limit.rows(q0, DT)
+        G, h = rows.G[0], rows.h[0]
+        assert np.all(G @ plan.qdot[0] <= h + 1e-9 * (1 + np.abs(h))), limit.name
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -243,8 +243,10 @@ class Contradiction(Limit):
     name = "contradiction"
     n = 3
 
-    def _rows(self, q, dt):
-        return Constraint(np.array([[1.0, 0, 0], [-1.0, 0, 0]]), np.array([-1.0, -1.0]))
+    def rows(self, state, dt):
+        B = self.configuration(state).batch
+        G = np.broadcast_to(np.array([[1.0, 0, 0], [-1.0, 0, 0]]), (B, 2, 3))
+        return Constraint(G.copy(), np.full((B, 2), -1.0))
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -266,13 +268,13 @@ def _recorded_problems(ticks: int = 40):
     fast = lambda t: circle(t, radius=0.25, freq=1.0)  # noqa: E731
     mpc = make_mpc(ARM, CYL, backend="daqp")
     problems = []
-    solve = mpc.workspace.solve
+    solve = mpc.workspace.solve_problem
 
-    def record(*args):
-        problems.append(tuple(np.array(a, copy=True) if a is not None else None for a in args))
-        return solve(*args)
+    def record(problem):
+        problems.append(problem)
+        return solve(problem)
 
-    mpc.workspace.solve = record
+    mpc.workspace.solve_problem = record
     q = ARM.inverse(fast(0.0), delta=0.2)
     mpc.reset(q)
     for k in range(ticks):
@@ -283,11 +285,13 @@ def _recorded_problems(ticks: int = 40):
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_warm_start_reduces_iterations(backend):
     problems = _recorded_problems()
-    warm, cold = make_workspace(backend, warm_start=True), make_workspace(backend, warm_start=False)
+    generous = SolveLimits(time_budget=5.0)  # iterations are counted here, not time
+    warm, cold = make_workspace(backend, generous), make_workspace(backend, generous)
     it_warm = it_cold = 0
-    for H, f, A, b, lb, ub, guess in problems:
-        a = warm.solve(H, f, A, b, lb, ub, guess)
-        c = cold.solve(H, f, A, b, lb, ub, guess)
+    for problem in problems:
+        a = warm.solve_problem(problem)
+        cold.reset()
+        c = cold.solve_problem(problem)
         assert a.found and c.found
         np.testing.assert_allclose(a.x, c.x, atol=1e-6 if backend == "daqp" else 1e-3)
         it_warm += a.iterations
@@ -296,8 +300,10 @@ def test_warm_start_reduces_iterations(backend):
 
 
 def test_backends_agree_on_the_same_problem():
-    H, f, A, b, lb, ub, guess = _recorded_problems(12)[-1]
-    xs = {name: make_workspace(name).solve(H, f, A, b, lb, ub).x for name in BACKENDS}
+    problem = _recorded_problems(12)[-1]
+    assert isinstance(problem, QPProblem)
+    generous = SolveLimits(time_budget=5.0)
+    xs = {name: make_workspace(name, generous).solve_problem(problem).x for name in BACKENDS}
     for name, x in xs.items():
         np.testing.assert_allclose(x, xs["daqp"], atol=1e-3, err_msg=name)
 

@@ -1,7 +1,7 @@
-"""The horizon QP built from the limits' batch forms, checked row by row against the limits.
+"""The horizon QP built from the limits at every node, checked row by row against the limits.
 
-Reference: the per-configuration ``rows`` / ``bounds`` of each limit at every horizon node for
-that node's interval length, placed by hand where the formulation says they go.
+Reference: the single-configuration ``rows`` / ``bounds`` of each limit at every horizon node
+for that node's interval length, placed by hand where the formulation says they go.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import redundancy as rd
 from redundancy.controller import Observation
 from redundancy.limits import BoxLimit, Constraint, Limit, default_limits
 from redundancy.mpc import make_mpc
-from redundancy.mpc.workspace import INFINITY
+from redundancy.mpc.formulation import INFINITY
 
 ARM = rd.thesis_arm()
 CYL = rd.thesis_cylinders()
@@ -24,7 +24,8 @@ SPAN = np.asarray(ARM.upper) - np.asarray(ARM.lower)
 
 
 class PairSpeed(Limit):
-    """A user row limit (only ``_rows``): ``qdot_0 + qdot_1 <= cap``, two rows near the top."""
+    """A user row limit in Python: ``qdot_0 + qdot_1 <= cap``, and a second row that binds
+    only where ``q_0 > 0.5`` (``h = +inf`` elsewhere)."""
 
     name = "pair_speed"
     n = 3
@@ -32,16 +33,15 @@ class PairSpeed(Limit):
     def __init__(self, cap: float) -> None:
         self.cap = cap
 
-    def _rows(self, q: np.ndarray, dt: float) -> Constraint:
-        if q[0] > 0.5:  # a configuration-dependent row count: padded in the batch form
-            return Constraint(
-                np.array([[1.0, 1.0, 0.0], [1.0, 0.0, 0.0]]), np.array([self.cap, 0.3])
-            )
-        return Constraint(np.array([[1.0, 1.0, 0.0]]), np.array([self.cap]))
+    def rows(self, state, dt) -> Constraint:
+        Q = self.configuration(state).q
+        G = np.broadcast_to(np.array([[1.0, 1.0, 0.0], [1.0, 0.0, 0.0]]), (Q.shape[0], 2, 3))
+        h = np.stack([np.full(Q.shape[0], self.cap), np.where(Q[:, 0] > 0.5, 0.3, math.inf)], 1)
+        return Constraint(G.copy(), h)
 
 
 class SlowExtension(BoxLimit):
-    """A user box limit (only ``_bounds``): the prismatic joint no faster than ``cap``."""
+    """A user box limit in Python: the prismatic joint no faster than ``cap``."""
 
     name = "slow_extension"
     n = 3
@@ -49,8 +49,10 @@ class SlowExtension(BoxLimit):
     def __init__(self, cap: float) -> None:
         self.cap = cap
 
-    def _bounds(self, q: list[float], dt: float) -> tuple[list[float], list[float]]:
-        return [-math.inf, -math.inf, -self.cap], [math.inf, math.inf, self.cap]
+    def bounds(self, state, dt):
+        B = self.configuration(state).batch
+        hi = np.tile([math.inf, math.inf, self.cap], (B, 1))
+        return -hi, hi
 
 
 LIMITS = [*default_limits(ARM, CYL, damper=True), PairSpeed(0.2), SlowExtension(0.05)]
@@ -69,8 +71,8 @@ def test_qp_rows_and_bounds_are_the_limits_at_each_node(where):
 
     # Simple bounds: the tightest velocity-level box limit at each node, over the speed limit.
     for k in range(N):
-        lo = np.max([lim.bounds(q0, d[k])[0] for lim in qp.fixed], axis=0)
-        hi = np.min([lim.bounds(q0, d[k])[1] for lim in qp.fixed], axis=0)
+        lo = np.max([lim.bounds(q0, d[k])[0][0] for lim in qp.fixed], axis=0)
+        hi = np.min([lim.bounds(q0, d[k])[1][0] for lim in qp.fixed], axis=0)
         lb = np.maximum(lo / V, -INFINITY)
         np.testing.assert_array_equal(data.lb[k * n : (k + 1) * n], lb)
         np.testing.assert_array_equal(
@@ -83,7 +85,7 @@ def test_qp_rows_and_bounds_are_the_limits_at_each_node(where):
         assert names[qp.row_limit[row]] == lim.name
         k, i = int(qp.row_node[row]), int(qp.row_index[row])
         if isinstance(lim, BoxLimit):  # position level: u_k,i <= hi(q0, d_k) or >= lo
-            lo, hi = lim.bounds(q0, d[k])
+            lo, hi = (b[0] for b in lim.bounds(q0, d[k]))
             p = k * n + i
             upper = data.A[row, p] > 0
             assert data.A[row, p] == (V[i] if upper else -V[i])
@@ -91,20 +93,18 @@ def test_qp_rows_and_bounds_are_the_limits_at_each_node(where):
             assert data.b[row] == (expected if math.isfinite(expected) else INFINITY)
         else:  # row limits: G(q0, d_k) V on node k's variables only
             ref = lim.rows(q0, d[k])
+            G, h = ref.G[0], ref.h[0]
             block = np.zeros_like(data.A[row])
-            if i < ref.h.shape[0]:
-                block[k * n : (k + 1) * n] = ref.G[i] * V
-                assert data.b[row] == ref.h[i]
-            else:  # padding
-                assert data.b[row] == INFINITY
+            block[k * n : (k + 1) * n] = G[i] * V
+            assert data.b[row] == (h[i] if math.isfinite(h[i]) else INFINITY)
             np.testing.assert_array_equal(data.A[row], block)
     # Every row is there: both sides of each position limit, k rows of each row limit per node.
     count = 2 * n * N * len(qp.coupled)
-    count += sum(N * max(lim.rows(q0, dk).h.shape[0] for dk in d) for lim in qp.general)
+    count += sum(N * lim.rows(q0, DT).h.shape[1] for lim in qp.general)
     assert data.b.shape[0] == count
 
 
-def test_user_limits_with_only_the_scalar_methods_hold_over_the_plan():
+def test_user_limits_written_in_python_hold_over_the_plan():
     mpc = make_mpc(ARM, CYL, limits=LIMITS)
     assert [lim.name for lim in mpc.qp.general] == ["pump_flow", "pair_speed"]
     assert "slow_extension" in [lim.name for lim in mpc.qp.fixed]

@@ -4,7 +4,8 @@
   horizon.
 * :mod:`.formulation`: the horizon grid, the cost weights and the condensed QP with the hard
   limits of :mod:`redundancy.limits` at every interval.
-* :mod:`.workspace`: persistent warm-started QP workspaces (daqp, proxsuite, osqp).
+* the solver: the shared layer of :mod:`redundancy.backends` (persistent warm-started
+  workspaces, bounded and verified solves), as for the resolvers.
 * :mod:`.controller`: :class:`MPCController` (a :class:`redundancy.controller.Controller`), the
   variants and :func:`make_mpc`.
 """
@@ -12,7 +13,6 @@
 from .controller import VARIANTS, MPCController, MPCPlan, PlanActivity, make_mpc
 from .formulation import HorizonGrid, HorizonQP, MPCWeights
 from .model import HorizonKinematics
-from .workspace import QPOutcome, available_mpc_backends
 
 __all__ = [
     "HorizonGrid",
@@ -22,8 +22,6 @@ __all__ = [
     "MPCPlan",
     "MPCWeights",
     "PlanActivity",
-    "QPOutcome",
     "VARIANTS",
-    "available_mpc_backends",
     "make_mpc",
 ]

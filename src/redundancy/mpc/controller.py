@@ -10,7 +10,7 @@ Each call of :meth:`MPCController.command`:
    uses it as the linearisation trajectory (a cold start linearises about the measured joints and
    iterates ``cold_iterations`` times, sequential QP);
 3. builds the condensed QP (:class:`~redundancy.mpc.formulation.HorizonQP`) and solves it in the
-   persistent warm-started workspace (:mod:`redundancy.mpc.workspace`);
+   persistent warm-started workspace of the shared solver layer (:mod:`redundancy.backends`);
 4. commands the first planned interval: ``qdot = u_0`` and ``q_ref = q + u_0 dt``.
 
 Status (the resolvers' :class:`~redundancy.resolvers.Status`): ``FAILED`` when the QP fails
@@ -31,12 +31,12 @@ import numpy as np
 from .._validation import as_scalar, as_vector, check_choice, check_options
 from ..actuators import CylinderSet
 from ..arm import PlanarArm
+from ..backends import QPProblem, SolveLimits, make_workspace
 from ..controller import Command, Controller, Observation
 from ..errors import InvalidInputError
 from ..limits import Limit, default_limits
 from ..resolvers import Status
-from .formulation import HorizonGrid, HorizonQP, MPCWeights
-from .workspace import make_workspace
+from .formulation import INFINITY, HorizonGrid, HorizonQP, MPCWeights
 
 __all__ = ["MPCController", "MPCPlan", "PlanActivity", "VARIANTS", "make_mpc"]
 
@@ -55,6 +55,7 @@ OPTIONS: tuple[str, ...] = (
     "feedback_gain",
     "iterations",
     "limits",
+    "solve_limits",
     "posture",
     "smoothness",
     "step",
@@ -132,7 +133,10 @@ class MPCController(Controller):
         dt: Control period [s]; the first horizon interval. Calls with another ``obs.dt``
             rebuild the horizon for it.
         step: Longest later interval [s] (move blocking of the control rate).
-        backend: A name from :func:`~redundancy.mpc.available_mpc_backends`.
+        backend: A name from :func:`redundancy.backends.available_backends` (the shared solver
+            layer; DAQP by default).
+        solve_limits: Iteration cap and time budget of each horizon solve
+            (:class:`redundancy.backends.SolveLimits`).
         limits: Hard limits; default :func:`redundancy.limits.default_limits`.
         tracking, terminal, effort, smoothness, posture: Cost weights
             (:class:`~redundancy.mpc.formulation.MPCWeights`).
@@ -174,6 +178,7 @@ class MPCController(Controller):
         cold_iterations: int = 3,
         warm_start: bool = True,
         active_tolerance: float = 1e-7,
+        solve_limits: SolveLimits | None = None,
     ) -> None:
         if not isinstance(arm, PlanarArm):
             raise InvalidInputError("arm", f"expected a PlanarArm, got {type(arm).__name__}")
@@ -192,7 +197,7 @@ class MPCController(Controller):
         self.warm_start = bool(warm_start)
         self.limits = list(limits) if limits is not None else default_limits(arm, cylinders)
         self.backend = backend
-        self.workspace = make_workspace(backend, warm_start=self.warm_start)
+        self.workspace = make_workspace(backend, solve_limits)
         lo, hi = np.asarray(arm.lower, float), np.asarray(arm.upper, float)
         if cylinders is not None:
             lo = np.maximum(lo, cylinders.joint_lower)
@@ -209,7 +214,8 @@ class MPCController(Controller):
         self.dt = dt
         self.grid = HorizonGrid.build(dt, self.horizon_time, self.step)
         self.qp = HorizonQP(
-            self.arm, self.limits, self.grid, self.weights, self._centre, self._span
+            self.arm, self.limits, self.grid, self.weights, self._centre, self._span,
+            self.cylinders,
         )
         self.horizon = int(math.ceil(self.horizon_time / dt - 1e-9))
         self._node_times = self.grid.times
@@ -237,7 +243,7 @@ class MPCController(Controller):
         # Error shaping: the measured tool error is asked to decay as exp(-K tau), not at once.
         error = self.arm._forward(q0) - current
         targets = targets + np.outer(self._decay, error)
-        qbar, guess = self._linearisation(obs.t, q0)
+        qbar = self._linearisation(obs.t, q0)
         warm = qbar is not None
         if qbar is None:
             qbar = np.tile(q0, (self.grid.intervals + 1, 1))
@@ -245,15 +251,16 @@ class MPCController(Controller):
         total = 0
         z = None
         for _ in range(rounds):
-            data = self.qp.build(q0, qbar, targets, self._z_prev, self.workspace.presolve)
-            outcome = self.workspace.solve(*data, guess)
+            data = self.qp.build(q0, qbar, targets, self._z_prev, presolve=False)
+            if not self.warm_start:
+                self.workspace.reset()
+            outcome = self.workspace.solve_problem(_problem(data))
             total += max(outcome.iterations, 0)
             if not outcome.found:
                 z = None
                 break
             z = outcome.x
             qbar = self.qp.positions(q0, z)
-            guess = z
         if z is None:
             return self._failed(q0, start)
         n = self.arm.n
@@ -335,18 +342,18 @@ class MPCController(Controller):
 
     def _linearisation(
         self, t: float, q0: np.ndarray
-    ) -> tuple[np.ndarray | None, np.ndarray | None]:
+    ) -> np.ndarray | None:
         """The previous plan shifted to ``t`` as the linearisation trajectory, or None.
 
-        The plan is offset to start at ``q0``; the shifted scaled velocities are the primal
-        guess. ``(None, None)`` means a cold start.
+        The plan is offset to start at ``q0``; ``None`` means a cold start. (The solver's warm
+        start is its own workspace's: the previous active set.)
         """
         plan = self.plan
         if not self.warm_start or plan is None or self._plan_u is None:
-            return None, None
+            return None
         shift = float(t) - plan.t
         if shift < 0.0 or shift > plan.times[-1] - plan.t:
-            return None, None
+            return None
         rel_prev = plan.times - plan.t
         rel = shift + self._node_times
         end = rel_prev[-1]
@@ -356,10 +363,7 @@ class MPCController(Controller):
         # Beyond the old plan's end its last velocity is held (adds exactly zero before it).
         qbar += np.maximum(rel - end, 0.0)[:, None] * self._plan_u[-1]
         qbar += q0 - qbar[0]
-        idx = np.searchsorted(rel_prev, rel[:-1], side="right") - 1
-        idx = np.minimum(np.maximum(idx, 0), self._plan_u.shape[0] - 1)
-        guess = self._plan_u[idx].ravel() / self.qp.scale
-        return qbar, guess
+        return qbar
 
     def _activity(
         self, data: object, z: np.ndarray
@@ -387,6 +391,14 @@ class MPCController(Controller):
             np.concatenate(index)[entries],
             np.maximum(margin[entries], 0.0),
         )
+
+
+def _problem(data: object) -> QPProblem:
+    """The horizon QP for the solver layer: ``A z <= b`` rows, bounds with ``inf`` absent."""
+    lb = np.where(data.lb <= -INFINITY, -np.inf, data.lb)  # type: ignore[attr-defined]
+    ub = np.where(data.ub >= INFINITY, np.inf, data.ub)  # type: ignore[attr-defined]
+    b = np.where(data.b >= INFINITY, np.inf, data.b)  # type: ignore[attr-defined]
+    return QPProblem(data.H, data.f, data.A, b, lb=lb, ub=ub)  # type: ignore[attr-defined]
 
 
 def _count(name: str, value: object) -> int:

@@ -42,10 +42,11 @@ evaluated for the interval length ``d_k``)
 
     An exact presolve drops the rows no ``z`` inside the simple bounds can reach.
 
-    Each limit is evaluated for all nodes at once through its batch form
-    (:meth:`~redundancy.limits.Limit.rows_batch`, :meth:`~redundancy.limits.BoxLimit.bounds_batch`;
-    for the position-level limits the nodes and their perturbed copies in one call), which equals
-    the per-node :meth:`~redundancy.limits.Limit.rows`.
+    Each limit is evaluated for all nodes at once (:meth:`~redundancy.limits.Limit.rows`,
+    :meth:`~redundancy.limits.BoxLimit.bounds` are batched; for the position-level limits the
+    nodes and their perturbed copies in one call), with the cylinder levers of every node
+    computed once per build and shared by the limits (:class:`~redundancy.limits.Configuration`).
+    Whether a box limit is position-level is what it declares (:attr:`Limit.level`).
 """
 
 from __future__ import annotations
@@ -57,11 +58,14 @@ from typing import NamedTuple
 import numpy as np
 
 from .._validation import as_scalar
+from ..actuators import CylinderSet
 from ..arm import PlanarArm
 from ..errors import InvalidInputError
-from ..limits import BoxLimit, Limit
+from ..limits import POSITION, BoxLimit, Configuration, Limit
 from .model import HorizonKinematics
-from .workspace import INFINITY
+
+INFINITY = 1e20
+"""Stand-in for an absent bound inside the horizon QP (the presolve needs finite reach)."""
 
 __all__ = ["HorizonGrid", "HorizonQP", "MPCWeights", "QPData"]
 
@@ -148,6 +152,7 @@ class HorizonQP:
     Args:
         arm: The arm (speed limits scale the variables; the CasADi model is built from it).
         limits: The hard limits (:func:`redundancy.limits.default_limits`).
+        cylinders: The cylinders whose levers the flow limits use (``None`` without).
         grid: The horizon grid.
         weights: Cost weights.
         centre: ``(n,)`` posture centre [rad, m].
@@ -162,8 +167,10 @@ class HorizonQP:
         weights: MPCWeights,
         centre: np.ndarray,
         span: np.ndarray,
+        cylinders: CylinderSet | None = None,
     ) -> None:
         self.n = n = arm.n
+        self.cylinders = cylinders
         self.grid = grid
         self.N = N = grid.intervals
         self.weights = weights
@@ -213,11 +220,11 @@ class HorizonQP:
                 raise InvalidInputError("limits", f"{limit.name} is for {limit.n} joints, not {n}")
             if not isinstance(limit, BoxLimit):
                 self.general.append(limit)
-            elif _position_level(limit, arm, d[-1]):
+            elif limit.level == POSITION:
                 self.coupled.append(limit)
             else:
                 self.fixed.append(limit)
-                self._constant.append(_constant_bounds(limit, arm, d[-1]))
+                self._constant.append(not limit.varies)
         self._side_sign = np.array([[1.0], [-1.0]])  # (2, 1): +1 upper, -1 lower
         self._minus_side_sign = -self._side_sign
         self._side_scale = self._side_sign * self.scale  # the diagonal of the coupled rows
@@ -274,20 +281,19 @@ class HorizonQP:
         if not self.fixed:
             self.bound_limit = np.full((2, nN), -1)
             return np.full(nN, -INFINITY), np.full(nN, INFINITY)
-        lin = qbar[: self.N]
+        config = self._configuration(qbar[: self.N])
         los, his = [], []
         for i, (lim, constant) in enumerate(zip(self.fixed, self._constant, strict=True)):
             if constant:
-                a, b = lim._bounds(qbar[0].tolist(), self._d[0])
-                key = (tuple(a), tuple(b))
                 cached = self._constant_cache.get(i)
-                if cached is None or cached[0] != key:
-                    cached = (key, np.tile(a, self.N), np.tile(b, self.N))
+                if cached is None:
+                    a, b = lim.bounds(Configuration(qbar[:1]), self._d[0])
+                    cached = ((), np.tile(a[0], self.N), np.tile(b[0], self.N))
                     self._constant_cache[i] = cached
                 los.append(cached[1])
                 his.append(cached[2])
             else:
-                a, b = lim._bounds_batch(lin, self._durations)
+                a, b = lim.bounds(config, self._durations)
                 los.append(a.ravel())
                 his.append(b.ravel())
         lo, hi = np.array(los), np.array(his)  # (L, nN)
@@ -314,8 +320,9 @@ class HorizonQP:
                 nodes.append(self._joint_node[position])
                 index.append(self._joint_index[position])
         offset = len(self.coupled)
+        config = self._configuration(lin)
         for gi, lim in enumerate(self.general):
-            G, h = lim._rows_batch(lin, self._durations)  # (N, k, n), (N, k)
+            G, h = lim.rows(config, self._durations)  # (N, k, n), (N, k)
             G = G * self.scale[:n]
             h = np.minimum(h, INFINITY)
             if presolve:
@@ -364,7 +371,8 @@ class HorizonQP:
         # Every node and its perturbed copy in one batch call per limit.
         Q = np.concatenate([lin, lin + _SENSITIVITY_STEP])
         # (L, side, copy, nN) with side 0 = upper bound, 1 = lower bound.
-        values = np.array([lim._bounds_batch(Q, self._durations2)[::-1] for lim in self.coupled])
+        config = self._configuration(Q)
+        values = np.array([lim.bounds(config, self._durations2)[::-1] for lim in self.coupled])
         values = values.reshape(L, 2, 2, nN)
         bound = values[:, :, 0]
         with np.errstate(invalid="ignore"):
@@ -388,6 +396,11 @@ class HorizonQP:
         A[np.arange(position.shape[0]), position] = self._side_scale[side, position]
         return A, b[limit, side, position], limit, position
 
+    def _configuration(self, Q: np.ndarray) -> Configuration:
+        """The nodes ``Q (B, n)`` with their cylinder levers, computed once for all limits."""
+        levers = None if self.cylinders is None else self.cylinders.length_rates_batch(Q)
+        return Configuration(Q, levers)
+
     # ------------------------------------------------------------------ reading a solution
     def positions(self, q0: np.ndarray, z: np.ndarray) -> np.ndarray:
         """Planned positions ``(N + 1, n)`` at the nodes, ``q0`` first."""
@@ -397,23 +410,3 @@ class HorizonQP:
     def tool_residual(self, z: np.ndarray) -> np.ndarray:
         """Linearised tool error ``p_k - p*_k`` ``(N, 2)`` [m] at nodes 1..N."""
         return (self.M @ z + self.c).reshape(self.N, 2)
-
-
-def _probes(arm: PlanarArm) -> list[list[float]]:
-    lo, hi = np.asarray(arm.lower, float), np.asarray(arm.upper, float)
-    return [(lo + f * (hi - lo)).tolist() for f in (0.2, 0.5, 0.8, 0.02, 0.98, -0.05, 1.05)]
-
-
-def _position_level(limit: BoxLimit, arm: PlanarArm, dt: float) -> bool:
-    """Whether a box limit bounds the position reached after a step, not the velocity.
-
-    Such a limit's velocity bounds depend on the step length.
-    """
-    return any(limit._bounds(p, dt) != limit._bounds(p, 2.0 * dt) for p in _probes(arm))
-
-
-def _constant_bounds(limit: BoxLimit, arm: PlanarArm, dt: float) -> bool:
-    """Whether a box limit's bounds are the same at several configurations inside the box."""
-    probes = _probes(arm)
-    first = limit._bounds(probes[0], dt)
-    return all(limit._bounds(p, dt) == first for p in probes[1:])

@@ -84,8 +84,10 @@ def test_even_grid_path_equals_the_general_one_property(offset, sub, count, peri
     fast = record.evaluate(t)
     general = record._anywhere((t - record.start) / record.step)
     for order in range(3):
+        # a time 1e-7 s off the grid goes down the general path with weights ~1 / h^2 of
+        # opposite signs: round-off of some 1e-10 of the acceleration (seen: 1.5e-10)
         scale = np.abs(general[order]).max()
-        np.testing.assert_allclose(fast[order], general[order], rtol=0, atol=1e-10 * scale)
+        np.testing.assert_allclose(fast[order], general[order], rtol=0, atol=1e-9 * scale)
 
 
 @pytest.mark.parametrize("per_period", [8.0, 20.0, 100.0])

@@ -132,6 +132,8 @@ def test_small_bench_writes_table_summary_and_plots(capsys, tmp_path):
         "circle",
         "--sea-states",
         "still",
+        "--sizes",
+        "nominal,stretched",
         "--duration",
         "3",
         "--settle",

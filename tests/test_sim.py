@@ -225,3 +225,48 @@ def test_pink_peer_tracks_at_rest():
     assert m["rms_error_m"] < 2e-3 and m["failed_steps"] == 0
     # pink's linearised configuration limit can overshoot by solver tolerance only
     assert m["violation_max"] < 1e-4
+
+
+@pytest.mark.parametrize("module", ["redundancy.episode", "redundancy.sim"])
+def test_episode_package_imports_nothing_from_bench(module):
+    import subprocess
+    import sys
+
+    # Import the package and run an episode (the old runner imported the harness lazily).
+    code = (
+        f"import sys, {module} as ep\n"
+        "ep.run_episode(ep.Scenario(method='pinv', sea_state='still', duration=0.1, settle=0.05))\n"
+        "bench = sorted(m for m in sys.modules if m.startswith('redundancy.bench'))\n"
+        "print(','.join(bench))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout.strip()
+    assert out == ""
+
+
+def test_registered_method_runs_and_respects_its_plants():
+    from redundancy.episode import register_method, registered_methods, unregister_method
+
+    try:
+        register_method(
+            "hold-still", lambda sc, arm, cyl: ConstantRate([0, 0, 0]), plants=("kinematic",)
+        )
+        assert "hold-still" in registered_methods()
+        res = run_episode(
+            Scenario(method="hold-still", trajectory="hold", sea_state="still", duration=1.0,
+                     settle=0.5)
+        )
+        assert res.scenario.method == "hold-still" and res.metrics["rms_error_m"] == 0.0
+        with pytest.raises(InvalidInputError, match="kinematic"):
+            run_episode(Scenario(method="hold-still", plant="hydraulic", sea_state="still"))
+        with pytest.raises(InvalidInputError, match="resolver method"):
+            register_method("pinv", lambda sc, arm, cyl: ConstantRate([0, 0, 0]))
+    finally:
+        unregister_method("hold-still")
+    assert "hold-still" not in registered_methods()
+
+
+def test_unknown_method_lists_the_choices():
+    with pytest.raises(UnknownChoiceError, match="qp-dls"):
+        run_episode(Scenario(method="magic", sea_state="still", duration=1.0, settle=0.5))

@@ -4,8 +4,9 @@ Names are checked against what is installed before anything runs, and a bad name
 with the valid choices listed (:class:`redundancy.errors.UnknownChoiceError`).
 
 Expansion rules: reactive controllers run once per method; each MPC variant runs once (its
-``method`` is its own name); peer methods (pink) run in kinematic episodes only; in the
-``still`` sea the MPC variants see the same preview, so only ``"mpc"`` is run there.
+``method`` is its own name); a registered method runs only on the plants it registered for
+(the peer pink: kinematic episodes only); in the ``still`` sea the MPC variants see the same
+preview, so only ``"mpc"`` is run there.
 """
 
 from __future__ import annotations
@@ -13,16 +14,21 @@ from __future__ import annotations
 import itertools
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 from .._validation import as_scalar, check_choice
-from ..errors import InvalidInputError, RedundancyError
-from ..sim import CONTROLLERS, PLANTS, Scenario, _import
+from ..episode import CONTROLLERS, PLANTS, Scenario, method_plants
+from ..episode import available_methods as _episode_methods
+from ..errors import InvalidInputError
+from ..motion import SEA_STATES
 from ..trajectories import SIZES, available_trajectories
-from .peers import available_peers
+from .peers import register_peers
 
 __all__ = [
+    "DEFAULT_SEA_STATES",
     "DEFAULT_TRAJECTORIES",
     "Grid",
+    "QUICK_TRAJECTORIES",
     "available_methods",
     "available_sea_states",
     "default_grid",
@@ -32,14 +38,13 @@ __all__ = [
 
 def available_methods() -> list[str]:
     """Reactive methods an episode can use: the resolver registry plus installed peers."""
-    resolvers = _import("resolvers", "the benchmark grid")
-    return list(resolvers.available_methods()) + available_peers()
+    register_peers()
+    return _episode_methods()
 
 
 def available_sea_states() -> list[str]:
     """Sea-state names of :data:`redundancy.motion.SEA_STATES`."""
-    motion = _import("motion", "the benchmark grid")
-    return list(motion.SEA_STATES)
+    return list(SEA_STATES)
 
 
 def _names(kind: str, values: Iterable[str], choices: Sequence[str]) -> tuple[str, ...]:
@@ -59,8 +64,8 @@ class Grid:
 
     Attributes:
         methods: Reactive method names (used by the ``"reactive"`` controller).
-        controllers: Subset of :data:`redundancy.sim.CONTROLLERS`.
-        plants: Subset of :data:`redundancy.sim.PLANTS`.
+        controllers: Subset of :data:`redundancy.episode.CONTROLLERS`.
+        plants: Subset of :data:`redundancy.episode.PLANTS`.
         trajectories: Trajectory names.
         sizes: ``"nominal"`` and/or ``"stretched"``.
         sea_states: Sea-state names.
@@ -100,7 +105,8 @@ class Grid:
 
     def scenarios(self) -> list[Scenario]:
         """Every scenario of the grid, in a fixed order."""
-        peers = set(available_peers())
+        reactive = "reactive" in self.controllers
+        plants_of = {m: method_plants(m) for m in self.methods} if reactive else {}
         out: list[Scenario] = []
         loops = itertools.product(
             self.plants, self.sea_states, self.trajectories, self.sizes, range(self.seeds)
@@ -111,7 +117,7 @@ class Grid:
                     continue
                 methods = self.methods if controller == "reactive" else (controller,)
                 for method in methods:
-                    if method in peers and plant != "kinematic":
+                    if controller == "reactive" and plant not in plants_of[method]:
                         continue
                     out.append(
                         Scenario(
@@ -129,14 +135,6 @@ class Grid:
         return out
 
 
-def _installed(module: str) -> bool:
-    try:
-        _import(module, "the benchmark grid")
-    except RedundancyError:
-        return False
-    return True
-
-
 DEFAULT_TRAJECTORIES: tuple[str, ...] = (
     "hold", "circle", "square", "line-vertical", "line-horizontal"
 )
@@ -146,12 +144,15 @@ DEFAULT_TRAJECTORIES: tuple[str, ...] = (
 DEFAULT_SEA_STATES: tuple[str, ...] = ("calm", "moderate", "still")
 """Sea states of the default grid (``rough`` and ``thesis-regular`` run on request)."""
 
+QUICK_TRAJECTORIES: tuple[str, ...] = ("circle", "square", "line-vertical")
+"""Paths of the quick grid."""
 
-def default_grid(**overrides: object) -> Grid:
+
+def default_grid(**overrides: Any) -> Grid:
     """The grid ``redundancy bench`` runs with no options.
 
-    Every installed reactive method and the three MPC variants (when :mod:`redundancy.mpc` is
-    installed), kinematic and hydraulic (when :mod:`redundancy.plant` is), on the held point,
+    Every installed reactive method and the three MPC variants, kinematic and hydraulic, on
+    the held point,
     the circle, the square and both lines, in both sizes, in the calm and moderate lab seas and
     at rest, one seed, 20 s episodes with 5 s settling: 530 episodes with pink installed (500
     without), about 5 minutes on two free cores, sized to stay under 10 minutes.
@@ -159,14 +160,10 @@ def default_grid(**overrides: object) -> Grid:
     Args:
         **overrides: Any :class:`Grid` field.
     """
-    controllers = (
-        ("reactive", "mpc", "mpc-nopred", "mpc-oracle") if _installed("mpc") else ("reactive",)
-    )
-    plants = ("kinematic", "hydraulic") if _installed("plant") else ("kinematic",)
-    params: dict[str, object] = dict(
+    params: dict[str, Any] = dict(
         methods=tuple(available_methods()),
-        controllers=controllers,
-        plants=plants,
+        controllers=CONTROLLERS,
+        plants=PLANTS,
         trajectories=DEFAULT_TRAJECTORIES,
         sizes=SIZES,
         sea_states=DEFAULT_SEA_STATES,
@@ -174,31 +171,30 @@ def default_grid(**overrides: object) -> Grid:
         duration=20.0,
         settle=5.0,
     )
-    params.update(overrides)
-    return Grid(**params)  # type: ignore[arg-type]
+    return Grid(**{**params, **overrides})
 
 
-def quick_grid(**overrides: object) -> Grid:
-    """A small grid that runs in well under a minute.
+def quick_grid(**overrides: Any) -> Grid:
+    """A small grid that shows the mission in well under a minute.
 
-    The pseudo-inverse and QP-DLS (plus the predictor MPC when installed) on the circle in both
-    sizes, kinematic and hydraulic, in the moderate sea, 10 s episodes with 3 s settling.
+    The pseudo-inverse (no limits), QP-DLS (limits kept) and the predictor MPC on the circle,
+    the square and the vertical line, stretched (where the limits bite), kinematic and
+    hydraulic, in the moderate sea, 10 s episodes with 3 s settling: 18 episodes.
 
     Args:
         **overrides: Any :class:`Grid` field.
     """
     preferred = ["pinv", "qp-dls"]
     methods = [m for m in preferred if m in available_methods()] or available_methods()[:2]
-    params: dict[str, object] = dict(
+    params: dict[str, Any] = dict(
         methods=tuple(methods),
-        controllers=("reactive", "mpc") if _installed("mpc") else ("reactive",),
-        plants=("kinematic", "hydraulic") if _installed("plant") else ("kinematic",),
-        trajectories=("circle",),
-        sizes=SIZES,
+        controllers=("reactive", "mpc"),
+        plants=PLANTS,
+        trajectories=QUICK_TRAJECTORIES,
+        sizes=("stretched",),
         sea_states=("moderate",),
         seeds=1,
         duration=10.0,
         settle=3.0,
     )
-    params.update(overrides)
-    return Grid(**params)  # type: ignore[arg-type]
+    return Grid(**{**params, **overrides})

@@ -18,8 +18,9 @@ from .._validation import as_scalar
 from ..actuators import CylinderSet, thesis_cylinders
 from ..arm import PlanarArm
 from ..controller import Command, Controller, Observation
+from ..episode import Scenario, register_method, registered_methods
 
-__all__ = ["PinkController", "available_peers"]
+__all__ = ["PinkController", "available_peers", "register_peers"]
 
 
 def available_peers() -> list[str]:
@@ -136,3 +137,22 @@ class PinkController(Controller):
             status = "FAILED"
         elapsed = _time.perf_counter() - start
         return Command(velocity, q + velocity * obs.dt, status, elapsed)
+
+
+def _pink_factory(scenario: Scenario, arm: PlanarArm, cylinders: CylinderSet) -> Controller:
+    return PinkController(arm, gain=scenario.gain, cylinders=cylinders)
+
+
+def register_peers() -> list[str]:
+    """Register the installed peer methods with the episode runner (kinematic plant only).
+
+    Called when :mod:`redundancy.bench` is imported; calling it again is harmless.
+
+    Returns:
+        The peer methods now registered.
+    """
+    peers = available_peers()
+    for name in peers:
+        if name not in registered_methods():
+            register_method(name, _pink_factory, plants=("kinematic",))
+    return peers

@@ -18,8 +18,8 @@ from pathlib import Path
 from typing import Any
 
 from .._validation import check_choice
+from ..episode import METRIC_NAMES, Scenario, run_episode
 from ..errors import InvalidInputError, RedundancyError
-from ..sim import METRIC_NAMES, Scenario, run_episode
 from .store import ResultsStore
 
 __all__ = [

@@ -1,0 +1,143 @@
+"""The controller a scenario names, and a registry of extra reactive methods.
+
+Reactive episodes use a :class:`~redundancy.controller.ResolverController` on one of the
+resolver registry's methods (:func:`redundancy.resolvers.available_methods`); MPC episodes the
+variant of :func:`redundancy.mpc.make_mpc`. Methods from elsewhere (another library's IK, a
+user's controller) join with :func:`register_method`: the benchmark harness registers its peer
+methods (pink) this way, so this package needs nothing from the harness.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from .._validation import check_choice, check_options
+from ..actuators import CylinderSet
+from ..arm import PlanarArm
+from ..controller import Controller, ResolverController
+from ..errors import InvalidInputError
+from ..mpc import make_mpc
+from ..resolvers import available_methods as _resolver_methods
+from .scenario import PLANTS, Scenario
+
+__all__ = [
+    "MethodFactory",
+    "RegisteredMethod",
+    "available_methods",
+    "build_controller",
+    "method_plants",
+    "register_method",
+    "registered_methods",
+    "unregister_method",
+]
+
+MethodFactory = Callable[[Scenario, PlanarArm, CylinderSet], Controller]
+"""``factory(scenario, arm, cylinders) -> Controller`` for one registered method."""
+
+
+@dataclass(frozen=True)
+class RegisteredMethod:
+    """A reactive method that is not one of the resolver registry's.
+
+    Attributes:
+        name: The method name used in scenarios and results.
+        factory: Builds its controller.
+        plants: The plants it can run on.
+    """
+
+    name: str
+    factory: MethodFactory
+    plants: tuple[str, ...]
+
+
+_REGISTRY: dict[str, RegisteredMethod] = {}
+
+
+def register_method(
+    name: str, factory: MethodFactory, *, plants: tuple[str, ...] = PLANTS
+) -> None:
+    """Make ``name`` a reactive method of episodes (replacing an earlier registration).
+
+    Args:
+        name: Method name; must not be one of the resolver registry's methods.
+        factory: ``factory(scenario, arm, cylinders) -> Controller``.
+        plants: The plants the method runs on (default: all).
+
+    Raises:
+        InvalidInputError: The name is a resolver method, or ``plants`` names no valid plant.
+    """
+    if not isinstance(name, str) or not name:
+        raise InvalidInputError("name", f"expected a non-empty string, got {name!r}")
+    if name in _resolver_methods():
+        raise InvalidInputError("name", f"{name!r} is already a resolver method")
+    if not callable(factory):
+        raise InvalidInputError("factory", f"expected a callable, got {factory!r}")
+    plants = tuple(plants)
+    if not plants:
+        raise InvalidInputError("plants", "needs at least one plant")
+    for plant in plants:
+        check_choice("plant", plant, PLANTS)
+    _REGISTRY[name] = RegisteredMethod(name, factory, plants)
+
+
+def unregister_method(name: str) -> None:
+    """Remove a method added with :func:`register_method`.
+
+    Raises:
+        UnknownChoiceError: ``name`` is not a registered method (those are listed).
+    """
+    check_choice("registered method", name, _REGISTRY)
+    del _REGISTRY[name]
+
+
+def registered_methods() -> list[str]:
+    """Names of the methods added with :func:`register_method`, in registration order."""
+    return list(_REGISTRY)
+
+
+def available_methods() -> list[str]:
+    """Reactive methods an episode can use: the resolver registry's, then the registered ones."""
+    return list(_resolver_methods()) + registered_methods()
+
+
+def method_plants(method: str) -> tuple[str, ...]:
+    """The plants a reactive method can run on.
+
+    Raises:
+        UnknownChoiceError: Unknown method (the valid ones are listed).
+    """
+    check_choice("method", method, available_methods())
+    entry = _REGISTRY.get(method)
+    return entry.plants if entry is not None else PLANTS
+
+
+def build_controller(
+    scenario: Scenario, arm: PlanarArm, cylinders: CylinderSet, **options: object
+) -> Controller:
+    """The controller a scenario names.
+
+    Args:
+        scenario: The scenario.
+        arm: The arm.
+        cylinders: Its cylinders (for the MPC's stroke and flow limits).
+        **options: ``backend`` for the reactive QP resolvers.
+
+    Raises:
+        UnknownChoiceError: Unknown method (the valid ones are listed).
+        InvalidInputError: A registered method asked for on a plant it does not run on.
+    """
+    check_options("build_controller", options, ["backend"])
+    if scenario.controller != "reactive":
+        return make_mpc(scenario.controller, arm, cylinders=cylinders, dt=scenario.dt)
+    plants = method_plants(scenario.method)
+    if scenario.plant not in plants:
+        raise InvalidInputError(
+            "method",
+            f"{scenario.method!r} runs on the {', '.join(plants)} plant only, not "
+            f"{scenario.plant!r}",
+        )
+    entry = _REGISTRY.get(scenario.method)
+    if entry is not None:
+        return entry.factory(scenario, arm, cylinders)
+    return ResolverController(scenario.method, arm, gain=scenario.gain, **options)

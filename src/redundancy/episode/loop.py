@@ -1,0 +1,191 @@
+"""The closed loop of one episode: :func:`run_episode`."""
+
+from __future__ import annotations
+
+import dataclasses
+import time as _time
+
+import numpy as np
+
+from .._validation import check_options
+from ..actuators import CylinderSet, thesis_cylinders
+from ..arm import PlanarArm, thesis_arm
+from ..controller import Command, Controller, Observation
+from ..errors import IntegrationError, UnreachableError
+from ..motion import ArmMount
+from ..plant import HydraulicPlant
+from ..trajectories import Trajectory, make_trajectory
+from .base_motion import true_base_motion
+from .controllers import build_controller
+from .metrics import episode_metrics, pump_demand
+from .preview import PREVIEW_SOURCES, episode_targets
+from .result import EpisodeResult
+from .scenario import Scenario
+from .sensing import sense_base
+
+__all__ = ["MOUNT_OFFSET", "initial_configuration", "run_episode"]
+
+MOUNT_OFFSET: tuple[float, float, float] = (0.0, 0.0, 0.0)
+"""Arm base in the top-platform frame [m]: at the platform centre."""
+
+
+def initial_configuration(
+    arm: PlanarArm, point: np.ndarray, cylinders: CylinderSet
+) -> np.ndarray:
+    """IK of the start point, with delta at mid-stroke (or the nearest working value).
+
+    Raises:
+        UnreachableError: No configuration inside the limits reaches the point.
+    """
+    mid = 0.5 * (cylinders.joint_lower[2] + cylinders.joint_upper[2])
+    deltas = [mid, *np.linspace(cylinders.joint_lower[2], cylinders.joint_upper[2], 9)]
+    for delta in deltas:
+        try:
+            return arm.inverse(point, delta=float(delta))
+        except UnreachableError:
+            continue
+    raise UnreachableError(point, "no configuration inside the limits reaches the start point")
+
+
+def _status_name(status: object) -> str:
+    return str(getattr(status, "name", status))
+
+
+def run_episode(
+    scenario: Scenario,
+    *,
+    arm: PlanarArm | None = None,
+    cylinders: CylinderSet | None = None,
+    controller: Controller | None = None,
+    trajectory: Trajectory | None = None,
+    **options: object,
+) -> EpisodeResult:
+    """Run one closed-loop episode and compute its metrics.
+
+    Args:
+        scenario: What to run.
+        arm: The arm (default :func:`redundancy.thesis_arm`).
+        cylinders: Its cylinders (default :func:`redundancy.thesis_cylinders`).
+        controller: Use this controller instead of the one the scenario names (its ``name``
+            is reported as the method).
+        trajectory: Use this path instead of the named one.
+        **options: ``backend``: QP backend of the reactive resolvers.
+
+    Returns:
+        The episode's time series and metrics.
+
+    Raises:
+        RedundancyError: Bad scenario or unknown names (the valid ones are listed).
+        IntegrationError: The plant's state left the finite range.
+    """
+    check_options("run_episode", options, ["backend"])
+    arm = arm if arm is not None else thesis_arm()
+    cylinders = cylinders if cylinders is not None else thesis_cylinders()
+    path = (
+        trajectory
+        if trajectory is not None
+        else make_trajectory(scenario.trajectory, scenario.size)
+    )
+    dt = scenario.dt
+    n = scenario.steps
+    time = np.arange(n) * dt
+
+    if controller is None:
+        controller = build_controller(scenario, arm, cylinders, **options)
+    else:
+        scenario = dataclasses.replace(scenario, method=controller.name)
+    horizon = int(getattr(controller, "horizon", 0) or 0)
+    # A controller with a horizon outside the MPC family gets the held estimate.
+    preview = scenario.controller if scenario.controller in PREVIEW_SOURCES else "mpc-nopred"
+    truth = true_base_motion(scenario.sea_state, scenario.seed, dt, n, scenario.warmup)
+    sensed = sense_base(
+        truth,
+        seed=scenario.seed,
+        warmup=scenario.warmup,
+        horizon=horizon if horizon > 0 and preview == "mpc" else 0,
+    )
+    mount = ArmMount(offset=MOUNT_OFFSET)
+    targets = episode_targets(path, time, truth, sensed, mount, horizon=horizon, preview=preview)
+
+    q0 = initial_configuration(arm, path.start(), cylinders)
+    controller.reset(q0.copy())
+    plant = None
+    base_table = None
+    if scenario.plant == "hydraulic":
+        plant = HydraulicPlant.thesis(mount=tuple(MOUNT_OFFSET))
+        plant.reset(q0.copy())
+        base_table = truth.plant_table(plant.dt, scenario.duration)
+
+    q_true = np.empty((n, 3))
+    q_cmd = np.empty((n, 3))
+    qdot_cmd = np.empty((n, 3))
+    solve = np.empty(n)
+    status: list[str] = []
+    valve = np.zeros((n, 3))
+    pump = np.zeros(n)
+    q = q0.copy()
+    q_meas = q0.copy()
+    target, target_velocity = targets.target, targets.target_velocity
+    preview_target, preview_velocity = targets.preview, targets.preview_velocity
+    start_wall = _time.perf_counter()
+    for k in range(n):
+        t = float(time[k])
+        q_true[k] = q
+        obs = Observation(
+            t,
+            dt,
+            q_meas,
+            target[k],
+            target_velocity[k],
+            None if preview_target is None else preview_target[k],
+            None if preview_velocity is None else preview_velocity[k],
+        )
+        cmd: Command = controller.command(obs)
+        q_cmd[k] = cmd.q_ref
+        qdot_cmd[k] = cmd.qdot
+        solve[k] = cmd.solve_time
+        status.append(_status_name(cmd.status))
+        if plant is None:
+            q = q + cmd.qdot * dt  # exact integral of a constant joint velocity over one period
+            q_meas = q
+        else:
+            sample = plant.advance(t, dt, cmd.q_ref, cmd.qdot, base_table)
+            q = np.asarray(sample.q, dtype=float)
+            q_meas = np.asarray(sample.q_measured, dtype=float)
+            valve[k] = sample.valve_command
+            pump[k] = float(sample.pump_flow)
+        if not np.all(np.isfinite(q)):
+            raise IntegrationError(t, q, "non-finite joint positions")
+    wall = _time.perf_counter() - start_wall
+
+    ref_world = targets.reference_world
+    tool_plane = arm.forward_batch(q_true)
+    tool_world = np.asarray(mount.arm_to_world(truth.pose, tool_plane))
+    error_plane = tool_plane - np.asarray(mount.world_to_arm(truth.pose, ref_world))
+    out_of_plane = np.asarray(mount.out_of_plane(truth.pose, ref_world))
+    if plant is None:
+        pump = pump_demand(cylinders, q_true, qdot_cmd)
+    result = EpisodeResult(
+        scenario=scenario,
+        time=time,
+        reference_world=ref_world,
+        tool_world=tool_world,
+        error_plane=error_plane,
+        q=q_true,
+        q_command=q_cmd,
+        qdot_command=qdot_cmd,
+        heave=truth.heave,
+        heave_estimate=sensed.pose[:, 2] - truth.neutral[2],
+        solve_time=solve,
+        status=np.asarray(status),
+        valve_command=valve if plant is not None else None,
+        joint_lower=np.asarray(arm.lower, dtype=float),
+        joint_upper=np.asarray(arm.upper, dtype=float),
+        stroke_lower=cylinders.joint_lower.copy(),
+        stroke_upper=cylinders.joint_upper.copy(),
+        wall_time=wall,
+    )
+    result.metrics = episode_metrics(
+        result, arm, cylinders, pump_flow=pump, out_of_plane=out_of_plane
+    )
+    return result

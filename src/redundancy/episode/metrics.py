@@ -1,0 +1,128 @@
+"""The metrics of an episode from its time series (definitions in :mod:`redundancy.metrics`)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import metrics as _m
+from ..actuators import CylinderSet
+from ..arm import PlanarArm
+from .result import EpisodeResult
+
+__all__ = ["METRIC_NAMES", "cylinder_extensions", "episode_metrics", "pump_demand"]
+
+METRIC_NAMES: tuple[str, ...] = (
+    "rms_error_m",
+    "max_error_m",
+    "out_of_plane_rms_m",
+    "residual_heave_ratio",
+    "violation_steps",
+    "violation_max",
+    "violation_time_s",
+    "joint_violation_steps",
+    "stroke_violation_steps",
+    "cmd_violation_steps",
+    "cmd_violation_max",
+    "saturation_fraction",
+    "peak_pump_flow_ratio",
+    "relaxed_steps",
+    "failed_steps",
+    "solve_us_median",
+    "solve_us_p99",
+    "realtime_factor",
+)
+"""Metric names of an episode, in the column order of ``results.csv``."""
+
+
+def cylinder_extensions(cylinders: CylinderSet, q: np.ndarray) -> np.ndarray:
+    """Piston positions in their strokes ``(N, 3)`` [m] at joint positions ``q`` ``(N, 3)``."""
+    out = np.empty_like(q)
+    for i, cyl in enumerate(cylinders.cylinders):
+        out[:, i] = np.asarray(cyl.length(q[:, i])) - cyl.retracted_length
+    return out
+
+
+def pump_demand(cylinders: CylinderSet, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+    """Supply flow ``(N,)`` [m^3/s] that joint velocities ``qdot`` need at ``q`` (both ``(N, 3)``).
+
+    Rod sides are tied to the supply: an extending cylinder takes ``(A1 - A2) xdot``, a
+    retracting one ``-A2 xdot`` (sec. 3.3).
+    """
+    rates = np.empty_like(q)
+    for i, cyl in enumerate(cylinders.cylinders):
+        rates[:, i] = cyl.length_rate(q[:, i])
+    v = rates * qdot
+    a1, a2 = cylinders.piston_area, cylinders.annulus_area
+    return np.where(v >= 0.0, (a1 - a2) * v, -a2 * v).sum(axis=1)
+
+
+def _over(values: np.ndarray, lower: object, upper: object) -> np.ndarray:
+    """Per sample: any component beyond ``[lower, upper]`` by more than the tolerance."""
+    excess = np.maximum(np.asarray(lower) - values, values - np.asarray(upper))
+    return (excess > _m.VIOLATION_TOLERANCE).any(axis=1)
+
+
+def episode_metrics(
+    result: EpisodeResult,
+    arm: PlanarArm,
+    cylinders: CylinderSet,
+    *,
+    pump_flow: np.ndarray,
+    out_of_plane: np.ndarray,
+) -> dict[str, float]:
+    """The metrics of an episode's time series, under :data:`METRIC_NAMES`.
+
+    Errors are taken after the settling time; limit violations over the whole episode (a
+    transient over a limit is still over it), of the true positions and, separately, of the
+    commands; solve times over every controller call.
+
+    Args:
+        result: The episode's time series.
+        arm: The arm (joint limits).
+        cylinders: Its cylinders (strokes, supply).
+        pump_flow: Supply flow per control step ``(N,)`` [m^3/s].
+        out_of_plane: Out-of-plane tool error per control step ``(N,)`` [m].
+    """
+    sc = result.scenario
+    dt = sc.dt
+    settled = _m.settled_mask(result.time, sc.settle)
+    rms_error, max_error = _m.error_statistics(result.error_plane[settled])
+    vertical_error = (result.tool_world - result.reference_world)[settled, 2]
+    heave_ratio = _m.residual_heave_ratio(vertical_error, result.heave[settled])
+    joints = _m.limit_violations(result.q, arm.lower, arm.upper, dt)
+    ext = cylinder_extensions(cylinders, result.q)
+    strokes = _m.limit_violations(ext, 0.0, cylinders.stroke, dt)
+    any_over = _over(result.q, arm.lower, arm.upper) | _over(ext, 0.0, cylinders.stroke)
+    cmd_joints = _m.limit_violations(result.q_command, arm.lower, arm.upper, dt)
+    cmd_ext = cylinder_extensions(cylinders, result.q_command)
+    cmd_strokes = _m.limit_violations(cmd_ext, 0.0, cylinders.stroke, dt)
+    cmd_over = _over(result.q_command, arm.lower, arm.upper) | _over(
+        cmd_ext, 0.0, cylinders.stroke
+    )
+    median, p99 = _m.latency_statistics(result.solve_time)
+    saturation = (
+        _m.saturation_fraction(result.valve_command)
+        if result.valve_command is not None
+        else float("nan")
+    )
+    status = result.status
+    return {
+        "rms_error_m": rms_error,
+        "max_error_m": max_error,
+        "out_of_plane_rms_m": float(np.sqrt(np.mean(out_of_plane[settled] ** 2))),
+        "residual_heave_ratio": heave_ratio,
+        "violation_steps": int(np.count_nonzero(any_over)),
+        "violation_max": max(joints.max_excess, strokes.max_excess),
+        "violation_time_s": float(np.count_nonzero(any_over) * dt),
+        "joint_violation_steps": joints.steps,
+        "stroke_violation_steps": strokes.steps,
+        "cmd_violation_steps": int(np.count_nonzero(cmd_over)),
+        "cmd_violation_max": max(cmd_joints.max_excess, cmd_strokes.max_excess),
+        "saturation_fraction": saturation,
+        "peak_pump_flow_ratio": float(np.max(np.abs(pump_flow)) / cylinders.supply.pump_flow),
+        "relaxed_steps": int(np.count_nonzero(np.isin(status, ["TASK_RELAXED", "LIMITED"]))),
+        "failed_steps": int(np.count_nonzero(status == "FAILED")),
+        "solve_us_median": median,
+        "solve_us_p99": p99,
+        "realtime_factor": float(sc.duration / max(result.wall_time, 1e-9)),
+    }

@@ -1,0 +1,132 @@
+"""Targets of an episode in the arm frame: now, and previewed over an MPC's horizon.
+
+The reference is given in the world (the trajectory mapped through the arm mount at the
+neutral pose); the controller gets it in the arm frame through the pose it believes, with its
+rate (:meth:`redundancy.motion.ArmMount.world_to_arm_velocity`). An MPC also gets the targets
+at ``t + dt .. t + H dt``, through one of three base previews:
+
+* ``"mpc"``: the sensing source's forecasts of heave, roll and pitch (the other axes held at
+  their estimates), with rates from the forecast path;
+* ``"mpc-nopred"``: the estimated pose held over the horizon, at rest;
+* ``"mpc-oracle"``: the true future motion.
+
+All previews of an episode are computed at once, as ``(N, H, 2)`` tables, before the loop.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..motion import ArmMount
+from ..trajectories import Trajectory
+from .base_motion import BaseTruth
+from .sensing import SensedBase
+
+__all__ = ["PREVIEW_SOURCES", "Targets", "episode_targets"]
+
+PREVIEW_SOURCES: tuple[str, ...] = ("mpc", "mpc-nopred", "mpc-oracle")
+"""Base previews, named after the MPC variant that uses each."""
+
+
+@dataclass(frozen=True)
+class Targets:
+    """What the controller is asked to track, on the control grid.
+
+    Attributes:
+        reference_world: World-frame reference ``p*_world(t_k)`` ``(N, 3)`` [m].
+        target: Arm-frame target through the sensed pose ``(N, 2)`` [m].
+        target_velocity: Its rate ``(N, 2)`` [m/s].
+        preview: Arm-frame targets at ``t_k + dt .. t_k + H dt``, ``(N, H, 2)`` [m], or
+            ``None`` without a horizon.
+        preview_velocity: Their rates ``(N, H, 2)`` [m/s], or ``None``.
+    """
+
+    reference_world: np.ndarray
+    target: np.ndarray
+    target_velocity: np.ndarray
+    preview: np.ndarray | None
+    preview_velocity: np.ndarray | None
+
+
+def _world_reference(
+    path: Trajectory, times: np.ndarray, neutral: np.ndarray, mount: ArmMount
+) -> tuple[np.ndarray, np.ndarray]:
+    """World-frame reference point and velocity at ``times`` (the path at the neutral pose)."""
+    ref = path.sample(times)
+    poses = np.broadcast_to(neutral, (times.shape[0], 6))
+    position = np.asarray(mount.arm_to_world(poses, ref.position))
+    velocity = np.asarray(mount.arm_to_world(poses, ref.velocity)) - np.asarray(
+        mount.arm_to_world(poses, np.zeros((times.shape[0], 2)))
+    )
+    return position, velocity
+
+
+def _preview_poses(
+    source: str, truth: BaseTruth, sensed: SensedBase, horizon: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Base poses and rates ``(N, H, 6)`` the preview of ``source`` assumes."""
+    n, dt = truth.pose.shape[0], truth.dt
+    if truth.still:
+        return np.broadcast_to(truth.neutral, (n, horizon, 6)), np.zeros((n, horizon, 6))
+    if source == "mpc-oracle":
+        pose, rate = truth.future(horizon)
+        rows = np.arange(n)[:, None] + np.arange(1, horizon + 1)[None, :]
+        return pose[rows], rate[rows]
+    poses = np.repeat(sensed.pose[:, None, :], horizon, axis=1)
+    rates = np.zeros((n, horizon, 6))
+    if source == "mpc":
+        poses[:, :, 2] = truth.neutral[2] + sensed.forecast[:, :, 0]
+        poses[:, :, 3:5] = sensed.forecast[:, :, 1:]
+        for axis in (2, 3, 4):
+            ahead = np.concatenate([sensed.pose[:, None, axis], poses[:, :, axis]], axis=1)
+            rates[:, :, axis] = np.gradient(ahead, dt, axis=1)[:, 1:]
+    return poses, rates
+
+
+def episode_targets(
+    path: Trajectory,
+    time: np.ndarray,
+    truth: BaseTruth,
+    sensed: SensedBase,
+    mount: ArmMount,
+    *,
+    horizon: int = 0,
+    preview: str = "mpc",
+) -> Targets:
+    """The targets of an episode, and its preview over ``horizon`` steps.
+
+    Args:
+        path: The trajectory (arm frame at the neutral pose).
+        time: Control instants ``(N,)`` [s].
+        truth: True base motion (the oracle preview and the neutral pose).
+        sensed: Sensed base motion.
+        mount: The arm mount.
+        horizon: Preview steps (0: none).
+        preview: One of :data:`PREVIEW_SOURCES`.
+    """
+    neutral = truth.neutral
+    ref_world, vel_world = _world_reference(path, time, neutral, mount)
+    target = np.asarray(mount.world_to_arm(sensed.pose, ref_world))
+    target_velocity = np.asarray(
+        mount.world_to_arm_velocity(sensed.pose, sensed.rate, ref_world, vel_world)
+    )
+    if horizon <= 0:
+        return Targets(ref_world, target, target_velocity, None, None)
+    n, dt = time.shape[0], truth.dt
+    ahead = (time[:, None] + np.arange(1, horizon + 1)[None, :] * dt).ravel()
+    ahead_world, ahead_velocity = _world_reference(path, ahead, neutral, mount)
+    poses, rates = _preview_poses(preview, truth, sensed, horizon)
+    poses, rates = poses.reshape(-1, 6), rates.reshape(-1, 6)
+    preview_target = np.asarray(mount.world_to_arm(poses, ahead_world))
+    preview_velocity = np.asarray(
+        mount.world_to_arm_velocity(poses, rates, ahead_world, ahead_velocity)
+    )
+    return Targets(
+        ref_world,
+        target,
+        target_velocity,
+        preview_target.reshape(n, horizon, 2),
+        preview_velocity.reshape(n, horizon, 2),
+    )

@@ -143,8 +143,8 @@ def base_frame_terms(pose, rate, accel, mount, gravity: float = GRAVITY):
         pose: Platform pose (x, y, z, roll, pitch, yaw) [m, rad] (SX (6,)).
         rate: Its time derivative [m/s, rad/s].
         accel: Its second time derivative [m/s^2, rad/s^2].
-        mount: Arm base offset (3,) in the top-platform frame [m].
-        gravity: Gravitational acceleration [m/s^2] (world -z).
+        mount: Arm base offset (3,) in the top-platform frame [m] (numbers or SX).
+        gravity: Gravitational acceleration [m/s^2] (world -z) (a number or SX).
 
     Returns:
         ``(g_plane (2,), omega_n, omega_n_dot)``: specific gravity in the arm frame [m/s^2]
@@ -163,7 +163,7 @@ def base_frame_terms(pose, rate, accel, mount, gravity: float = GRAVITY):
     w_zy = w_z + dp * ay
     omega = w_zy + dr * ax
     alpha = ddy * ez + ddp * ay + dp * ca.cross(w_z, ay) + ddr * ax + dr * ca.cross(w_zy, ax)
-    r = rot @ ca.DM(mount)
+    r = rot @ ca.vertcat(*mount)
     a_mount = accel[0:3] + ca.cross(alpha, r) + ca.cross(omega, ca.cross(omega, r))
     specific = rot.T @ (ca.vertcat(0.0, 0.0, -gravity) - a_mount)
     g_plane = ca.vertcat(specific[0], specific[2])

@@ -2,10 +2,13 @@
 
 The step function of :class:`.model.PlantModel` is exported with ``casadi.CodeGenerator``, a
 small C driver loops it over ``K`` steps and ``B`` episodes, and the pair is compiled once
-into a shared library (cached by the hash of its source) that is called through ``ctypes``
-with the numpy buffers: no per-step Python, no per-call argument conversion. Without a C
-compiler the same loops run on CasADi's SX virtual machine (``mapaccum``/``map``), identical
-in results and several times slower (about 8x for a 10-step call here).
+into a shared library (through :func:`redundancy._compile.load_library`: cached on disk by
+the hash of its source, with a bounded number of builds kept) that is called through
+``ctypes`` with the numpy buffers: no per-step Python, no per-call argument conversion. The
+step takes the plant's parameters as an input, so one library serves every parameter set of
+the same structure, and a process loads it once. Without a C compiler the same loops run on
+CasADi's SX virtual machine (``mapaccum``), identical in results and several times slower
+(about 8x for a 10-step call here).
 
 Each run stops an episode at the first step whose state is not finite (or out of physical
 range) and reports that step,
@@ -15,15 +18,13 @@ so the plant can raise :class:`redundancy.errors.IntegrationError` with the time
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import shutil
-import subprocess
-import tempfile
-from pathlib import Path
+from collections.abc import Hashable
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+
+from .._compile import CompileError, find_compiler, load_library
 
 __all__ = ["CompiledEngine", "VirtualMachineEngine", "make_engine"]
 
@@ -39,7 +40,8 @@ int plant_step(const double** arg, double** res, casadi_int* iw, double* w, int 
    ysum receive the last, largest and summed outputs; bad the first failing step (-1: none),
    xbad the state there, code 1 (non-finite) or 2 (out of range). */
 int plant_run(int batch, int steps, double* x, const double* ref, const double* tau,
-              const double* base, int base_stride, double pmax, double vmax,
+              const double* base, int base_stride, const double* params, double pmax,
+              double vmax,
               double* ylast, double* ymax, double* ysum, int* bad, int* code, double* xbad) {
   const double* arg[SZ_ARG + 1];
   double* res[SZ_RES + 1];
@@ -62,6 +64,7 @@ int plant_run(int batch, int steps, double* x, const double* ref, const double* 
       arg[1] = ref + (long)NR * b;
       arg[2] = tau + k;
       arg[3] = base + (long)base_stride * b + (long)NB * k;
+      arg[4] = params;
       res[0] = xn;
       res[1] = y;
       plant_step(arg, res, iw, w, 0);
@@ -91,66 +94,71 @@ int plant_run(int batch, int steps, double* x, const double* ref, const double* 
 """
 
 
-def _cache_dir() -> Path:
-    root = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    path = Path(root) / "redundancy" / "plant"
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        return path
-    except OSError:
-        return Path(tempfile.mkdtemp(prefix="redundancy-plant-"))
+@dataclass(frozen=True)
+class _Library:
+    """A compiled step and its driver, loaded: sizes and the ``plant_run`` entry point."""
+
+    nx: int
+    nr: int
+    nb: int
+    ny: int
+    n_params: int
+    run: ctypes._CFuncPtr
+    library: ctypes.CDLL
 
 
-def _compiler() -> str | None:
-    for name in (os.environ.get("CC", ""), "cc", "gcc", "clang"):
-        if name and shutil.which(name):
-            return name
-    return None
+_LOADED: dict[Hashable, _Library] = {}
+"""Libraries loaded in this process, by the key the plant gives (its step's structure)."""
+
+
+def _load(step: ca.Function, compiler: str) -> _Library:
+    sizes = dict(
+        nx=step.size1_in(0),
+        nr=step.size1_in(1),
+        nb=step.size1_in(3),
+        ny=step.size1_out(1),
+        n_params=step.size1_in(4),
+    )
+    defines = (
+        f"#define SZ_ARG {step.sz_arg()}\n#define SZ_RES {step.sz_res()}\n"
+        f"#define SZ_IW {step.sz_iw()}\n#define SZ_W {step.sz_w()}\n"
+        f"#define NX {sizes['nx']}\n#define NR {sizes['nr']}\n#define NB {sizes['nb']}\n"
+        f"#define NY {sizes['ny']}\n"
+    )
+    gen = ca.CodeGenerator("plant_step_gen.c", {"with_header": False})
+    gen.add(step)
+    library = load_library(gen.dump() + "\n" + defines + _DRIVER, "plant", name="plant",
+                           compiler=compiler)
+    run = library.plant_run
+    vp, ci, cd = ctypes.c_void_p, ctypes.c_int, ctypes.c_double
+    run.argtypes = [ci, ci, vp, vp, vp, vp, ci, vp, cd, cd, vp, vp, vp, vp, vp, vp]
+    run.restype = ctypes.c_int
+    return _Library(run=run, library=library, **sizes)
 
 
 class CompiledEngine:
     """The step compiled to C and driven by a C loop (see the module docstring).
 
     Args:
-        step: ``step(x, ref, tau, base) -> (x_next, y)`` CasADi function named ``plant_step``.
+        step: ``step(x, ref, tau, base, params) -> (x_next, y)`` CasADi function named
+            ``plant_step``.
         compiler: C compiler executable.
+        key: Identifies ``step`` among the steps of this process (e.g. its structure): a
+            second engine with the same key reuses the loaded library without generating
+            code again. ``None``: always generate (the disk cache still avoids a rebuild).
     """
 
     name = "compiled"
 
-    def __init__(self, step: ca.Function, compiler: str) -> None:
-        self.nx = step.size1_in(0)
-        self.nr = step.size1_in(1)
-        self.nb = step.size1_in(3)
-        self.ny = step.size1_out(1)
-        defines = (
-            f"#define SZ_ARG {step.sz_arg()}\n#define SZ_RES {step.sz_res()}\n"
-            f"#define SZ_IW {step.sz_iw()}\n#define SZ_W {step.sz_w()}\n"
-            f"#define NX {self.nx}\n#define NR {self.nr}\n#define NB {self.nb}\n"
-            f"#define NY {self.ny}\n"
-        )
-        gen = ca.CodeGenerator("plant_step_gen.c", {"with_header": False})
-        gen.add(step)
-        source = gen.dump() + "\n" + defines + _DRIVER
-        digest = hashlib.sha1(source.encode()).hexdigest()[:16]
-        folder = _cache_dir()
-        library = folder / f"plant_{digest}.so"
-        if not library.exists():
-            c_file = folder / f"plant_{digest}.{os.getpid()}.c"
-            c_file.write_text(source)
-            tmp = folder / f"plant_{digest}.{os.getpid()}.so"
-            subprocess.run(
-                [compiler, "-O2", "-shared", "-fPIC", "-o", str(tmp), str(c_file), "-lm"],
-                check=True,
-                capture_output=True,
-            )
-            os.replace(tmp, library)
-            c_file.unlink(missing_ok=True)
-        self._lib = ctypes.CDLL(str(library))
-        self._run = self._lib.plant_run
-        vp, ci, cd = ctypes.c_void_p, ctypes.c_int, ctypes.c_double
-        self._run.argtypes = [ci, ci, vp, vp, vp, vp, ci, cd, cd, vp, vp, vp, vp, vp, vp]
-        self._run.restype = ctypes.c_int
+    def __init__(self, step: ca.Function, compiler: str, key: Hashable | None = None) -> None:
+        lib = _LOADED.get(key) if key is not None else None
+        if lib is None:
+            lib = _load(step, compiler)
+            if key is not None:
+                _LOADED[key] = lib
+        self.nx, self.nr, self.nb, self.ny = lib.nx, lib.nr, lib.nb, lib.ny
+        self.n_params = lib.n_params
+        self._run = lib.run
         self._buffers: dict[int, tuple] = {}
         self._addresses: dict[int, tuple[np.ndarray, int]] = {}
 
@@ -162,7 +170,7 @@ class CompiledEngine:
         known = self._addresses.get(id(array))
         return known[1] if known is not None and known[0] is array else array.ctypes.data
 
-    def run(self, x, ref, tau, base, pressure_limit, speed_limit):
+    def run(self, x, ref, tau, base, params, pressure_limit, speed_limit):
         """Advance ``B`` episodes by ``K`` steps.
 
         Args:
@@ -171,6 +179,7 @@ class CompiledEngine:
             ref: References ``(B, NR)``.
             tau: Time to the end of the interval per step ``(K,)``.
             base: Base inputs ``(B, K, NB)`` or ``(1, K, NB)`` (shared).
+            params: The step's parameter input ``(NP,)``, C-contiguous (shared).
             pressure_limit: Largest admissible |piston pressure| [Pa].
             speed_limit: Largest admissible |joint speed|.
 
@@ -203,6 +212,7 @@ class CompiledEngine:
             address(tau),
             address(base),
             stride,
+            address(params),
             pressure_limit,
             speed_limit,
             *buffers[1],
@@ -224,12 +234,13 @@ class VirtualMachineEngine:
     def register(self, array: np.ndarray) -> None:
         """No-op (the VM copies its arguments anyway)."""
 
-    def run(self, x, ref, tau, base, pressure_limit, speed_limit):
+    def run(self, x, ref, tau, base, params, pressure_limit, speed_limit):
         """See :meth:`CompiledEngine.run`."""
         batch, steps = x.shape[0], tau.shape[0]
         if steps not in self._cache:
             self._cache[steps] = self.step.mapaccum("plant_interval", steps)
         fun = self._cache[steps]
+        params_k = np.repeat(np.asarray(params, dtype=float)[:, None], steps, axis=1)
         y_last = np.zeros((batch, self.ny))
         y_max = np.zeros((batch, self.ny))
         y_sum = np.zeros((batch, self.ny))
@@ -238,7 +249,7 @@ class VirtualMachineEngine:
         x_bad = np.zeros((batch, self.nx))
         for b in range(batch):
             base_b = base[0 if base.shape[0] == 1 else b]
-            big_x, big_y = fun(x[b], ref[b], tau[None, :], base_b.T)
+            big_x, big_y = fun(x[b], ref[b], tau[None, :], base_b.T, params_k)
             xs, ys = big_x.full().T, big_y.full().T
             with np.errstate(invalid="ignore"):
                 nonfinite = ~np.all(np.isfinite(xs), axis=1)
@@ -259,19 +270,23 @@ class VirtualMachineEngine:
         return y_last, y_max, y_sum, bad, code, x_bad
 
 
-def make_engine(step: ca.Function, engine: str = "auto"):
+def make_engine(step: ca.Function, engine: str = "auto", key: Hashable | None = None):
     """An engine for ``step``: ``"compiled"``, ``"casadi-vm"`` or ``"auto"``.
 
     ``"auto"`` compiles if a C compiler is found and the build succeeds, else uses the VM.
+    ``key`` as in :class:`CompiledEngine`.
+
+    Raises:
+        CompileError: ``"compiled"`` asked for and no compiler found or the build failed.
     """
     if engine in ("auto", "compiled"):
-        compiler = _compiler()
+        compiler = find_compiler()
         if compiler is not None:
             try:
-                return CompiledEngine(step, compiler)
-            except (OSError, subprocess.CalledProcessError):
+                return CompiledEngine(step, compiler, key)
+            except OSError:  # CompileError included
                 if engine == "compiled":
                     raise
         elif engine == "compiled":
-            raise OSError("no C compiler found (set CC) for the compiled plant engine")
+            raise CompileError("no C compiler found (set CC) for the compiled plant engine")
     return VirtualMachineEngine(step)

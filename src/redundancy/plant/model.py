@@ -37,6 +37,11 @@ resulting accuracy against a 20 kHz run (about 3e-4 rad and 0.02 bar after 2 s a
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
 import casadi as ca
 import numpy as np
 
@@ -53,7 +58,7 @@ from .cylinder import (
 )
 from .dynamics import arm_terms, base_frame_terms
 from .parameters import PlantParameters
-from .servo import servo_law
+from .servo import JointServo, servo_law
 from .valve import orifice_flow, orifice_flow_derivative
 
 __all__ = [
@@ -61,8 +66,10 @@ __all__ = [
     "N_STATE",
     "OUTPUT_SLICES",
     "PlantModel",
+    "PlantStructure",
     "STATE_SLICES",
     "cylinder_kinematics",
+    "plant_structure",
 ]
 
 STATE_SLICES = {
@@ -100,8 +107,13 @@ open-loop opening (3)."""
 
 def cylinder_kinematics(cylinders: CylinderSet, q):
     """Pin-to-pin extension ``x`` and ``dc/dq`` of each cylinder (numpy or CasADi)."""
+    return _kinematics(cylinders.cylinders, q)
+
+
+def _kinematics(cylinders: Sequence[Any], q):
+    """:func:`cylinder_kinematics` over a sequence of cylinders (numbers may be symbols)."""
     ext, rate = [], []
-    for cyl, qi in zip(cylinders.cylinders, [q[0], q[1], q[2]], strict=True):
+    for cyl, qi in zip(cylinders, [q[0], q[1], q[2]], strict=True):
         if isinstance(cyl, RevoluteCylinder):
             gamma = cyl.sign * qi + cyl.alpha
             c2 = cyl.a**2 + cyl.b**2 - 2.0 * cyl.a * cyl.b * _cos(gamma)
@@ -124,8 +136,207 @@ def _sin(x):
     return ca.sin(x) if ops.is_symbolic(x) else np.sin(x)
 
 
+@dataclass(frozen=True)
+class PlantStructure:
+    """What the generated step is specialised on; every number is a parameter input instead.
+
+    Attributes:
+        servo_mode: The joint servo structure (:data:`.servo.SERVO_MODES`).
+        cylinder_kinds: ``"revolute"`` or ``"linear"`` per joint.
+    """
+
+    servo_mode: str
+    cylinder_kinds: tuple[str, ...]
+
+
+_CYLINDER_FIELDS: dict[type, tuple[str, ...]] = {
+    RevoluteCylinder: ("a", "b", "alpha", "sign", "retracted_length"),
+    LinearCylinder: ("q_retracted",),
+}
+"""The geometry of each cylinder kind that :func:`cylinder_kinematics` reads."""
+
+
+def _kind(cyl: object) -> str:
+    if isinstance(cyl, RevoluteCylinder):
+        return "revolute"
+    if isinstance(cyl, LinearCylinder):
+        return "linear"
+    raise TypeError(f"unsupported cylinder {cyl!r}")  # pragma: no cover - CylinderSet holds these
+
+
+def plant_structure(params: PlantParameters, cylinders: CylinderSet) -> PlantStructure:
+    """The structure of the step for these parameters and cylinders."""
+    return PlantStructure(params.servo.mode, tuple(_kind(c) for c in cylinders.cylinders))
+
+
+def _flatten(obj: Any, prefix: str) -> list[tuple[str, float]]:
+    """Numeric fields of a (nested) parameter dataclass as ``(name, value)``; strings skipped."""
+    out: list[tuple[str, float]] = []
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        name = f"{prefix}{f.name}"
+        if dataclasses.is_dataclass(value):
+            out += _flatten(value, f"{name}.")
+        elif isinstance(value, tuple):
+            out += [(f"{name}[{i}]", float(item)) for i, item in enumerate(value)]
+        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            out.append((name, float(value)))
+    return out
+
+
+def _rebuild(template: Any, prefix: str, take: Callable[[str], Any]) -> Any:
+    """``template`` with each numeric field replaced by ``take(name)`` (names of ``_flatten``)."""
+    changes: dict[str, Any] = {}
+    for f in dataclasses.fields(template):
+        value = getattr(template, f.name)
+        name = f"{prefix}{f.name}"
+        if dataclasses.is_dataclass(value):
+            changes[f.name] = _rebuild(value, f"{name}.", take)
+        elif isinstance(value, tuple):
+            changes[f.name] = tuple(take(f"{name}[{i}]") for i in range(len(value)))
+        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            changes[f.name] = take(name)
+    return dataclasses.replace(template, **changes)
+
+
+@dataclass(frozen=True)
+class _Constants:
+    """Every number one plant step uses: floats, or the entries of the symbolic input."""
+
+    params: PlantParameters
+    cylinders: tuple[Any, ...]
+    supply_pressure: Any
+    tank_pressure: Any
+    kv: Any
+    piston_area: list[Any]
+    annulus_area: list[Any]
+    stroke: list[Any]
+    kp: list[Any]
+    ki: list[Any]
+    ff_extend: list[Any]
+    ff_retract: list[Any]
+    lever_sign: list[Any]
+    spool_a: list[list[Any]]
+    spool_b: list[Any]
+    pressure_blend: Any
+    measured_supply: Any
+
+
+def _derived_entries(model: PlantModel) -> list[tuple[str, float]]:
+    """Numbers computed from the parameters in Python (gains, spool ZOH, filter, geometry)."""
+    cyl = model.cylinders
+    entries = [
+        ("supply_pressure", model.supply_pressure),
+        ("tank_pressure", model.tank_pressure),
+        ("kv", model.kv),
+        ("pressure_blend", model.pressure_blend),
+        ("measured_supply", model.measured_supply),
+    ]
+    for name, values in (
+        ("piston_area", cyl.piston_area),
+        ("annulus_area", cyl.annulus_area),
+        ("stroke", cyl.stroke),
+        ("kp", model.kp),
+        ("ki", model.ki),
+        ("ff_extend", model.ff_extend),
+        ("ff_retract", model.ff_retract),
+        ("lever_sign", model.lever_sign),
+        ("spool_a", np.asarray(model.spool_a).ravel()),
+        ("spool_b", model.spool_b),
+    ):
+        entries += [(f"{name}[{i}]", float(v)) for i, v in enumerate(np.asarray(values))]
+    for i, c in enumerate(cyl.cylinders):
+        entries += [(f"cylinder{i}.{f}", float(getattr(c, f))) for f in _CYLINDER_FIELDS[type(c)]]
+    return entries
+
+
+def _constants(
+    template: PlantParameters, cylinders: CylinderSet, take: Callable[[str], Any]
+) -> _Constants:
+    """The step's constants with every number from ``take(name)``."""
+
+    def vector(name: str, size: int) -> list[Any]:
+        return [take(f"{name}[{i}]") for i in range(size)]
+
+    geometry = tuple(
+        dataclasses.replace(
+            c, **{f: take(f"cylinder{i}.{f}") for f in _CYLINDER_FIELDS[type(c)]}
+        )
+        for i, c in enumerate(cylinders.cylinders)
+    )
+    a = vector("spool_a", 4)
+    return _Constants(
+        params=_rebuild(template, "", take),
+        cylinders=geometry,
+        supply_pressure=take("supply_pressure"),
+        tank_pressure=take("tank_pressure"),
+        kv=take("kv"),
+        piston_area=vector("piston_area", 3),
+        annulus_area=vector("annulus_area", 3),
+        stroke=vector("stroke", 3),
+        kp=vector("kp", 3),
+        ki=vector("ki", 3),
+        ff_extend=vector("ff_extend", 3),
+        ff_retract=vector("ff_retract", 3),
+        lever_sign=vector("lever_sign", 3),
+        spool_a=[a[0:2], a[2:4]],
+        spool_b=vector("spool_b", 2),
+        pressure_blend=take("pressure_blend"),
+        measured_supply=take("measured_supply"),
+    )
+
+
+_STEPS: dict[tuple[PlantStructure, tuple[str, ...], bool], tuple[ca.Function, ca.Function]] = {}
+"""Step functions built in this process, by structure, parameter names and base kind."""
+
+
+def _step_function(
+    structure: PlantStructure, names: tuple[str, ...], moving: bool, cylinders: CylinderSet
+) -> tuple[ca.Function, ca.Function]:
+    """The step of ``structure`` and the function that prepares its parameter input.
+
+    The expressions that depend on the parameters alone (``dt = 1 / rate``, an encoder step
+    ``2 pi / steps``, ``dt beta``, ...) are taken out of the step
+    (``casadi.extract_parametric``) and computed once per parameter set by the second
+    function, ``prepare(params) -> input``, whose output is the parameters followed by those
+    values: the step does no more arithmetic than one with the numbers compiled in.
+    ``cylinders`` give only the kinds (all numbers are inputs).
+    """
+    key = (structure, names, moving)
+    if key in _STEPS:
+        return _STEPS[key]
+    template = PlantParameters(servo=JointServo(mode=structure.servo_mode))
+    params = ca.SX.sym("params", len(names))
+    index = {name: i for i, name in enumerate(names)}
+    constants = _constants(template, cylinders, lambda name: params[index[name]])
+    x = ca.SX.sym("x", N_STATE)
+    ref = ca.SX.sym("ref", N_REFERENCE)
+    tau = ca.SX.sym("tau")
+    base = ca.SX.sym("base", N_BASE)
+    x_new, y = _step_expressions(x, ref, tau, base, moving, constants)
+    out, extracted, parametric = ca.extract_parametric(ca.vertcat(x_new, y), params)
+    inputs = ca.vertcat(params, *extracted)
+    step = ca.Function(
+        "plant_step",
+        [x, ref, tau, base, inputs],
+        [out[:N_STATE], out[N_STATE:]],
+        ["x", "ref", "tau", "base", "params"],
+        ["x_next", "y"],
+    )
+    prepare = ca.Function(
+        "plant_parameters", [params], [ca.vertcat(params, *parametric)], ["params"], ["input"]
+    )
+    _STEPS[key] = (step, prepare)
+    return step, prepare
+
+
 class PlantModel:
-    """Builds the one-step and K-step CasADi functions of the plant.
+    """The plant step as a CasADi function of its state, inputs and parameters.
+
+    The step ``step(x, ref, tau, base, params) -> (x_next, y)`` depends on the parameters
+    only through its ``params`` input (:meth:`step_parameters`, made from :attr:`parameters`,
+    named by :attr:`parameter_names`), so one function, and one compiled library, serves
+    every parameter set with the same :class:`PlantStructure`.
 
     Args:
         params: Plant parameters.
@@ -135,6 +346,7 @@ class PlantModel:
     def __init__(self, params: PlantParameters, cylinders: CylinderSet) -> None:
         self.params = params
         self.cylinders = cylinders
+        self.structure = plant_structure(params, cylinders)
         supply = cylinders.supply
         self.supply_pressure = float(supply.supply_pressure)
         self.tank_pressure = float(supply.tank_pressure)
@@ -142,7 +354,15 @@ class PlantModel:
         self.dt = params.dt
         self.spool_a, self.spool_b = params.spool.discretise(self.dt)
         self.kp, self.ki, self.ff_extend, self.ff_retract = self._gains()
-        self._cache: dict[tuple, ca.Function] = {}
+        self.pressure_blend = 1.0 - float(
+            np.exp(-2.0 * np.pi * params.servo.pressure_filter * self.dt)
+        )
+        self.measured_supply = float(params.sensors.pressure(np.float64(self.supply_pressure)))
+        entries = _flatten(params, "") + _derived_entries(self)
+        self.parameter_names: tuple[str, ...] = tuple(name for name, _ in entries)
+        """Names of the entries of :attr:`parameters`."""
+        self.parameters = np.array([value for _, value in entries], dtype=float)
+        """The step's ``params`` input ``(NP,)`` for this parameter set."""
 
     # ------------------------------------------------------------------ gains
     def _gains(self):
@@ -165,173 +385,156 @@ class PlantModel:
         ki = kp * servo.integral_ratio * servo.bandwidth
         return kp, ki, vmax / k_extend, vmax / k_retract
 
-    # ------------------------------------------------------------------ one step
-    def _step_expressions(self, x, ref, tau, base, moving: bool):
-        p = self.params
-        cyl = self.cylinders
-        dt = self.dt
-        ps, pt, kv = self.supply_pressure, self.tank_pressure, self.kv
-        a1 = cyl.piston_area.tolist()
-        a2 = cyl.annulus_area.tolist()
-        stroke = cyl.stroke.tolist()
-        vmax = p.servo.voltage_limit
-
-        q, qd = x[0:3], x[3:6]
-        pp = x[6:9]
-        xs, vs = x[9:12], x[12:15]
-        integ = x[15:18]
-        q_end, qd_ref = ref[0:3], ref[3:6]
-        open_loop, u_open = ref[6], ref[7:10]
-
-        sens = p.sensors
-        qm = sens.joints(q)
-        pm = [sens.pressure(pp[i]) for i in range(3)]
-        pf = x[22:25]
-        blend = 1.0 - float(np.exp(-2.0 * np.pi * p.servo.pressure_filter * dt))
-        pf_new = [pf[i] + blend * (pm[i] - pf[i]) for i in range(3)]
-        ps_m = float(sens.pressure(np.float64(ps)))
-        ext, rate = cylinder_kinematics(cyl, q)
-
-        new_integ, voltage, command, sat, switch = [], [], [], [], []
-        for i in range(3):
-            err = (q_end[i] - qd_ref[i] * tau) - qm[i]
-            speed = rate[i] * qd_ref[i]
-            if p.servo.mode in ("p", "pi"):
-                ff = 0.0
-            elif p.servo.mode == "pi-ff":
-                gain = ops.where(speed >= 0, self.ff_extend[i], self.ff_retract[i])
-                ff = self.lever_sign[i] * gain * qd_ref[i]
-            else:  # "model": eq. 5.4-5.6 with the measured (low-passed) pressures
-                drop = ops.where(speed >= 0, ps_m - pf_new[i], pf_new[i] - pt)
-                drop = ops.fmax(drop, p.servo.pressure_floor)
-                ff = vmax * a1[i] * speed / (kv * ops.sqrt(drop))
-            volts, integ_i = servo_law(p.servo, err, integ[i], ff, self.kp[i], self.ki[i], dt)
-            volts = ops.where(open_loop > 0.5, vmax * u_open[i], volts)
-            integ_i = ops.where(open_loop > 0.5, integ[i], integ_i)
-            demand = p.amplifier.opening(volts)
-            sat.append(ops.where(ops.fabs(volts) >= vmax * (1.0 - 1e-12), 1.0, 0.0))
-            demand, engaged = end_stop_switch(demand, ext[i], stroke[i], p.switch_margin)
-            new_integ.append(integ_i)
-            command.append(demand)
-            switch.append(engaged)
-            voltage.append(volts)
-
-        # Spool: exact ZOH of the second-order model; the flow uses the new position.
-        sa, sb = self.spool_a, self.spool_b
-        xs_new = [sa[0, 0] * xs[i] + sa[0, 1] * vs[i] + sb[0] * command[i] for i in range(3)]
-        vs_new = [sa[1, 0] * xs[i] + sa[1, 1] * vs[i] + sb[1] * command[i] for i in range(3)]
-        u = [ops.clip(xs_new[i], -1.0, 1.0) for i in range(3)]
-
-        # Linearised piston force a - d * xdot' (see the module docstring).
-        a_vec, d_vec, vol = [], [], []
-        contact = []
-        for i in range(3):
-            vol_i = chamber_volume(ext[i], a1[i], p.dead_volume)
-            c = dt * p.bulk_modulus / vol_i
-            q_n = orifice_flow(u[i], pp[i], kv, ps, pt)
-            q_p = orifice_flow_derivative(u[i], pp[i], kv, ps, pt)
-            k = c / (1.0 - c * q_p)
-            xdot_n = rate[i] * qd[i]
-            spring, in_contact = end_stop_force(
-                ext[i], 0.0 * xdot_n, stroke[i], p.stop_stiffness, 0.0
-            )
-            slope = friction_slope(
-                xdot_n, p.viscous_friction, p.coulomb_friction, p.friction_smoothing
-            )
-            fric = friction_force(
-                xdot_n, p.viscous_friction, p.coulomb_friction, p.friction_smoothing
-            )
-            force = piston_force(pp[i], ps, a1[i], a2[i])
-            a_vec.append(force + a1[i] * k * q_n + spring + fric + slope * xdot_n)
-            d_vec.append(
-                a1[i] ** 2 * k + (p.stop_stiffness * dt + p.stop_damping) * in_contact + slope
-            )
-            vol.append(vol_i)
-            contact.append(in_contact)
-
-        if moving:
-            g_plane, w_n, wd_n = base_frame_terms(
-                base[0:6], base[6:12], base[12:18], list(p.mount), p.gravity
-            )
-        else:
-            g_plane, w_n, wd_n = ca.DM([0.0, -p.gravity]), 0.0, 0.0
-        w = qd + ca.vertcat(w_n, 0.0, 0.0)
-        mass, coriolis, gravity = arm_terms(p.inertia, q, w, g_plane)
-        dmat = ca.diag(ca.vertcat(*rate))
-        damp = ca.diag(ca.vertcat(*d_vec))
-        lhs = mass + dt * (dmat @ damp @ dmat)
-        rhs = mass @ qd + dt * (dmat @ ca.vertcat(*a_vec) - coriolis - gravity - mass[:, 0] * wd_n)
-        qd_new = ca.solve(lhs, rhs)
-        q_new = q + dt * qd_new
-
-        p_new, flows, cav, pump = [], [], [], 0.0
-        for i in range(3):
-            xdot_new = rate[i] * qd_new[i]
-            p_i, flow_i = implicit_pressure(
-                pp[i], u[i], xdot_new, vol[i], dt, p.bulk_modulus, a1[i], kv, ps, pt
-            )
-            cav.append(ops.where(p_i < p.min_pressure, 1.0, 0.0))
-            p_new.append(ops.fmax(p_i, p.min_pressure))
-            flows.append(flow_i)
-            pump = pump + ops.where(u[i] >= 0, flow_i, 0.0) - a2[i] * xdot_new
-
-        x_new = ca.vertcat(
-            q_new,
-            qd_new,
-            *p_new,
-            *xs_new,
-            *vs_new,
-            *new_integ,
-            x[18] + dt * flows[0],
-            x[19] + dt * flows[1],
-            x[20] + dt * flows[2],
-            x[21] + dt * pump,
-            *pf_new,
-        )
-        ext_new, _ = cylinder_kinematics(cyl, [q_new[0], q_new[1], q_new[2]])
-        y = ca.vertcat(
-            *flows,
-            pump,
-            *command,
-            *sat,
-            *switch,
-            *cav,
-            *sens.joints([q_new[0], q_new[1], q_new[2]]),
-            *ext_new,
-            *contact,
-        )
-        return x_new, y
-
     def step_function(self, moving: bool) -> ca.Function:
-        """``step(x, ref, tau, base) -> (x_next, y)`` for one plant step.
+        """``step(x, ref, tau, base, params) -> (x_next, y)`` for one plant step.
 
         ``tau`` [s] is the time from the step to the end of the control interval, so the
-        servo's position reference is ``q_ref - qdot_ref * tau``.
+        servo's position reference is ``q_ref - qdot_ref * tau``; ``params`` is
+        :meth:`step_parameters`. The function is built once per structure and process.
         """
-        key = ("step", moving)
-        if key not in self._cache:
-            x = ca.SX.sym("x", N_STATE)
-            ref = ca.SX.sym("ref", N_REFERENCE)
-            tau = ca.SX.sym("tau")
-            base = ca.SX.sym("base", N_BASE)
-            x_new, y = self._step_expressions(x, ref, tau, base, moving)
-            self._cache[key] = ca.Function(
-                "plant_step",
-                [x, ref, tau, base],
-                [x_new, y],
-                ["x", "ref", "tau", "base"],
-                ["x_next", "y"],
-            )
-        return self._cache[key]
+        return _step_function(self.structure, self.parameter_names, moving, self.cylinders)[0]
 
-    def interval_function(self, steps: int, moving: bool, batch: int = 1) -> ca.Function:
-        """``F(x0, ref, tau (1, K), base (18, K)) -> (X (22, K), Y (25, K))`` over ``K`` steps.
+    def step_parameters(self, moving: bool) -> np.ndarray:
+        """The ``params`` input of :meth:`step_function` for this parameter set.
 
-        With ``batch > 1`` the function is mapped over episodes: each argument is the
-        horizontal concatenation of ``batch`` single-episode arguments.
+        :attr:`parameters` followed by the step's parameter-only subexpressions evaluated once.
         """
-        key = ("interval", steps, moving, batch)
-        if key not in self._cache:
-            acc = self.step_function(moving).mapaccum("plant_interval", steps)
-            self._cache[key] = acc if batch == 1 else acc.map(batch)
-        return self._cache[key]
+        prepare = _step_function(self.structure, self.parameter_names, moving, self.cylinders)[1]
+        return np.asarray(prepare(self.parameters).full(), dtype=float).ravel()
+
+
+# ---------------------------------------------------------------------------- one step
+def _step_expressions(x, ref, tau, base, moving: bool, consts: _Constants):
+    """``(x_next, y)`` of one plant step, with every number taken from ``consts``."""
+    p = consts.params
+    dt = p.dt
+    ps, pt, kv = consts.supply_pressure, consts.tank_pressure, consts.kv
+    a1, a2, stroke = consts.piston_area, consts.annulus_area, consts.stroke
+    vmax = p.servo.voltage_limit
+
+    q, qd = x[0:3], x[3:6]
+    pp = x[6:9]
+    xs, vs = x[9:12], x[12:15]
+    integ = x[15:18]
+    q_end, qd_ref = ref[0:3], ref[3:6]
+    open_loop, u_open = ref[6], ref[7:10]
+
+    sens = p.sensors
+    qm = sens.joints(q)
+    pm = [sens.pressure(pp[i]) for i in range(3)]
+    pf = x[22:25]
+    blend = consts.pressure_blend
+    pf_new = [pf[i] + blend * (pm[i] - pf[i]) for i in range(3)]
+    ps_m = consts.measured_supply
+    ext, rate = _kinematics(consts.cylinders, q)
+
+    new_integ, voltage, command, sat, switch = [], [], [], [], []
+    for i in range(3):
+        err = (q_end[i] - qd_ref[i] * tau) - qm[i]
+        speed = rate[i] * qd_ref[i]
+        if p.servo.mode in ("p", "pi"):
+            ff = 0.0
+        elif p.servo.mode == "pi-ff":
+            gain = ops.where(speed >= 0, consts.ff_extend[i], consts.ff_retract[i])
+            ff = consts.lever_sign[i] * gain * qd_ref[i]
+        else:  # "model": eq. 5.4-5.6 with the measured (low-passed) pressures
+            drop = ops.where(speed >= 0, ps_m - pf_new[i], pf_new[i] - pt)
+            drop = ops.fmax(drop, p.servo.pressure_floor)
+            ff = vmax * a1[i] * speed / (kv * ops.sqrt(drop))
+        volts, integ_i = servo_law(p.servo, err, integ[i], ff, consts.kp[i], consts.ki[i], dt)
+        volts = ops.where(open_loop > 0.5, vmax * u_open[i], volts)
+        integ_i = ops.where(open_loop > 0.5, integ[i], integ_i)
+        demand = p.amplifier.opening(volts)
+        sat.append(ops.where(ops.fabs(volts) >= vmax * (1.0 - 1e-12), 1.0, 0.0))
+        demand, engaged = end_stop_switch(demand, ext[i], stroke[i], p.switch_margin)
+        new_integ.append(integ_i)
+        command.append(demand)
+        switch.append(engaged)
+        voltage.append(volts)
+
+    # Spool: exact ZOH of the second-order model; the flow uses the new position.
+    sa, sb = consts.spool_a, consts.spool_b
+    xs_new = [sa[0][0] * xs[i] + sa[0][1] * vs[i] + sb[0] * command[i] for i in range(3)]
+    vs_new = [sa[1][0] * xs[i] + sa[1][1] * vs[i] + sb[1] * command[i] for i in range(3)]
+    u = [ops.clip(xs_new[i], -1.0, 1.0) for i in range(3)]
+
+    # Linearised piston force a - d * xdot' (see the module docstring).
+    a_vec, d_vec, vol = [], [], []
+    contact = []
+    for i in range(3):
+        vol_i = chamber_volume(ext[i], a1[i], p.dead_volume)
+        c = dt * p.bulk_modulus / vol_i
+        q_n = orifice_flow(u[i], pp[i], kv, ps, pt)
+        q_p = orifice_flow_derivative(u[i], pp[i], kv, ps, pt)
+        k = c / (1.0 - c * q_p)
+        xdot_n = rate[i] * qd[i]
+        spring, in_contact = end_stop_force(
+            ext[i], 0.0 * xdot_n, stroke[i], p.stop_stiffness, 0.0
+        )
+        slope = friction_slope(
+            xdot_n, p.viscous_friction, p.coulomb_friction, p.friction_smoothing
+        )
+        fric = friction_force(
+            xdot_n, p.viscous_friction, p.coulomb_friction, p.friction_smoothing
+        )
+        force = piston_force(pp[i], ps, a1[i], a2[i])
+        a_vec.append(force + a1[i] * k * q_n + spring + fric + slope * xdot_n)
+        d_vec.append(
+            a1[i] ** 2 * k + (p.stop_stiffness * dt + p.stop_damping) * in_contact + slope
+        )
+        vol.append(vol_i)
+        contact.append(in_contact)
+
+    if moving:
+        g_plane, w_n, wd_n = base_frame_terms(
+            base[0:6], base[6:12], base[12:18], list(p.mount), p.gravity
+        )
+    else:
+        g_plane, w_n, wd_n = ca.vertcat(0.0, -p.gravity), 0.0, 0.0
+    w = qd + ca.vertcat(w_n, 0.0, 0.0)
+    mass, coriolis, gravity = arm_terms(p.inertia, q, w, g_plane)
+    dmat = ca.diag(ca.vertcat(*rate))
+    damp = ca.diag(ca.vertcat(*d_vec))
+    lhs = mass + dt * (dmat @ damp @ dmat)
+    rhs = mass @ qd + dt * (dmat @ ca.vertcat(*a_vec) - coriolis - gravity - mass[:, 0] * wd_n)
+    qd_new = ca.solve(lhs, rhs)
+    q_new = q + dt * qd_new
+
+    p_new, flows, cav, pump = [], [], [], 0.0
+    for i in range(3):
+        xdot_new = rate[i] * qd_new[i]
+        p_i, flow_i = implicit_pressure(
+            pp[i], u[i], xdot_new, vol[i], dt, p.bulk_modulus, a1[i], kv, ps, pt
+        )
+        cav.append(ops.where(p_i < p.min_pressure, 1.0, 0.0))
+        p_new.append(ops.fmax(p_i, p.min_pressure))
+        flows.append(flow_i)
+        pump = pump + ops.where(u[i] >= 0, flow_i, 0.0) - a2[i] * xdot_new
+
+    x_new = ca.vertcat(
+        q_new,
+        qd_new,
+        *p_new,
+        *xs_new,
+        *vs_new,
+        *new_integ,
+        x[18] + dt * flows[0],
+        x[19] + dt * flows[1],
+        x[20] + dt * flows[2],
+        x[21] + dt * pump,
+        *pf_new,
+    )
+    ext_new, _ = _kinematics(consts.cylinders, [q_new[0], q_new[1], q_new[2]])
+    y = ca.vertcat(
+        *flows,
+        pump,
+        *command,
+        *sat,
+        *switch,
+        *cav,
+        *sens.joints([q_new[0], q_new[1], q_new[2]]),
+        *ext_new,
+        *contact,
+    )
+    return x_new, y
+

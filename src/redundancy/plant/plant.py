@@ -20,6 +20,7 @@ time and state of the first step whose state is non-finite or out of physical ra
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -30,7 +31,7 @@ from .. import _validation as v
 from ..actuators import CylinderSet, thesis_cylinders
 from ..arm import PlanarArm, thesis_arm
 from ..errors import IntegrationError, InvalidInputError
-from .dynamics import arm_terms_function
+from .dynamics import ArmInertia, arm_terms_function
 from .engine import make_engine
 from .model import (
     N_BASE,
@@ -52,6 +53,12 @@ SPEED_LIMIT = 1e3
 """A joint speed beyond this means the integration has failed [rad/s or m/s]."""
 
 Base = Callable[[np.ndarray], object] | None
+
+
+@functools.lru_cache(maxsize=8)
+def _arm_terms(inertia: ArmInertia):
+    """:func:`.dynamics.arm_terms_function`, built once per mass properties and process."""
+    return arm_terms_function(inertia)
 
 
 @dataclass(frozen=True)
@@ -136,11 +143,19 @@ class _Plant:
         if self.arm.n != 3 or self.cylinders.n != 3:
             raise InvalidInputError("arm", "the hydraulic plant models a three-joint arm")
         self.model = PlantModel(self.parameters, self.cylinders)
+        model = self.model
         self._engines = {
-            moving: make_engine(self.model.step_function(moving), engine)
+            moving: make_engine(
+                model.step_function(moving),
+                engine,
+                key=(model.structure, model.parameter_names, moving),
+            )
             for moving in (False, True)
         }
-        self._arm_terms = arm_terms_function(self.parameters.inertia)
+        self._params = {
+            moving: np.ascontiguousarray(model.step_parameters(moving)) for moving in (False, True)
+        }
+        self._arm_terms = _arm_terms(self.parameters.inertia)
         self.dt = self.parameters.dt
         self.supply_pressure = self.model.supply_pressure
         self.names = tuple(c.name for c in self.cylinders.cylinders)
@@ -149,9 +164,10 @@ class _Plant:
         self._offsets: dict[int, np.ndarray] = {}
         self._x = np.zeros((self.batch, N_STATE))
         self._ref = np.zeros((self.batch, N_REFERENCE))
-        for engine in self._engines.values():
+        for moving, engine in self._engines.items():
             engine.register(self._x)
             engine.register(self._ref)
+            engine.register(self._params[moving])
         self._p_rod = np.full((self.batch, 3), self.supply_pressure)
         self._squeeze = False
         self._no_faults = ((),) * self.batch
@@ -292,7 +308,8 @@ class _Plant:
         base_input, moving = self._base_input(t, steps, base)
         x = self._x
         y_last, y_max, y_sum, bad, code, x_bad = self._engines[moving].run(
-            x, ref, self._tau(steps), base_input, PRESSURE_LIMIT, SPEED_LIMIT
+            x, ref, self._tau(steps), base_input, self._params[moving], PRESSURE_LIMIT,
+            SPEED_LIMIT,
         )
         if bad.max() >= 0:
             self._fail(t, bad, code, x_bad)

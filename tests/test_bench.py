@@ -241,8 +241,8 @@ def test_summary_and_plots(tmp_path):
     assert table[1]["violation_pct"] == pytest.approx(
         100 * np.mean([r["violation_steps"] / n for r in rows[:9]])
     )
-    text = format_table(table)
-    assert "rms_error_mm" in text.splitlines()[0] and len(text.splitlines()) == 4
+    text = format_table(table, legend=False)
+    assert "rms err [mm]" in text.splitlines()[0] and len(text.splitlines()) == 4
     plot_error_vs_violations(rows, tmp_path / "headline.png")
     plot_latency(rows, tmp_path / "latency.png")
     assert (tmp_path / "headline.png").stat().st_size > 10_000
@@ -305,3 +305,52 @@ def test_embedded_grids():
     assert "still" in default.sea_states and len(default.sea_states) >= 2
     assert len(quick_grid().scenarios()) < len(default.scenarios())
     assert quick_grid(seeds=2).seeds == 2
+
+
+def test_summary_columns_say_their_units_and_meaning():
+    rows = [synthetic_episode(s) for s in _scenarios(3)]
+    text = format_table(summarise(rows))
+    head = text.splitlines()[0]
+    for label in ("rms err [mm]", "max err [mm]", "resid. heave [%]", "over limit [% steps]",
+                  "worst excess [frac of range]", "call median [us]", "call p99 [us]"):
+        assert label in head
+    legend = text[text.index("columns:"):]
+    assert "mean of per-episode maxima" in legend
+    assert "fraction of that limit's range" in legend
+
+
+def test_progress_counts_resumed_episodes_at_once_and_times_only_new_ones(tmp_path, monkeypatch):
+    bars = []
+
+    class Bar:
+        """Stands in for tqdm: records where the count starts and how it advances."""
+
+        def __init__(self, total, initial=0, **options):
+            self.total, self.initial, self.n, self.updates = total, initial, initial, []
+            bars.append(self)
+
+        def update(self, k=1):
+            self.updates.append(k)
+            self.n += k
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr("tqdm.tqdm", Bar)
+    scenarios = _scenarios(6)
+    run_sweep(scenarios[:4], tmp_path, workers=1, progress=True, episode=synthetic_episode)
+    report = run_sweep(scenarios, tmp_path, workers=1, progress=True, episode=synthetic_episode)
+    bar = bars[-1]
+    # tqdm's rate (hence its ETA) counts from ``initial``: only the two new episodes
+    assert (bar.total, bar.initial, bar.updates, bar.n) == (6, 4, [1, 1], 6)
+    assert report.skipped == 4 and report.ran == 2 and report.other_stored == 0
+
+
+def test_real_progress_bar_rate_excludes_resumed_episodes():
+    from redundancy.bench.runner import _progress
+
+    bar = _progress(10, 8, True)
+    try:
+        assert bar.n == 8 and bar.format_dict["initial"] == 8
+    finally:
+        bar.close()

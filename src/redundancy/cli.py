@@ -8,10 +8,13 @@ r"""The ``redundancy`` command: list methods, run one episode, run a benchmark s
     redundancy bench [--quick] [--methods ...] [--controllers reactive,mpc] [--trajectories ...]
         [--sizes nominal,stretched] [--sea-states ...] [--plant kinematic,hydraulic] [--seeds N]
         [--out DIR] [--executor local|dask] [--scheduler ADDR] [--workers N]
+    redundancy --version          # also: python -m redundancy ...
 
 ``bench`` with no options runs the embedded default grid (:func:`redundancy.bench.default_grid`);
-``--quick`` a small one that finishes in well under a minute. Exit status: 0 on success, 2 for
-bad arguments (unknown names are listed with the valid choices), 1 for other errors.
+``--quick`` a small one that finishes in well under a minute. Every option lists its choices in
+``--help``. Output paths are checked before any work starts. Exit status: 0 on success, 2 for
+bad arguments or unusable output paths (one line naming the problem, and for names the valid
+choices), 1 for other errors, 130 when interrupted.
 """
 
 from __future__ import annotations
@@ -20,106 +23,269 @@ import argparse
 import math
 import os
 import sys
+import textwrap
 import time as _time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
+from . import __version__
 from .errors import RedundancyError
+
+if TYPE_CHECKING:
+    from .bench.runner import SweepReport
+    from .episode import Scenario
 
 __all__ = ["main"]
 
 QUICK_TARGET_S = 60.0
-"""Wall-time target of ``bench --quick`` [s]."""
-DEFAULT_TARGET_S = 600.0
-"""Wall-time target of the default grid on two cores [s]."""
+"""Wall-time target of ``bench --quick`` on this project's 2-core machine [s]."""
+DEFAULT_TARGET_S = 300.0
+"""Wall-time target of the default grid on this project's 2-core machine [s]."""
 
 
-def _csv(text: str) -> list[str]:
-    return [part.strip() for part in text.split(",") if part.strip()]
+class _UsageError(Exception):
+    """A bad argument found after parsing (reported as a usage error, exit status 2)."""
 
 
+# ---------------------------------------------------------------------------- option types
+def _number(kind: type, *, positive: bool = False, nonnegative: bool = False) -> Callable:
+    """An argparse type: a finite number of ``kind``, optionally > 0 or >= 0."""
+    what = "integer" if kind is int else "number"
+    if positive:
+        what = f"positive {what}"
+    elif nonnegative:
+        what = f"non-negative {what}"
+
+    def convert(text: str) -> int | float:
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a {what}, got {text!r}") from None
+        bad = not math.isfinite(value) or (positive and value <= 0) or (nonnegative and value < 0)
+        if bad:
+            raise argparse.ArgumentTypeError(f"expected a {what}, got {text!r}")
+        return value
+
+    convert.__name__ = what  # argparse names the type in its messages
+    return convert
+
+
+def _names(kind: str, choices: Sequence[str]) -> Callable[[str], tuple[str, ...]]:
+    """An argparse type: a comma-separated list of names from ``choices``."""
+
+    def convert(text: str) -> tuple[str, ...]:
+        names = tuple(part.strip() for part in text.split(",") if part.strip())
+        if not names:
+            raise argparse.ArgumentTypeError(
+                f"needs at least one {kind}; choose from {', '.join(choices)}"
+            )
+        unknown = [n for n in names if n not in choices]
+        if unknown:
+            raise argparse.ArgumentTypeError(
+                f"unknown {kind} {', '.join(map(repr, unknown))}; "
+                f"choose from {', '.join(choices)}"
+            )
+        return tuple(dict.fromkeys(names))
+
+    convert.__name__ = f"{kind} list"
+    return convert
+
+
+def _listing(choices: Sequence[str]) -> str:
+    return ", ".join(choices)
+
+
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows defaults, and never breaks a name such as ``qp-condition`` at its hyphen."""
+
+    def _split_lines(self, text: str, width: int) -> list[str]:
+        return textwrap.wrap(
+            " ".join(text.split()), width, break_on_hyphens=False, break_long_words=False
+        )
+
+
+# ---------------------------------------------------------------------------- parser
 def _parser() -> argparse.ArgumentParser:
+    from .bench import available_methods, available_sea_states
+    from .bench.runner import EXECUTORS
+    from .episode import CONTROLLERS, PLANTS
+    from .trajectories import SIZES, available_trajectories
+
+    methods = available_methods()
+    seas = available_sea_states()
+    paths = available_trajectories()
     parser = argparse.ArgumentParser(
         prog="redundancy",
         description="Redundancy resolution benchmarks for a heave-compensating hydraulic arm.",
+        epilog="Run 'redundancy COMMAND --help' for a command's options.",
     )
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser.add_argument("--version", action="version", version=f"redundancy {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    sub.add_parser("methods", help="list the resolution methods, controllers and QP backends")
+    sub.add_parser(
+        "methods",
+        help="list the resolution methods, controllers, scenarios and QP backends",
+        description="List what this installation provides.",
+    )
 
-    sim = sub.add_parser("simulate", help="run one closed-loop episode")
-    sim.add_argument("--trajectory", default="circle")
-    sim.add_argument("--size", default="nominal", help="nominal or stretched")
-    sim.add_argument("--sea-state", default="moderate")
-    sim.add_argument("--plant", default="kinematic")
-    sim.add_argument(
-        "--controller", default="reactive", help="reactive, mpc, mpc-nopred or mpc-oracle"
+    sim = sub.add_parser(
+        "simulate",
+        help="run one closed-loop episode",
+        description="Run one closed-loop episode and print its metrics.",
+        formatter_class=_HelpFormatter,
     )
-    sim.add_argument("--method", default="qp-dls", help="resolver method (reactive controller)")
-    sim.add_argument("--seed", type=int, default=0)
-    sim.add_argument("--duration", type=float, default=20.0, help="episode length [s]")
-    sim.add_argument("--settle", type=float, default=5.0, help="settling time [s]")
-    sim.add_argument("--gain", type=float, default=5.0, help="task-space gain [1/s]")
+    sim.add_argument("--trajectory", default="circle", choices=paths, help="tool path")
     sim.add_argument(
-        "--warmup", type=float, default=180.0, help="estimator warm-up before the episode [s]"
+        "--size", default="nominal", choices=SIZES, help="path size (stretched reaches limits)"
     )
-    sim.add_argument("--plot", metavar="PNG", help="save the episode's time series here")
+    sim.add_argument("--sea-state", default="moderate", choices=seas, help="lab-scale sea state")
+    sim.add_argument("--plant", default="kinematic", choices=PLANTS, help="plant model")
+    sim.add_argument(
+        "--controller", default="reactive", choices=CONTROLLERS, help="controller family"
+    )
+    sim.add_argument(
+        "--method", default="qp-dls", choices=methods, help="resolver of the reactive controller"
+    )
+    sim.add_argument(
+        "--seed", type=_number(int, nonnegative=True), default=0, help="wave and IMU seed"
+    )
+    sim.add_argument(
+        "--duration", type=_number(float, positive=True), default=20.0, help="episode length [s]"
+    )
+    sim.add_argument(
+        "--settle",
+        type=_number(float, nonnegative=True),
+        default=5.0,
+        help="errors are measured after this time [s]",
+    )
+    sim.add_argument(
+        "--gain",
+        type=_number(float, nonnegative=True),
+        default=5.0,
+        help="task-space gain of the reactive controller [1/s]",
+    )
+    sim.add_argument(
+        "--warmup",
+        type=_number(float, nonnegative=True),
+        default=180.0,
+        help="platform motion the estimators see before the episode [s]",
+    )
+    sim.add_argument(
+        "--plot",
+        metavar="FILE",
+        help="save the episode's time series (format from the extension; none: .png)",
+    )
     sim.add_argument(
         "--json", action="store_true", help="print the metrics as one JSON object on the last line"
     )
 
-    bench = sub.add_parser("bench", help="run a benchmark sweep")
+    bench = sub.add_parser(
+        "bench",
+        help="run a benchmark sweep",
+        description=(
+            "Run a grid of episodes (resumable: finished episodes are kept in --out). "
+            "Lists are comma-separated; an option not given takes the grid's value."
+        ),
+        formatter_class=_HelpFormatter,
+    )
     bench.add_argument("--quick", action="store_true", help="a small grid (< 1 min)")
-    bench.add_argument("--methods", type=_csv)
-    bench.add_argument("--controllers", type=_csv)
-    bench.add_argument("--trajectories", type=_csv)
-    bench.add_argument("--sizes", type=_csv)
-    bench.add_argument("--sea-states", type=_csv)
-    bench.add_argument("--plant", "--plants", dest="plants", type=_csv)
-    bench.add_argument("--seeds", type=int, help="number of seeds")
-    bench.add_argument("--duration", type=float, help="episode length [s]")
-    bench.add_argument("--settle", type=float, help="settling time [s]")
-    bench.add_argument("--out", default="bench-results", help="output directory")
-    bench.add_argument("--executor", default="local", help="local or dask")
-    bench.add_argument("--scheduler", help="address of a Dask scheduler (default: local cluster)")
-    bench.add_argument("--workers", type=int, help="parallel workers (default: CPU count)")
+    bench.add_argument(
+        "--methods", type=_names("method", methods), help=f"from: {_listing(methods)}"
+    )
+    bench.add_argument(
+        "--controllers",
+        type=_names("controller", CONTROLLERS),
+        help=f"from: {_listing(CONTROLLERS)}",
+    )
+    bench.add_argument(
+        "--trajectories", type=_names("trajectory", paths), help=f"from: {_listing(paths)}"
+    )
+    bench.add_argument("--sizes", type=_names("size", SIZES), help=f"from: {_listing(SIZES)}")
+    bench.add_argument(
+        "--sea-states", type=_names("sea state", seas), help=f"from: {_listing(seas)}"
+    )
+    bench.add_argument(
+        "--plant",
+        "--plants",
+        dest="plants",
+        type=_names("plant", PLANTS),
+        help=f"from: {_listing(PLANTS)}",
+    )
+    bench.add_argument(
+        "--seeds", type=_number(int, positive=True), help="number of seeds (0, 1, ..., N - 1)"
+    )
+    bench.add_argument("--duration", type=_number(float, positive=True), help="episode length [s]")
+    bench.add_argument(
+        "--settle", type=_number(float, nonnegative=True), help="settling time [s]"
+    )
+    bench.add_argument(
+        "--out",
+        default="bench-results",
+        metavar="DIR",
+        help="output directory; episodes already there are kept and reused",
+    )
+    bench.add_argument(
+        "--executor", default="local", choices=EXECUTORS, help="where the episodes run"
+    )
+    bench.add_argument(
+        "--scheduler", metavar="ADDR", help="address of a Dask scheduler (default: local cluster)"
+    )
+    bench.add_argument(
+        "--workers",
+        type=_number(int, positive=True),
+        help="parallel workers (default: the CPU count)",
+    )
     bench.add_argument("--no-plots", action="store_true", help="skip the figures")
     bench.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     return parser
 
 
+# ---------------------------------------------------------------------------- commands
 def _methods() -> int:
-    from .bench.peers import available_peers
-    from .sim import CONTROLLERS, PLANTS
+    from .bench import available_peers
+    from .episode import CONTROLLERS, PLANTS
+    from .motion import SEA_STATES
+    from .resolvers import available_backends, available_methods
     from .trajectories import SIZES, available_trajectories
 
-    lines = []
-    try:
-        from . import resolvers
-
-        lines.append("methods:      " + ", ".join(resolvers.available_methods()))
-        lines.append("backends:     " + ", ".join(resolvers.available_backends()))
-    except ModuleNotFoundError:
-        lines.append("methods:      (redundancy.resolvers is not available)")
-    lines.append(
-        "peers:        " + (", ".join(available_peers()) or "none (install redundancy[pink])")
-    )
-    lines.append("controllers:  " + ", ".join(CONTROLLERS))
-    lines.append("plants:       " + ", ".join(PLANTS))
-    lines.append("trajectories: " + ", ".join(available_trajectories()))
-    lines.append("sizes:        " + ", ".join(SIZES))
-    try:
-        from .motion import SEA_STATES
-
-        lines.append("sea states:   " + ", ".join(SEA_STATES))
-    except ModuleNotFoundError:
-        lines.append("sea states:   (redundancy.motion is not available)")
+    lines = [
+        "methods:      " + ", ".join(available_methods()),
+        "backends:     " + ", ".join(available_backends()),
+        "peers:        " + (", ".join(available_peers()) or "none (install redundancy[pink])"),
+        "controllers:  " + ", ".join(CONTROLLERS),
+        "plants:       " + ", ".join(PLANTS),
+        "trajectories: " + ", ".join(available_trajectories()),
+        "sizes:        " + ", ".join(SIZES),
+        "sea states:   " + ", ".join(SEA_STATES),
+    ]
     print("\n".join(lines))
     return 0
 
 
-def _simulate(args: argparse.Namespace) -> int:
-    from .sim import Scenario, run_episode
+def _pct(value: float) -> str:
+    return "n/a (no heave)" if not math.isfinite(value) else f"{100 * value:.1f} %"
 
+
+def _excursion_lines(title: str, items: Sequence) -> list[str]:
+    if not items:
+        return [f"  {title}: no limit passed"]
+    lines = [f"  {title}:"]
+    for e in items:
+        lines.append(
+            f"    {e.limit}: {e.excess:.4g} {e.unit} past its limit "
+            f"({100 * e.fraction:.2f} % of its range), {e.steps} steps"
+        )
+    return lines
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    from .actuators import thesis_cylinders
+    from .arm import thesis_arm
+    from .bench.outputs import check_figure_file
+    from .episode import Scenario, run_episode
+    from .episode.metrics import excursions
+
+    plot = check_figure_file(args.plot) if args.plot else None
     scenario = Scenario(
         method=args.method,
         controller=args.controller,
@@ -133,35 +299,46 @@ def _simulate(args: argparse.Namespace) -> int:
         gain=args.gain,
         warmup=args.warmup,
     )
-    result = run_episode(scenario)
+    arm, cylinders = thesis_arm(), thesis_cylinders()
+    result = run_episode(scenario, arm=arm, cylinders=cylinders)
     m = result.metrics
-    print(f"episode: {scenario.label}")
+    print(f"episode: {result.scenario.label}")
     print(
         f"  RMS error {1e3 * m['rms_error_m']:.2f} mm, max {1e3 * m['max_error_m']:.2f} mm "
         f"(after {scenario.settle:g} s), residual heave {_pct(m['residual_heave_ratio'])}"
     )
     print(
-        f"  violations: {m['violation_steps']} steps (max excess {m['violation_max']:.3g} of "
-        f"range), commanded {m['cmd_violation_steps']} steps"
+        f"  violations: {m['violation_steps']} steps of the machine over a limit, "
+        f"{m['cmd_violation_steps']} of the commands"
     )
+    lines = _excursion_lines("machine", excursions(result.q, arm, cylinders, scenario.dt))
+    lines += _excursion_lines(
+        "commands", excursions(result.q_command, arm, cylinders, scenario.dt)
+    )
+    print("\n".join(lines))
     print(
         f"  controller call {m['solve_us_median']:.0f} us median, {m['solve_us_p99']:.0f} us p99;"
         f" real-time factor {m['realtime_factor']:.1f}"
     )
-    if args.plot:
-        result.plot(args.plot)
-        print(f"  plot: {args.plot}")
+    if plot is not None:
+        target, existed = plot
+        result.plot(target)
+        print(f"  plot: {target}" + (" (overwrote the existing file)" if existed else ""))
     if args.json:
         print(result.metrics_json())
     return 0
 
 
-def _pct(value: float) -> str:
-    return "n/a (no heave)" if not math.isfinite(value) else f"{100 * value:.1f} %"
+def _load() -> str:
+    try:
+        return f"{os.getloadavg()[0]:.2f}"
+    except OSError:  # pragma: no cover - not available on this system
+        return "n/a"
 
 
 def _bench(args: argparse.Namespace) -> int:
     command_start = _time.perf_counter()
+    load_start = _load()
     from .bench import (
         default_grid,
         format_table,
@@ -172,10 +349,14 @@ def _bench(args: argparse.Namespace) -> int:
         run_sweep,
         summarise,
     )
+    from .bench.outputs import check_output_dir
     from .bench.store import atomic_write_text, write_csv
     from .bench.summary import SUMMARY_COLUMNS
-    from .sim import run_episode
+    from .episode import run_episode
 
+    if args.scheduler is not None and args.executor != "dask":
+        raise _UsageError("--scheduler needs --executor dask")
+    out = check_output_dir(args.out)
     overrides = {
         "methods": args.methods,
         "controllers": args.controllers,
@@ -187,67 +368,83 @@ def _bench(args: argparse.Namespace) -> int:
         "duration": args.duration,
         "settle": args.settle,
     }
-    overrides = {
-        k: (tuple(v) if isinstance(v, list) else v) for k, v in overrides.items() if v is not None
-    }
+    overrides = {k: v for k, v in overrides.items() if v is not None}
     grid = (quick_grid if args.quick else default_grid)(**overrides)
     scenarios = grid.scenarios()
     label = "quick grid" if args.quick else ("default grid" if not overrides else "grid")
     workers = args.workers or os.cpu_count() or 1
     print(
         f"{label}: {len(scenarios)} episodes of {grid.duration:g} s "
-        f"(settling {grid.settle:g} s) -> {args.out}",
+        f"(settling {grid.settle:g} s) -> {out}",
         flush=True,
     )
     report = run_sweep(
         scenarios,
-        args.out,
+        out,
         executor=args.executor,
         workers=workers,
         scheduler=args.scheduler,
         progress=not args.no_progress,
     )
     table = summarise(report.rows)
-    text = format_table(table)
-    write_csv(os.path.join(args.out, "summary.csv"), table, SUMMARY_COLUMNS)
-    atomic_write_text(os.path.join(args.out, "summary.txt"), text + "\n")
-    print(text)
+    write_csv(out / "summary.csv", table, SUMMARY_COLUMNS)
+    atomic_write_text(out / "summary.txt", format_table(table) + "\n")
+    print(format_table(table))
     if not args.no_plots and report.rows:
-        plots = os.path.join(args.out, "plots")
-        plot_error_vs_violations(report.rows, os.path.join(plots, "error_vs_violations.png"))
-        plot_latency(report.rows, os.path.join(plots, "latency.png"))
+        plots = out / "plots"
+        plot_error_vs_violations(report.rows, plots / "error_vs_violations.png")
+        plot_latency(report.rows, plots / "latency.png")
         example = _example(scenarios)
-        plot_episode(run_episode(example), os.path.join(plots, "episode.png"))
+        plot_episode(run_episode(example), plots / "episode.png")
         print(
             f"plots: {plots}/error_vs_violations.png (headline), latency.png, "
             f"episode.png ({example.label})"
         )
     failed = sum(1 for r in report.rows if r.get("error"))
     print(f"results: {report.csv_path} ({len(report.rows)} rows, {failed} failed episodes)")
+    print(f"store: {_store_line(report)}")
     target = QUICK_TARGET_S if args.quick else DEFAULT_TARGET_S
-    resumed = f", {report.skipped} resumed from disk" if report.skipped else ""
     total = _time.perf_counter() - command_start
-    verdict = "met" if total < target else "MISSED"
+    verdict = "met" if total <= target else "MISSED"
     print(
         f"timing: {label} {report.ran} episodes in {report.elapsed:.1f} s on {report.workers} "
-        f"{args.executor} workers{resumed}; whole command {total:.1f} s "
-        f"(target < {target:.0f} s: {verdict})"
+        f"{args.executor} workers; whole command {total:.1f} s (target <= {target:.0f} s: "
+        f"{verdict}); load average {load_start} at the start, {_load()} at the end, "
+        f"{os.cpu_count()} CPUs"
     )
     return 0
 
 
-def _example(scenarios: Sequence) -> object:
+def _store_line(report: SweepReport) -> str:
+    """What the sweep kept and what it added to its output directory."""
+    parts = [f"{report.ran} episodes added"]
+    if report.skipped:
+        parts.append(f"{report.skipped} of this grid already stored, reused")
+    if report.other_stored:
+        parts.append(
+            f"{report.other_stored} from other grids kept (in episodes/, not in results.csv)"
+        )
+    return "; ".join(parts)
+
+
+def _example(scenarios: Sequence[Scenario]) -> Scenario:
     """The episode drawn in episode.png: a stretched circle on a moving base if there is one."""
 
-    def score(s: object) -> tuple[bool, bool, bool, bool]:
+    def score(s: Scenario) -> tuple[bool, bool, bool, bool]:
         return (
-            s.trajectory == "circle",  # type: ignore[attr-defined]
-            s.size == "stretched",  # type: ignore[attr-defined]
-            s.sea_state != "still",  # type: ignore[attr-defined]
-            s.method == "qp-dls",  # type: ignore[attr-defined]
+            s.trajectory == "circle",
+            s.size == "stretched",
+            s.sea_state != "still",
+            s.method == "qp-dls",
         )
 
     return max(scenarios, key=score)
+
+
+# ---------------------------------------------------------------------------- entry point
+def _fail(command: str, message: str, status: int) -> int:
+    print(f"redundancy {command}: error: {message}", file=sys.stderr)
+    return status
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -257,7 +454,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         argv: Arguments without the program name (default ``sys.argv[1:]``).
 
     Returns:
-        The exit status: 0 success, 2 bad arguments, 1 other errors.
+        The exit status: 0 success, 2 bad arguments or output paths, 1 other errors, 130
+        interrupted.
     """
     parser = _parser()
     try:
@@ -265,20 +463,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:
         return int(exc.code or 0)
     start = _time.perf_counter()
+    command = args.command
     try:
-        if args.command == "methods":
+        if command == "methods":
             return _methods()
-        if args.command == "simulate":
+        if command == "simulate":
             return _simulate(args)
         return _bench(args)
-    except (ValueError, TypeError) as exc:
-        if isinstance(exc, RedundancyError):
-            print(f"redundancy {args.command}: error: {exc}", file=sys.stderr)
-            return 2
-        raise
+    except _UsageError as exc:
+        return _fail(command, str(exc), 2)
     except RedundancyError as exc:
-        print(f"redundancy {args.command}: error: {exc}", file=sys.stderr)
-        return 1
+        from .bench.outputs import OutputPathError
+
+        usage = isinstance(exc, (ValueError, TypeError, OutputPathError))
+        return _fail(command, str(exc), 2 if usage else 1)
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        return _fail(command, f"{where}{exc.strerror or exc}", 1)
     except KeyboardInterrupt:
         elapsed = _time.perf_counter() - start
         print(

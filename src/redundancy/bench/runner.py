@@ -71,11 +71,13 @@ class SweepReport:
 
     Attributes:
         rows: The rows of every scenario of the sweep, in scenario order.
-        ran: Episodes run in this call.
-        skipped: Episodes found already stored and skipped.
+        ran: Episodes run in this call (and added to the store).
+        skipped: Episodes of the sweep found already stored, reused without running.
         elapsed: Wall time of this call [s].
         workers: Worker processes (or Dask workers) used.
         csv_path: Path of ``results.csv``.
+        other_stored: Episodes in the store that are not part of this sweep (kept there,
+            left out of ``results.csv``).
     """
 
     rows: list[dict[str, Any]]
@@ -84,12 +86,25 @@ class SweepReport:
     elapsed: float
     workers: int
     csv_path: Path
+    other_stored: int = 0
 
 
-def _progress(total: int, enabled: bool, desc: str) -> Any:
+def _progress(total: int, resumed: int, enabled: bool) -> Any:
+    """A progress bar over ``total`` episodes that starts at the ``resumed`` ones.
+
+    Starting the count there (instead of advancing it) keeps them out of the rate, so the
+    remaining-time estimate is made from the episodes run now.
+    """
     from tqdm import tqdm
 
-    return tqdm(total=total, disable=not enabled, desc=desc, unit="episode", leave=True)
+    return tqdm(
+        total=total,
+        initial=resumed,
+        disable=not enabled,
+        desc="episodes",
+        unit="episode",
+        leave=True,
+    )
 
 
 def run_sweep(
@@ -138,9 +153,9 @@ def run_sweep(
     store = ResultsStore(out)
     done = store.done_keys()
     todo = [s for s in scenarios if s.key not in done]
+    other_stored = len(done - set(keys))
     start = _time.perf_counter()
-    bar = _progress(len(scenarios), progress, "episodes")
-    bar.update(len(scenarios) - len(todo))
+    bar = _progress(len(scenarios), len(scenarios) - len(todo), progress)
 
     def finished(scenario: Scenario, row: dict[str, Any]) -> None:
         store.save(scenario.key, row)
@@ -175,6 +190,7 @@ def run_sweep(
         elapsed=_time.perf_counter() - start,
         workers=workers,
         csv_path=store.csv_path,
+        other_stored=other_stored,
     )
 
 

@@ -18,11 +18,17 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
+from .outputs import file_mode
+
 __all__ = ["ResultsStore", "atomic_write_text", "read_csv"]
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` to ``path`` so that the file is never seen half-written."""
+    """Write ``text`` to ``path`` so that the file is never seen half-written.
+
+    The file gets the permissions of any new file under the process's umask (the temporary
+    file it is written through would otherwise leave it readable by its owner only).
+    """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
@@ -30,6 +36,8 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
         with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
             handle.write(text)
             handle.flush()
+            if hasattr(os, "fchmod"):
+                os.fchmod(handle.fileno(), file_mode())
             os.fsync(handle.fileno())
         os.replace(tmp, target)
     except BaseException:

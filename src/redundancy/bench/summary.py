@@ -1,4 +1,10 @@
-"""Summary table of a sweep: one line per (controller, method, plant), averaged over episodes."""
+"""Summary table of a sweep: one line per (controller, method, plant), averaged over episodes.
+
+The table's keys (:data:`SUMMARY_COLUMNS`, the header of ``summary.csv``) stay short for code;
+the printed table heads each column with its unit and explains every column below it
+(:data:`COLUMN_MEANINGS`), since "max error" averaged over episodes, or a violation measured
+against a limit's range, is not what a reader assumes.
+"""
 
 from __future__ import annotations
 
@@ -9,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["SUMMARY_COLUMNS", "format_table", "summarise"]
+__all__ = ["COLUMN_MEANINGS", "SUMMARY_COLUMNS", "format_legend", "format_table", "summarise"]
 
 SUMMARY_COLUMNS: tuple[str, ...] = (
     "controller",
@@ -27,6 +33,35 @@ SUMMARY_COLUMNS: tuple[str, ...] = (
     "realtime_factor",
 )
 """Columns of the summary: errors in [mm], residual heave and time over limits in [%]."""
+
+COLUMN_MEANINGS: dict[str, tuple[str, str]] = {
+    "controller": ("controller", "reactive resolver or MPC variant"),
+    "method": ("method", "resolution method (reactive) or the MPC variant"),
+    "plant": ("plant", "kinematic (exact integration) or hydraulic"),
+    "episodes": ("episodes", "episodes in the group"),
+    "failed": ("failed", "episodes that ended with an error (left out of the means)"),
+    "rms_error_mm": ("rms err [mm]", "mean over episodes of the RMS tool error after settling"),
+    "max_error_mm": (
+        "max err [mm]",
+        "mean of per-episode maxima of the tool error after settling",
+    ),
+    "residual_heave_pct": (
+        "resid. heave [%]",
+        "mean over moving-base episodes of RMS tool heave / RMS platform heave",
+    ),
+    "violation_pct": (
+        "over limit [% steps]",
+        "mean share of steps with the true position past a joint or stroke limit",
+    ),
+    "violation_max": (
+        "worst excess [frac of range]",
+        "largest excess past a limit, as a fraction of that limit's range (0.1 = 10 %)",
+    ),
+    "solve_us_median": ("call median [us]", "median of per-episode median controller call times"),
+    "solve_us_p99": ("call p99 [us]", "largest per-episode 99th percentile of call times"),
+    "realtime_factor": ("real-time x", "mean of simulated time / wall time of the loop"),
+}
+"""Printed header (with unit) and meaning of each summary column."""
 
 
 def _float(value: Any) -> float:
@@ -89,8 +124,28 @@ def summarise(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return table
 
 
-def format_table(table: Sequence[dict[str, Any]], columns: Sequence[str] = SUMMARY_COLUMNS) -> str:
-    """A fixed-width text table."""
+def format_legend(columns: Sequence[str] = SUMMARY_COLUMNS) -> str:
+    """One line per column: its printed header and what it means."""
+    width = max(len(COLUMN_MEANINGS.get(c, (c, ""))[0]) for c in columns)
+    return "\n".join(
+        f"  {COLUMN_MEANINGS.get(c, (c, ''))[0]:<{width}}  {COLUMN_MEANINGS.get(c, (c, c))[1]}"
+        for c in columns
+    )
+
+
+def format_table(
+    table: Sequence[dict[str, Any]],
+    columns: Sequence[str] = SUMMARY_COLUMNS,
+    *,
+    legend: bool = True,
+) -> str:
+    """A fixed-width text table, its columns headed with their units, and a legend below.
+
+    Args:
+        table: Rows of :func:`summarise`.
+        columns: Columns to show.
+        legend: Append :func:`format_legend`.
+    """
 
     def fmt(value: Any) -> str:
         if isinstance(value, float):
@@ -99,9 +154,12 @@ def format_table(table: Sequence[dict[str, Any]], columns: Sequence[str] = SUMMA
             return f"{value:.3g}" if abs(value) < 1000 else f"{value:.0f}"
         return str(value)
 
+    heads = [COLUMN_MEANINGS.get(c, (c, ""))[0] for c in columns]
     cells = [[fmt(row.get(c)) for c in columns] for row in table]
-    widths = [max([len(c)] + [len(r[i]) for r in cells]) for i, c in enumerate(columns)]
-    lines = ["  ".join(c.rjust(w) for c, w in zip(columns, widths, strict=True))]
+    widths = [max([len(h)] + [len(r[i]) for r in cells]) for i, h in enumerate(heads)]
+    lines = ["  ".join(h.rjust(w) for h, w in zip(heads, widths, strict=True))]
     lines.append("  ".join("-" * w for w in widths))
     lines += ["  ".join(v.rjust(w) for v, w in zip(r, widths, strict=True)) for r in cells]
+    if legend:
+        lines += ["", "columns:", format_legend(columns)]
     return "\n".join(lines)

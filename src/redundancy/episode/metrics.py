@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .. import metrics as _m
@@ -9,7 +11,14 @@ from ..actuators import CylinderSet
 from ..arm import PlanarArm
 from .result import EpisodeResult
 
-__all__ = ["METRIC_NAMES", "cylinder_extensions", "episode_metrics", "pump_demand"]
+__all__ = [
+    "METRIC_NAMES",
+    "Excursion",
+    "cylinder_extensions",
+    "episode_metrics",
+    "excursions",
+    "pump_demand",
+]
 
 METRIC_NAMES: tuple[str, ...] = (
     "rms_error_m",
@@ -126,3 +135,61 @@ def episode_metrics(
         "solve_us_p99": p99,
         "realtime_factor": float(sc.duration / max(result.wall_time, 1e-9)),
     }
+
+
+@dataclass(frozen=True)
+class Excursion:
+    """How far one limit was passed during an episode.
+
+    Attributes:
+        limit: What was limited, e.g. ``"theta2"`` or ``"stroke of cylinder 3"``.
+        unit: ``"rad"`` or ``"m"``.
+        excess: Largest excess past the limit [unit].
+        fraction: ``excess`` over the limit's range [-].
+        steps: Steps past the limit (by more than the tolerance).
+    """
+
+    limit: str
+    unit: str
+    excess: float
+    fraction: float
+    steps: int
+
+
+def excursions(
+    positions: np.ndarray, arm: PlanarArm, cylinders: CylinderSet, dt: float
+) -> list[Excursion]:
+    """The joint and stroke limits that ``positions`` ``(N, 3)`` passed, worst first.
+
+    Args:
+        positions: Joint positions (true or commanded) [rad, rad, m].
+        arm: The arm (joint limits).
+        cylinders: Its cylinders (strokes).
+        dt: Control period [s].
+    """
+    lower, upper = np.asarray(arm.lower, dtype=float), np.asarray(arm.upper, dtype=float)
+    joints = _m.limit_violations(positions, lower, upper, dt)
+    strokes = _m.limit_violations(
+        cylinder_extensions(cylinders, positions), 0.0, cylinders.stroke, dt
+    )
+    out = []
+    for i, joint in enumerate(arm.joints):
+        if joints.per_column_steps[i]:
+            excess = float(joints.per_column_excess[i])
+            unit = "rad" if joint.kind == "revolute" else "m"
+            out.append(
+                Excursion(
+                    joint.name, unit, excess, excess / (upper[i] - lower[i]),
+                    int(joints.per_column_steps[i]),
+                )
+            )
+    for i, cyl in enumerate(cylinders.cylinders):
+        if strokes.per_column_steps[i]:
+            excess = float(strokes.per_column_excess[i])
+            out.append(
+                Excursion(
+                    f"stroke of {cyl.name}", "m", excess, excess / float(cylinders.stroke[i]),
+                    int(strokes.per_column_steps[i]),
+                )
+            )
+    return sorted(out, key=lambda e: -e.fraction)

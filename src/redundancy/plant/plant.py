@@ -13,8 +13,10 @@ the position reference ramps at ``qdot_ref`` and reaches ``q_ref`` at the end of
 (the controller's ``Command.q_ref`` is the reference for ``t + dt``). ``base`` is ``None`` (a
 fixed, level base) or a callable ``base(times (K,)) -> samples`` with ``.pose``, ``.velocity``
 and ``.acceleration`` arrays ``(K, 6)`` (``redundancy.motion``'s ``MotionSamples``), sampled
-at the plant's own steps. The plant raises :class:`redundancy.errors.IntegrationError` with the
-time and state of the first step whose state is non-finite or out of physical range.
+at the plant's own steps; a :class:`redundancy.motion.TabulatedMotion` on the plant's grid is
+sliced directly (the same numbers, without a call per interval). The plant raises
+:class:`redundancy.errors.IntegrationError` with the time and state of the first step whose
+state is non-finite or out of physical range.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from .. import _validation as v
 from ..actuators import CylinderSet, thesis_cylinders
 from ..arm import PlanarArm, thesis_arm
 from ..errors import IntegrationError, InvalidInputError
+from ..motion.tabulated import TabulatedMotion
 from .dynamics import ArmInertia, arm_terms_function
 from .engine import make_engine
 from .model import (
@@ -162,6 +165,7 @@ class _Plant:
         self._tau_cache: dict[int, np.ndarray] = {}
         self._zero_base: dict[int, np.ndarray] = {}
         self._offsets: dict[int, np.ndarray] = {}
+        self._table: tuple[TabulatedMotion, np.ndarray] | None = None
         self._x = np.zeros((self.batch, N_STATE))
         self._ref = np.zeros((self.batch, N_REFERENCE))
         for moving, engine in self._engines.items():
@@ -273,6 +277,10 @@ class _Plant:
                 for engine in self._engines.values():
                     engine.register(zero)
             return zero, False
+        if isinstance(base, TabulatedMotion):
+            window = self._table_window(base, t, steps)
+            if window is not None:
+                return window, True
         offsets = self._offsets.get(steps)
         if offsets is None:
             offsets = np.arange(steps) * self.dt
@@ -286,6 +294,24 @@ class _Plant:
                 "base", f"expected None, a callable or {self.batch} callables, got {base!r}"
             )
         return np.stack([self._sample_base(b, times) for b in bases]), True
+
+    def _table_window(self, table: TabulatedMotion, t: float, steps: int) -> np.ndarray | None:
+        """Base input of ``steps`` plant steps from ``t``, sliced out of a table on our grid.
+
+        The same numbers the table's ``sample`` gives; ``None`` when off the grid.
+        """
+        if abs(table.step - self.dt) > 1e-12 * self.dt:
+            return None
+        position = (t - table.start) / table.step
+        first = round(position)
+        if abs(position - first) > 1e-6 or first < 0 or first + steps > table.count:
+            return None
+        cached = self._table
+        if cached is None or cached[0] is not table:
+            grid = table.start + np.arange(table.count) * table.step
+            cached = (table, self._sample_base(table, grid))
+            self._table = cached
+        return cached[1][None, first : first + steps]
 
     @staticmethod
     def _sample_base(base, times: np.ndarray) -> np.ndarray:

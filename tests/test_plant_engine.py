@@ -179,3 +179,19 @@ def test_cache_location_follows_the_environment(tmp_path, monkeypatch):
     monkeypatch.delenv(_compile.CACHE_ENV)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "b"))
     assert _compile.cache_dir("plant") == tmp_path / "b" / "redundancy" / "plant"
+
+
+def test_a_table_on_the_plant_grid_gives_the_same_run_as_sampling_it():
+    from redundancy.motion import TabulatedMotion, platform_motion
+
+    table = TabulatedMotion(platform_motion("moderate", seed=1), 0.0, 1e-3, 1001)
+    states = []
+    for base in (table, table.sample):  # sliced directly / called at every interval
+        plant = HydraulicPlant.thesis()
+        plant.reset(Q0)
+        t = 0.0
+        for k in range(50):
+            t = plant.advance(t, 0.01, Q0 + 0.002 * k, np.full(3, 0.2), base).t
+        states.append(plant.state)
+        assert (plant._table is not None) == (base is table)  # the direct path was taken
+    np.testing.assert_array_equal(states[0], states[1])

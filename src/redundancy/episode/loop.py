@@ -98,12 +98,7 @@ def run_episode(
     # A controller with a horizon outside the MPC family gets the held estimate.
     preview = scenario.controller if scenario.controller in PREVIEW_SOURCES else "mpc-nopred"
     truth = true_base_motion(scenario.sea_state, scenario.seed, dt, n, scenario.warmup)
-    sensed = sense_base(
-        truth,
-        seed=scenario.seed,
-        warmup=scenario.warmup,
-        horizon=horizon if horizon > 0 and preview == "mpc" else 0,
-    )
+    sensed = sense_base(truth, scenario, horizon=horizon if preview == "mpc" else 0)
     mount = ArmMount(offset=MOUNT_OFFSET)
     targets = episode_targets(path, time, truth, sensed, mount, horizon=horizon, preview=preview)
 

@@ -40,6 +40,7 @@ from ..estimation import (
 )
 from ..motion import GRAVITY, Imu, SeaState
 from .base_motion import BaseTruth, true_base_motion
+from .scenario import Scenario
 
 __all__ = ["DEFAULT_SENSING", "SENSING_SOURCES", "SensedBase", "sense_base"]
 
@@ -68,14 +69,17 @@ class SensedBase:
     warmup_heave: np.ndarray
 
 
-SensingSource = Callable[[BaseTruth, int, float, int], SensedBase]
-"""``source(truth, seed, warmup, horizon) -> SensedBase``."""
+SensingSource = Callable[[BaseTruth, Scenario, int], SensedBase]
+"""``source(truth, scenario, horizon) -> SensedBase``: a source reads what it needs from the
+scenario (the seed and warm-up today; a sensor grade when the scenario gets one)."""
 
 
-def _imu_sensing(truth: BaseTruth, seed: int, warmup: float, horizon: int) -> SensedBase:
+def _imu_sensing(truth: BaseTruth, scenario: Scenario, horizon: int) -> SensedBase:
     """The IMU and estimator chain of the module docstring."""
     n = truth.pose.shape[0]
-    return _cached_imu(truth.state.name, int(seed), truth.dt, n, float(warmup), int(horizon))
+    return _cached_imu(
+        truth.state.name, scenario.seed, truth.dt, n, float(scenario.warmup), int(horizon)
+    )
 
 
 @functools.lru_cache(maxsize=16)
@@ -146,9 +150,8 @@ DEFAULT_SENSING = "imu"
 
 def sense_base(
     truth: BaseTruth,
+    scenario: Scenario,
     *,
-    seed: int,
-    warmup: float,
     horizon: int = 0,
     source: str = DEFAULT_SENSING,
 ) -> SensedBase:
@@ -156,8 +159,7 @@ def sense_base(
 
     Args:
         truth: The episode's true base motion.
-        seed: Scenario seed (the sensors' noise derives from it).
-        warmup: Warm-up of the estimators before episode time 0 [s].
+        scenario: The episode's scenario (seed, warm-up).
         horizon: Forecast steps wanted per control instant (0: none).
         source: A name from :data:`SENSING_SOURCES`.
 
@@ -165,4 +167,4 @@ def sense_base(
         UnknownChoiceError: Unknown source (the valid ones are listed).
     """
     check_choice("sensing", source, SENSING_SOURCES)
-    return SENSING_SOURCES[source](truth, seed, warmup, horizon)
+    return SENSING_SOURCES[source](truth, scenario, int(horizon))

@@ -457,9 +457,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         The exit status: 0 success, 2 bad arguments or output paths, 1 other errors, 130
         interrupted.
     """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv == ["--version"]:  # answered without importing the harness (which --help lists)
+        print(f"redundancy {__version__}")
+        return 0
     parser = _parser()
     try:
-        args = parser.parse_args(list(argv) if argv is not None else None)
+        args = parser.parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0)
     start = _time.perf_counter()

@@ -227,17 +227,16 @@ def test_pink_peer_tracks_at_rest():
     assert m["violation_max"] < 1e-4
 
 
-@pytest.mark.parametrize("module", ["redundancy.episode", "redundancy.sim"])
-def test_episode_package_imports_nothing_from_bench(module):
+def test_episode_package_imports_nothing_from_bench():
     import subprocess
     import sys
 
-    # Import the package and run an episode (the old runner imported the harness lazily).
+    # Import both names of the package and run an episode (the old runner imported the
+    # harness lazily, from inside the episode), in a fresh interpreter.
     code = (
-        f"import sys, {module} as ep\n"
+        "import sys, redundancy.sim, redundancy.episode as ep\n"
         "ep.run_episode(ep.Scenario(method='pinv', sea_state='still', duration=0.1, settle=0.05))\n"
-        "bench = sorted(m for m in sys.modules if m.startswith('redundancy.bench'))\n"
-        "print(','.join(bench))\n"
+        "print(','.join(sorted(m for m in sys.modules if m.startswith('redundancy.bench'))))\n"
     )
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True

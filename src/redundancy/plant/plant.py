@@ -177,6 +177,8 @@ class _Plant:
         self._no_faults = ((),) * self.batch
         o = OUTPUT_SLICES
         self._flag_columns = np.r_[o["end_stop"], o["cavitation"], o["contact"]]
+        self._flag_list = self._flag_columns.tolist()
+        self._pump_column = o["pump_flow"].start
         self.t = 0.0
         self._ready = False
 
@@ -247,10 +249,12 @@ class _Plant:
     def _steps(self, t: object, duration: object) -> tuple[float, int]:
         if not self._ready:
             raise InvalidInputError("plant", "call reset(q0) before advancing")
-        t = v.as_scalar("t", t)
+        if not (type(t) is float and math.isfinite(t)):  # the common case checked cheaply
+            t = v.as_scalar("t", t)
         if abs(t - self.t) > 0.5 * self.dt:
             raise InvalidInputError("t", f"the plant is at t = {self.t:.6f} s, got {t:.6f} s")
-        duration = v.as_scalar("duration", duration, positive=True)
+        if not (type(duration) is float and math.isfinite(duration) and duration > 0.0):
+            duration = v.as_scalar("duration", duration, positive=True)
         steps = int(round(duration / self.dt))
         if steps < 1 or abs(steps * self.dt - duration) > 1e-9 * max(1.0, duration):
             raise InvalidInputError(
@@ -361,16 +365,24 @@ class _Plant:
         self._ready = False
         raise IntegrationError(time, state, reason)
 
+    def _quiet(self, y_max: np.ndarray, capacity: float) -> bool:
+        """Whether no episode raised a flag or overloaded the pump over the interval."""
+        if self.batch == 1:  # plain floats: cheaper than a few numpy calls on 25 numbers
+            row = y_max[0].tolist()
+            return row[self._pump_column] <= capacity and all(
+                row[i] <= 0.5 for i in self._flag_list
+            )
+        return bool(
+            y_max[:, self._pump_column].max() <= capacity
+            and not (y_max[:, self._flag_columns] > 0.5).any()
+        )
+
     def _faults(self, y_max: np.ndarray, extra_faults) -> tuple:
         o = OUTPUT_SLICES
-        pump_peak = y_max[:, o["pump_flow"].start]
         capacity = self.cylinders.supply.pump_flow * (1.0 + 1e-9)
-        if (
-            extra_faults is None
-            and not (y_max[:, self._flag_columns] > 0.5).any()
-            and pump_peak.max() <= capacity
-        ):
+        if extra_faults is None and self._quiet(y_max, capacity):
             return self._no_faults
+        pump_peak = y_max[:, o["pump_flow"].start]
         flags = (
             ("end_stop", y_max[:, o["end_stop"]] > 0.5),
             ("contact", y_max[:, o["contact"]] > 0.5),

@@ -269,3 +269,25 @@ def test_registered_method_runs_and_respects_its_plants():
 def test_unknown_method_lists_the_choices():
     with pytest.raises(UnknownChoiceError, match="qp-dls"):
         run_episode(Scenario(method="magic", sea_state="still", duration=1.0, settle=0.5))
+
+
+@needs_estimation
+def test_estimation_errors_are_those_of_the_pose_the_controller_was_given():
+    sc = Scenario(method="pinv", trajectory="hold", sea_state="moderate", duration=4.0, settle=1.0)
+    res = run_episode(sc, controller=ConstantRate([0, 0, 0]))
+    settled = res.time >= 1.0 - 1e-12
+    error = (res.platform_pose_estimate - res.platform_pose)[settled]
+    m = res.metrics
+    assert m["heave_error_rms_m"] == pytest.approx(np.sqrt(np.mean(error[:, 2] ** 2)), rel=1e-12)
+    assert m["pitch_error_rms_rad"] == pytest.approx(np.sqrt(np.mean(error[:, 4] ** 2)), rel=1e-12)
+    # surge is not estimated: its error is the surge itself
+    surge = res.platform_pose[settled, 0]
+    assert m["surge_error_rms_m"] == pytest.approx(np.sqrt(np.mean(surge**2)), rel=1e-12)
+    np.testing.assert_allclose(
+        res.heave_estimate - res.heave,
+        res.platform_pose_estimate[:, 2] - res.platform_pose[:, 2],
+        atol=1e-12,
+    )
+    still = run_episode(Scenario(trajectory="hold", sea_state="still", duration=1.0, settle=0.5),
+                        controller=ConstantRate([0, 0, 0])).metrics
+    assert still["heave_error_rms_m"] == still["surge_error_rms_m"] == 0.0

@@ -179,6 +179,8 @@ def run_episode(
         stroke_lower=cylinders.joint_lower.copy(),
         stroke_upper=cylinders.joint_upper.copy(),
         wall_time=wall,
+        platform_pose=truth.pose.copy(),
+        platform_pose_estimate=sensed.pose.copy(),
     )
     result.metrics = episode_metrics(
         result, arm, cylinders, pump_flow=pump, out_of_plane=out_of_plane

@@ -39,6 +39,9 @@ METRIC_NAMES: tuple[str, ...] = (
     "solve_us_median",
     "solve_us_p99",
     "realtime_factor",
+    "heave_error_rms_m",
+    "surge_error_rms_m",
+    "pitch_error_rms_rad",
 )
 """Metric names of an episode, in the column order of ``results.csv``."""
 
@@ -83,7 +86,8 @@ def episode_metrics(
 
     Errors are taken after the settling time; limit violations over the whole episode (a
     transient over a limit is still over it), of the true positions and, separately, of the
-    commands; solve times over every controller call.
+    commands; solve times over every controller call; the estimation errors (heave, surge,
+    pitch) of the pose the controller was given, after the settling time.
 
     Args:
         result: The episode's time series.
@@ -115,6 +119,7 @@ def episode_metrics(
         else float("nan")
     )
     status = result.status
+    estimation = _estimation_errors(result, settled)
     return {
         "rms_error_m": rms_error,
         "max_error_m": max_error,
@@ -134,6 +139,22 @@ def episode_metrics(
         "solve_us_median": median,
         "solve_us_p99": p99,
         "realtime_factor": float(sc.duration / max(result.wall_time, 1e-9)),
+        **estimation,
+    }
+
+
+def _estimation_errors(result: EpisodeResult, settled: np.ndarray) -> dict[str, float]:
+    """RMS errors of the pose the controller was given, after settling (``nan`` if unknown).
+
+    Surge is not estimated by the IMU chain (held at neutral), so its error is the surge.
+    """
+    names = ("heave_error_rms_m", "surge_error_rms_m", "pitch_error_rms_rad")
+    if result.platform_pose is None or result.platform_pose_estimate is None:
+        return dict.fromkeys(names, float("nan"))
+    error = (result.platform_pose_estimate - result.platform_pose)[settled]
+    return {
+        name: float(np.sqrt(np.mean(error[:, axis] ** 2)))
+        for name, axis in zip(names, (2, 0, 4), strict=True)
     }
 
 

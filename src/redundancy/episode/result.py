@@ -40,6 +40,8 @@ class EpisodeResult:
         stroke_lower, stroke_upper: Joint-space stroke limits (for plots).
         metrics: The metrics, under :data:`redundancy.episode.METRIC_NAMES`.
         wall_time: Wall time of the closed loop [s].
+        platform_pose: True platform pose ``(N, 6)`` [m, rad], or ``None``.
+        platform_pose_estimate: The pose the controller was given ``(N, 6)``, or ``None``.
     """
 
     scenario: Scenario
@@ -61,6 +63,8 @@ class EpisodeResult:
     stroke_upper: np.ndarray
     metrics: dict[str, float] = field(default_factory=dict)
     wall_time: float = 0.0
+    platform_pose: np.ndarray | None = None
+    platform_pose_estimate: np.ndarray | None = None
 
     def row(self) -> dict[str, Any]:
         """Scenario fields followed by the metrics: one row of ``results.csv``."""

@@ -293,6 +293,7 @@ def test_bad_plot_files_are_rejected_before_the_episode(name, words, capsys, tmp
     assert capsys.readouterr().out == ""  # nothing ran
 
 
+@pytest.mark.slow
 @needs_resolvers
 def test_plot_without_extension_says_the_file_written_and_overwriting(capsys, tmp_path):
     argv = ["simulate", "--sea-state", "still", "--trajectory", "hold", *TINY]

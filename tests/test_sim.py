@@ -227,6 +227,7 @@ def test_pink_peer_tracks_at_rest():
     assert m["violation_max"] < 1e-4
 
 
+@pytest.mark.slow
 def test_episode_package_imports_nothing_from_bench():
     import subprocess
     import sys

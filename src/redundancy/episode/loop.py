@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import time as _time
 
 import numpy as np
@@ -149,7 +150,7 @@ def run_episode(
             q_meas = np.asarray(sample.q_measured, dtype=float)
             valve[k] = sample.valve_command
             pump[k] = float(sample.pump_flow)
-        if not np.all(np.isfinite(q)):
+        if not math.isfinite(sum(q.tolist())):  # a NaN or an infinity makes the sum so
             raise IntegrationError(t, q, "non-finite joint positions")
     wall = _time.perf_counter() - start_wall
 

@@ -55,10 +55,10 @@ def _world_reference(
 ) -> tuple[np.ndarray, np.ndarray]:
     """World-frame reference point and velocity at ``times`` (the path at the neutral pose)."""
     ref = path.sample(times)
-    poses = np.broadcast_to(neutral, (times.shape[0], 6))
-    position = np.asarray(mount.arm_to_world(poses, ref.position))
-    velocity = np.asarray(mount.arm_to_world(poses, ref.velocity)) - np.asarray(
-        mount.arm_to_world(poses, np.zeros((times.shape[0], 2)))
+    # One pose for every sample: the mount broadcasts it (one rotation, not one per sample).
+    position = np.asarray(mount.arm_to_world(neutral, ref.position))
+    velocity = np.asarray(mount.arm_to_world(neutral, ref.velocity)) - np.asarray(
+        mount.arm_to_world(neutral, np.zeros((times.shape[0], 2)))
     )
     return position, velocity
 

@@ -125,11 +125,15 @@ def test_one_library_serves_every_parameter_set(tmp_path):
     code = textwrap.dedent(
         """
         import numpy as np
+        from redundancy.motion import platform_motion
         from redundancy.plant import HydraulicPlant
+        motion = platform_motion("moderate", seed=0)
+        q0 = np.array([1.5, -1.5, 0.2])
         for bulk in (0.9e9, 1.2e9, 1.4e9):
             plant = HydraulicPlant.thesis(bulk_modulus=bulk, dead_volume=2e-4)
-            plant.reset(np.array([1.5, -1.5, 0.2]))
-            plant.advance(0.0, 0.01, np.array([1.5, -1.5, 0.2]), np.zeros(3))
+            plant.reset(q0)
+            plant.advance(0.0, 0.01, q0, np.zeros(3))  # fixed base
+            plant.advance(0.01, 0.01, q0, np.zeros(3), motion.sample)  # moving base
         """
     )
     env = {**os.environ, _compile.CACHE_ENV: str(tmp_path)}

@@ -26,6 +26,7 @@ import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -146,18 +147,9 @@ class _Plant:
         if self.arm.n != 3 or self.cylinders.n != 3:
             raise InvalidInputError("arm", "the hydraulic plant models a three-joint arm")
         self.model = PlantModel(self.parameters, self.cylinders)
-        model = self.model
-        self._engines = {
-            moving: make_engine(
-                model.step_function(moving),
-                engine,
-                key=(model.structure, model.parameter_names, moving),
-            )
-            for moving in (False, True)
-        }
-        self._params = {
-            moving: np.ascontiguousarray(model.step_parameters(moving)) for moving in (False, True)
-        }
+        self._engine_choice = engine
+        self._engines: dict[bool, Any] = {}  # fixed / moving base, built on first use
+        self._params: dict[bool, np.ndarray] = {}
         self._arm_terms = _arm_terms(self.parameters.inertia)
         self.dt = self.parameters.dt
         self.supply_pressure = self.model.supply_pressure
@@ -168,10 +160,6 @@ class _Plant:
         self._table: tuple[TabulatedMotion, np.ndarray] | None = None
         self._x = np.zeros((self.batch, N_STATE))
         self._ref = np.zeros((self.batch, N_REFERENCE))
-        for moving, engine in self._engines.items():
-            engine.register(self._x)
-            engine.register(self._ref)
-            engine.register(self._params[moving])
         self._p_rod = np.full((self.batch, 3), self.supply_pressure)
         self._squeeze = False
         self._no_faults = ((),) * self.batch
@@ -182,11 +170,28 @@ class _Plant:
         self.t = 0.0
         self._ready = False
 
+    def _engine(self, moving: bool) -> Any:
+        """The engine of the fixed (``False``) or moving base, built (or loaded) on first use."""
+        engine = self._engines.get(moving)
+        if engine is None:
+            model = self.model
+            engine = make_engine(
+                model.step_function(moving),
+                self._engine_choice,
+                key=(model.structure, model.parameter_names, moving),
+            )
+            self._params[moving] = np.ascontiguousarray(model.step_parameters(moving))
+            for array in (self._x, self._ref, self._params[moving], *self._tau_cache.values(),
+                          *self._zero_base.values()):
+                engine.register(array)
+            self._engines[moving] = engine
+        return engine
+
     # ------------------------------------------------------------------ properties
     @property
     def engine(self) -> str:
         """``"compiled"`` or ``"casadi-vm"``."""
-        return self._engines[False].name
+        return self._engine(False).name
 
     @property
     def rate(self) -> float:
@@ -337,7 +342,7 @@ class _Plant:
     def _run(self, t: float, steps: int, ref: np.ndarray, base, extra_faults=None) -> PlantSample:
         base_input, moving = self._base_input(t, steps, base)
         x = self._x
-        y_last, y_max, y_sum, bad, code, x_bad = self._engines[moving].run(
+        y_last, y_max, y_sum, bad, code, x_bad = self._engine(moving).run(
             x, ref, self._tau(steps), base_input, self._params[moving], PRESSURE_LIMIT,
             SPEED_LIMIT,
         )

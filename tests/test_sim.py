@@ -225,3 +225,70 @@ def test_pink_peer_tracks_at_rest():
     assert m["rms_error_m"] < 2e-3 and m["failed_steps"] == 0
     # pink's linearised configuration limit can overshoot by solver tolerance only
     assert m["violation_max"] < 1e-4
+
+
+@pytest.mark.slow
+def test_episode_package_imports_nothing_from_bench():
+    import subprocess
+    import sys
+
+    # Import both names of the package and run an episode (the old runner imported the
+    # harness lazily, from inside the episode), in a fresh interpreter.
+    code = (
+        "import sys, redundancy.sim, redundancy.episode as ep\n"
+        "ep.run_episode(ep.Scenario(method='pinv', sea_state='still', duration=0.1, settle=0.05))\n"
+        "print(','.join(sorted(m for m in sys.modules if m.startswith('redundancy.bench'))))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout.strip()
+    assert out == ""
+
+
+def test_registered_method_runs_and_respects_its_plants():
+    from redundancy.episode import register_method, registered_methods, unregister_method
+
+    try:
+        register_method(
+            "hold-still", lambda sc, arm, cyl: ConstantRate([0, 0, 0]), plants=("kinematic",)
+        )
+        assert "hold-still" in registered_methods()
+        res = run_episode(
+            Scenario(method="hold-still", trajectory="hold", sea_state="still", duration=1.0,
+                     settle=0.5)
+        )
+        assert res.scenario.method == "hold-still" and res.metrics["rms_error_m"] == 0.0
+        with pytest.raises(InvalidInputError, match="kinematic"):
+            run_episode(Scenario(method="hold-still", plant="hydraulic", sea_state="still"))
+        with pytest.raises(InvalidInputError, match="resolver method"):
+            register_method("pinv", lambda sc, arm, cyl: ConstantRate([0, 0, 0]))
+    finally:
+        unregister_method("hold-still")
+    assert "hold-still" not in registered_methods()
+
+
+def test_unknown_method_lists_the_choices():
+    with pytest.raises(UnknownChoiceError, match="qp-dls"):
+        run_episode(Scenario(method="magic", sea_state="still", duration=1.0, settle=0.5))
+
+
+@needs_estimation
+def test_estimation_errors_are_those_of_the_pose_the_controller_was_given():
+    sc = Scenario(method="pinv", trajectory="hold", sea_state="moderate", duration=4.0, settle=1.0)
+    res = run_episode(sc, controller=ConstantRate([0, 0, 0]))
+    settled = res.time >= 1.0 - 1e-12
+    error = (res.platform_pose_estimate - res.platform_pose)[settled]
+    m = res.metrics
+    assert m["heave_error_rms_m"] == pytest.approx(np.sqrt(np.mean(error[:, 2] ** 2)), rel=1e-12)
+    assert m["pitch_error_rms_rad"] == pytest.approx(np.sqrt(np.mean(error[:, 4] ** 2)), rel=1e-12)
+    # surge is not estimated: its error is the surge itself
+    surge = res.platform_pose[settled, 0]
+    assert m["surge_error_rms_m"] == pytest.approx(np.sqrt(np.mean(surge**2)), rel=1e-12)
+    np.testing.assert_allclose(
+        res.heave_estimate - res.heave,
+        res.platform_pose_estimate[:, 2] - res.platform_pose[:, 2],
+        atol=1e-12,
+    )
+    still = run_episode(Scenario(trajectory="hold", sea_state="still", duration=1.0, settle=0.5),
+                        controller=ConstantRate([0, 0, 0])).metrics
+    assert still["heave_error_rms_m"] == still["surge_error_rms_m"] == 0.0

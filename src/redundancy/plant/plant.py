@@ -13,16 +13,20 @@ the position reference ramps at ``qdot_ref`` and reaches ``q_ref`` at the end of
 (the controller's ``Command.q_ref`` is the reference for ``t + dt``). ``base`` is ``None`` (a
 fixed, level base) or a callable ``base(times (K,)) -> samples`` with ``.pose``, ``.velocity``
 and ``.acceleration`` arrays ``(K, 6)`` (``redundancy.motion``'s ``MotionSamples``), sampled
-at the plant's own steps. The plant raises :class:`redundancy.errors.IntegrationError` with the
-time and state of the first step whose state is non-finite or out of physical range.
+at the plant's own steps; a :class:`redundancy.motion.TabulatedMotion` on the plant's grid is
+sliced directly (the same numbers, without a call per interval). The plant raises
+:class:`redundancy.errors.IntegrationError` with the time and state of the first step whose
+state is non-finite or out of physical range.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -30,7 +34,8 @@ from .. import _validation as v
 from ..actuators import CylinderSet, thesis_cylinders
 from ..arm import PlanarArm, thesis_arm
 from ..errors import IntegrationError, InvalidInputError
-from .dynamics import arm_terms_function
+from ..motion.tabulated import TabulatedMotion
+from .dynamics import ArmInertia, arm_terms_function
 from .engine import make_engine
 from .model import (
     N_BASE,
@@ -52,6 +57,12 @@ SPEED_LIMIT = 1e3
 """A joint speed beyond this means the integration has failed [rad/s or m/s]."""
 
 Base = Callable[[np.ndarray], object] | None
+
+
+@functools.lru_cache(maxsize=8)
+def _arm_terms(inertia: ArmInertia):
+    """:func:`.dynamics.arm_terms_function`, built once per mass properties and process."""
+    return arm_terms_function(inertia)
 
 
 @dataclass(frozen=True)
@@ -136,35 +147,51 @@ class _Plant:
         if self.arm.n != 3 or self.cylinders.n != 3:
             raise InvalidInputError("arm", "the hydraulic plant models a three-joint arm")
         self.model = PlantModel(self.parameters, self.cylinders)
-        self._engines = {
-            moving: make_engine(self.model.step_function(moving), engine)
-            for moving in (False, True)
-        }
-        self._arm_terms = arm_terms_function(self.parameters.inertia)
+        self._engine_choice = engine
+        self._engines: dict[bool, Any] = {}  # fixed / moving base, built on first use
+        self._params: dict[bool, np.ndarray] = {}
+        self._arm_terms = _arm_terms(self.parameters.inertia)
         self.dt = self.parameters.dt
         self.supply_pressure = self.model.supply_pressure
         self.names = tuple(c.name for c in self.cylinders.cylinders)
         self._tau_cache: dict[int, np.ndarray] = {}
         self._zero_base: dict[int, np.ndarray] = {}
         self._offsets: dict[int, np.ndarray] = {}
+        self._table: tuple[TabulatedMotion, np.ndarray] | None = None
         self._x = np.zeros((self.batch, N_STATE))
         self._ref = np.zeros((self.batch, N_REFERENCE))
-        for engine in self._engines.values():
-            engine.register(self._x)
-            engine.register(self._ref)
         self._p_rod = np.full((self.batch, 3), self.supply_pressure)
         self._squeeze = False
         self._no_faults = ((),) * self.batch
         o = OUTPUT_SLICES
         self._flag_columns = np.r_[o["end_stop"], o["cavitation"], o["contact"]]
+        self._flag_list = self._flag_columns.tolist()
+        self._pump_column = o["pump_flow"].start
         self.t = 0.0
         self._ready = False
+
+    def _engine(self, moving: bool) -> Any:
+        """The engine of the fixed (``False``) or moving base, built (or loaded) on first use."""
+        engine = self._engines.get(moving)
+        if engine is None:
+            model = self.model
+            engine = make_engine(
+                model.step_function(moving),
+                self._engine_choice,
+                key=(model.structure, model.parameter_names, moving),
+            )
+            self._params[moving] = np.ascontiguousarray(model.step_parameters(moving))
+            for array in (self._x, self._ref, self._params[moving], *self._tau_cache.values(),
+                          *self._zero_base.values()):
+                engine.register(array)
+            self._engines[moving] = engine
+        return engine
 
     # ------------------------------------------------------------------ properties
     @property
     def engine(self) -> str:
         """``"compiled"`` or ``"casadi-vm"``."""
-        return self._engines[False].name
+        return self._engine(False).name
 
     @property
     def rate(self) -> float:
@@ -227,10 +254,12 @@ class _Plant:
     def _steps(self, t: object, duration: object) -> tuple[float, int]:
         if not self._ready:
             raise InvalidInputError("plant", "call reset(q0) before advancing")
-        t = v.as_scalar("t", t)
+        if not (type(t) is float and math.isfinite(t)):  # the common case checked cheaply
+            t = v.as_scalar("t", t)
         if abs(t - self.t) > 0.5 * self.dt:
             raise InvalidInputError("t", f"the plant is at t = {self.t:.6f} s, got {t:.6f} s")
-        duration = v.as_scalar("duration", duration, positive=True)
+        if not (type(duration) is float and math.isfinite(duration) and duration > 0.0):
+            duration = v.as_scalar("duration", duration, positive=True)
         steps = int(round(duration / self.dt))
         if steps < 1 or abs(steps * self.dt - duration) > 1e-9 * max(1.0, duration):
             raise InvalidInputError(
@@ -257,6 +286,10 @@ class _Plant:
                 for engine in self._engines.values():
                     engine.register(zero)
             return zero, False
+        if isinstance(base, TabulatedMotion):
+            window = self._table_window(base, t, steps)
+            if window is not None:
+                return window, True
         offsets = self._offsets.get(steps)
         if offsets is None:
             offsets = np.arange(steps) * self.dt
@@ -270,6 +303,24 @@ class _Plant:
                 "base", f"expected None, a callable or {self.batch} callables, got {base!r}"
             )
         return np.stack([self._sample_base(b, times) for b in bases]), True
+
+    def _table_window(self, table: TabulatedMotion, t: float, steps: int) -> np.ndarray | None:
+        """Base input of ``steps`` plant steps from ``t``, sliced out of a table on our grid.
+
+        The same numbers the table's ``sample`` gives; ``None`` when off the grid.
+        """
+        if abs(table.step - self.dt) > 1e-12 * self.dt:
+            return None
+        position = (t - table.start) / table.step
+        first = round(position)
+        if abs(position - first) > 1e-6 or first < 0 or first + steps > table.count:
+            return None
+        cached = self._table
+        if cached is None or cached[0] is not table:
+            grid = table.start + np.arange(table.count) * table.step
+            cached = (table, self._sample_base(table, grid))
+            self._table = cached
+        return cached[1][None, first : first + steps]
 
     @staticmethod
     def _sample_base(base, times: np.ndarray) -> np.ndarray:
@@ -291,8 +342,9 @@ class _Plant:
     def _run(self, t: float, steps: int, ref: np.ndarray, base, extra_faults=None) -> PlantSample:
         base_input, moving = self._base_input(t, steps, base)
         x = self._x
-        y_last, y_max, y_sum, bad, code, x_bad = self._engines[moving].run(
-            x, ref, self._tau(steps), base_input, PRESSURE_LIMIT, SPEED_LIMIT
+        y_last, y_max, y_sum, bad, code, x_bad = self._engine(moving).run(
+            x, ref, self._tau(steps), base_input, self._params[moving], PRESSURE_LIMIT,
+            SPEED_LIMIT,
         )
         if bad.max() >= 0:
             self._fail(t, bad, code, x_bad)
@@ -318,16 +370,24 @@ class _Plant:
         self._ready = False
         raise IntegrationError(time, state, reason)
 
+    def _quiet(self, y_max: np.ndarray, capacity: float) -> bool:
+        """Whether no episode raised a flag or overloaded the pump over the interval."""
+        if self.batch == 1:  # plain floats: cheaper than a few numpy calls on 25 numbers
+            row = y_max[0].tolist()
+            return row[self._pump_column] <= capacity and all(
+                row[i] <= 0.5 for i in self._flag_list
+            )
+        return bool(
+            y_max[:, self._pump_column].max() <= capacity
+            and not (y_max[:, self._flag_columns] > 0.5).any()
+        )
+
     def _faults(self, y_max: np.ndarray, extra_faults) -> tuple:
         o = OUTPUT_SLICES
-        pump_peak = y_max[:, o["pump_flow"].start]
         capacity = self.cylinders.supply.pump_flow * (1.0 + 1e-9)
-        if (
-            extra_faults is None
-            and not (y_max[:, self._flag_columns] > 0.5).any()
-            and pump_peak.max() <= capacity
-        ):
+        if extra_faults is None and self._quiet(y_max, capacity):
             return self._no_faults
+        pump_peak = y_max[:, o["pump_flow"].start]
         flags = (
             ("end_stop", y_max[:, o["end_stop"]] > 0.5),
             ("contact", y_max[:, o["contact"]] > 0.5),

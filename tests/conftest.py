@@ -14,6 +14,11 @@ font cache), Dask's temporary folder and hypothesis's own files point into one t
 folder per session, removed at the end, so the suite writes nothing into the repository or the
 home folder. Subprocesses (notebook kernels, the command line, Dask and pool workers) inherit
 the variables. Set here, before any test module imports the package.
+
+The one exception is the numba kernels' compiled-code cache (``REDUNDANCY_KERNEL_CACHE``): like
+Python's own bytecode cache it stays where the package keeps it outside the tests (the user's
+cache, content-addressed by the sources' hash and bounded), since compiling the kernels takes a
+minute or two that a fresh folder would add to every run.
 """
 
 from __future__ import annotations
@@ -28,6 +33,13 @@ from hypothesis.configuration import set_hypothesis_home_dir
 from hypothesis.database import DirectoryBasedExampleDatabase
 
 SESSION_DIR = Path(tempfile.mkdtemp(prefix="redundancy-tests-"))
+
+if not os.environ.get("REDUNDANCY_KERNEL_CACHE"):  # the package's own location (see above)
+    _root = os.environ.get("REDUNDANCY_CACHE_DIR")
+    _base = Path(_root) if _root else Path(
+        os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    ) / "redundancy"
+    os.environ["REDUNDANCY_KERNEL_CACHE"] = str(_base / "numba")
 
 os.environ["REDUNDANCY_CACHE_DIR"] = str(SESSION_DIR / "build-cache")
 os.environ["XDG_CACHE_HOME"] = str(SESSION_DIR / "xdg-cache")

@@ -10,9 +10,11 @@ results (slower). There is no second, hand-kept copy of any of them.
 use the implementation, interpreted callers the Python function. The resolvers use it to call
 either the project's solver (compiled) or any other QP backend (interpreted) from one driver.
 
-Compiled code is cached on disk, under ``<cache root>/numba/<sources hash>`` (the cache root
-is ``REDUNDANCY_CACHE_DIR``, else ``$XDG_CACHE_HOME/redundancy``, else
-``~/.cache/redundancy``), unless ``NUMBA_CACHE_DIR`` is set. numba invalidates a cached function
+Compiled code is cached on disk, under ``<base>/<sources hash>``: the base is
+``$REDUNDANCY_KERNEL_CACHE`` if set, else the project's cache for ``numba``
+(:func:`redundancy._compile.cache_dir`: under ``$REDUNDANCY_CACHE_DIR``, ``$XDG_CACHE_HOME``
+or ``~/.cache``); a ``NUMBA_CACHE_DIR`` set by the user is left to numba. numba invalidates a
+cached function
 only when *its own* file changes, not when a function it calls from another file does; keying
 the directory by a hash of all the package's sources makes any change recompile everything.
 Older directories are evicted (:data:`KEEP_BUILDS` are kept). The first use in a fresh
@@ -34,19 +36,15 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
 
-__all__ = ["COMPILED", "KEEP_BUILDS", "cache_root", "dual", "njit", "overload", "prange"]
+from ._compile import cache_dir
+
+__all__ = ["COMPILED", "KEEP_BUILDS", "KERNEL_CACHE_ENV", "dual", "njit", "overload", "prange"]
 
 KEEP_BUILDS = 3
-"""Compiled-code directories kept per cache root (the newest ones)."""
+"""Compiled-kernel directories kept (the most recently used; older ones are evicted)."""
 
-
-def cache_root() -> Path:
-    """Root of the project's on-disk caches (compiled kernels, the plant's generated code)."""
-    explicit = os.environ.get("REDUNDANCY_CACHE_DIR")
-    if explicit:
-        return Path(explicit)
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "redundancy"
+KERNEL_CACHE_ENV = "REDUNDANCY_KERNEL_CACHE"
+"""Environment variable naming the base folder of the compiled kernels' cache."""
 
 
 def _sources_hash() -> str:
@@ -60,7 +58,8 @@ def _sources_hash() -> str:
 
 def _numba_cache_dir() -> Path | None:
     """The hashed numba cache directory (created, older ones evicted), or None if unusable."""
-    folder = cache_root() / "numba"
+    explicit = os.environ.get(KERNEL_CACHE_ENV)
+    folder = Path(explicit) if explicit else cache_dir("numba")
     target = folder / _sources_hash()
     try:
         target.mkdir(parents=True, exist_ok=True)

@@ -2,7 +2,7 @@
 
 :func:`qp_solve` is the only place where a kernel meets a solver. Compiled kernels (numba)
 call its compiled implementation, which is the project's exact dual active-set solver
-(:func:`~.active_set.solve_dense`); the same kernels run interpreted (``kernel.py_func``) when
+(:func:`~.active_set.solve_dense`); the same kernels run interpreted when
 the caller chose another backend, and then :func:`qp_solve` hands the problem to that
 :class:`~.workspace.Workspace` (with its warm start, bounds, verification and repair). So each
 algorithm that solves QPs (the task-exact two-level step, damped least squares with limits) is

@@ -6,11 +6,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
-from redundancy.errors import InvalidInputError, UnknownOptionError
+from redundancy.errors import InvalidInputError, UnknownChoiceError, UnknownOptionError
 from redundancy.motion import (
     GRAVITY,
+    IMU_GRADES,
     Imu,
     MotionSamples,
+    imu_spec,
     platform_motion,
     thesis_heave_case,
 )
@@ -182,3 +184,84 @@ def test_static_sensor_reads_one_g_whatever_the_attitude(roll, pitch, yaw):
     assert math.atan2(f[1], f[2]) == pytest.approx(roll, abs=1e-9)
     assert math.atan2(-f[0], math.hypot(f[1], f[2])) == pytest.approx(pitch, abs=1e-9)
     np.testing.assert_allclose(data.gyro, 0.0, atol=1e-15)
+
+
+# ----------------------------------------------------------------------------- grades
+@pytest.mark.parametrize("name", sorted(IMU_GRADES))
+def test_grades_produce_the_documented_noise(name):
+    imu = Imu.grade(name, seed=5)
+    spec = imu.spec
+    data = imu.measure(platform_motion("still"), imu.times(120.0))
+    # first differences remove the bias and its slow in-run variation: std = sigma sqrt(2)
+    accel = np.diff(data.accel - data.true_accel, axis=0).std(axis=0) / math.sqrt(2.0)
+    gyro = np.diff(data.gyro - data.true_gyro, axis=0).std(axis=0) / math.sqrt(2.0)
+    np.testing.assert_allclose(accel, spec.accel_noise, rtol=0.05)
+    np.testing.assert_allclose(gyro, spec.gyro_noise, rtol=0.05)
+    # the total white error the estimators are told of includes the rounding
+    np.testing.assert_allclose(accel, spec.accel_sigma, rtol=0.03)
+    assert np.all(np.abs(imu.accel_bias) <= spec.accel_bias + 1e-15)
+    assert np.all(np.abs(imu.gyro_bias) <= spec.gyro_bias + 1e-15)
+    err = data.accel - data.true_accel
+    np.testing.assert_allclose(
+        err.mean(axis=0),
+        imu.accel_bias,
+        atol=4 * spec.accel_noise / math.sqrt(12000) + 4 * spec.accel_bias_instability,
+    )
+
+
+def test_grade_figures_match_design_md_and_reach_the_estimators():
+    table = {  # DESIGN.md "IMU grades": accel sigma, accel bias, gyro sigma, gyro bias
+        "legacy": (0.05, 0.03, 0.01, 0.005),
+        "modern": (0.005, 0.005, 0.001, 0.0005),
+        "tactical": (0.001, 0.001, 0.0002, 0.00005),
+    }
+    for name, (sa, ba, sg, bg) in table.items():
+        spec = imu_spec(name)
+        assert (spec.accel_noise, spec.accel_bias, spec.gyro_noise, spec.gyro_bias) == (
+            sa,
+            ba,
+            sg,
+            bg,
+        )
+        assert spec.rate == 100.0 and spec.bandwidth == 50.0
+        assert spec.accel_density == pytest.approx(sa / math.sqrt(50.0))
+    thesis = Imu.grade("thesis", seed=9)
+    np.testing.assert_array_equal(thesis.accel_bias, [0.0, 0.0, -0.03])
+    assert thesis.spec.accel_noise == 0.2
+    # tactical ARW 0.09 deg/sqrt(h) is the documented gyro sigma within 25 %
+    arw = math.radians(0.09) / 60.0  # [rad/sqrt(s)]
+    assert imu_spec("tactical").gyro_density / math.sqrt(2.0) == pytest.approx(arw, rel=0.25)
+    # the spec of an Imu is the grade's, whatever way it is passed
+    imu = Imu.grade("modern", seed=1, mount=(0.1, 0.0, 0.2))
+    assert imu_spec(imu) is imu.spec and imu.spec.mount == (0.1, 0.0, 0.2)
+    np.testing.assert_array_equal(imu.mount, [0.1, 0.0, 0.2])
+    assert Imu.adis16350().spec.accel_noise == 0.05
+
+
+def test_grade_rate_overrides_and_errors():
+    fast = Imu.grade("legacy", rate=400.0)
+    assert fast.rate == 400.0 and fast.accel_noise == pytest.approx(0.1)
+    assert fast.spec.accel_density == pytest.approx(imu_spec("legacy").accel_density)
+    fixed = Imu.grade("legacy", accel_bias_vector=[0.01, 0.0, -0.02], gyro_noise=0.02)
+    np.testing.assert_array_equal(fixed.accel_bias, [0.01, 0.0, -0.02])
+    assert fixed.gyro_noise == 0.02 and fixed.spec.gyro_noise == 0.02
+    again = Imu.grade("legacy", seed=3).measure(platform_motion("still"), np.arange(50) * 0.01)
+    same = Imu.grade("legacy", seed=3).measure(platform_motion("still"), np.arange(50) * 0.01)
+    np.testing.assert_array_equal(again.accel, same.accel)
+    with pytest.raises(UnknownChoiceError):
+        Imu.grade("navigation")
+    with pytest.raises(UnknownOptionError):
+        Imu.grade("legacy", sensitivity=1.0)
+    with pytest.raises(InvalidInputError):
+        imu_spec(3.0)
+
+
+def test_anti_alias_band_low_passes_the_signals():
+    imu = Imu.grade("tactical", bandwidth=5.0, accel_noise=0.0, gyro_noise=0.0)
+    t = np.arange(2000) * 0.01
+    pose = np.zeros((t.size, 6))
+    acc = np.zeros((t.size, 6))
+    acc[:, 2] = np.sin(2 * math.pi * 20.0 * t)  # far above the band
+    pose[:, 2] = 1.0
+    data = imu.measure(MotionSamples(t, pose, np.zeros_like(pose), acc))
+    assert np.std(data.accel[500:, 2]) < 0.1 * np.std(acc[:, 2])

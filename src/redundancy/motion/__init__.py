@@ -8,7 +8,8 @@
 * :class:`StewartPlatform`: the thesis geometry (eq. 2.1-2.13), IK, IK Jacobian, Newton FK,
   workspace checks and drawing (:func:`draw_platform`, :func:`draw_joint_layout`).
 * :class:`ArmMount`: the arm-base frame on the top platform and its world transforms.
-* :class:`Imu`: ADIS16350-like specific force and angular rate; :func:`thesis_heave_case` is
+* :class:`Imu`: specific force and angular rate, ADIS16350-like or of a grade of DESIGN.md
+  (:meth:`Imu.grade`, :data:`IMU_GRADES`, :class:`ImuSpec`); :func:`thesis_heave_case` is
   the sec. 4.2 heave-estimation case.
 
 Pose convention: ``(x, y, z, roll, pitch, yaw)`` [m, rad] of the top platform in the world,
@@ -16,7 +17,7 @@ Pose convention: ``(x, y, z, roll, pitch, yaw)`` [m, rad] of the top platform in
 """
 
 from .drawing import draw_joint_layout, draw_platform
-from .imu import Imu, ImuData
+from .imu import IMU_GRADES, Imu, ImuData, ImuSpec, imu_spec
 from .mount import ArmMount
 from .platform_motion import MotionSamples, PlatformMotion, platform_motion
 from .rotation import body_rates, rotation_matrix
@@ -36,8 +37,10 @@ from .waves import (
 __all__ = [
     "ArmMount",
     "GRAVITY",
+    "IMU_GRADES",
     "Imu",
     "ImuData",
+    "ImuSpec",
     "MotionSamples",
     "PlatformMotion",
     "SEA_STATES",
@@ -50,6 +53,7 @@ __all__ = [
     "draw_joint_layout",
     "draw_platform",
     "froude_scale",
+    "imu_spec",
     "jonswap_spectrum",
     "pierson_moskowitz_spectrum",
     "platform_motion",

@@ -10,6 +10,7 @@ from redundancy.errors import InvalidInputError, UnknownChoiceError
 from redundancy.estimation import _riccati
 from redundancy.estimation.bounds import (
     causal_bound,
+    fixed_lag_bound,
     heave_spectrum,
     prediction_bound,
     wiener_bound,
@@ -207,3 +208,71 @@ def test_doubling_matches_scipy_dare():
     except StopIteration:
         pass
     assert 10 <= count <= 8 * _riccati.MAX_DOUBLINGS
+
+
+# ----------------------------------------------------------------------------- brute force
+def _model_case(dt):
+    model = jonswap_model((0.8, 1.0, 1.3), (0.1, 0.08, 0.2), 1)
+    fp, std = 0.45, 0.05
+    phi = linalg.expm(model.a * fp * dt)
+    stationary = std**2 * model.covariance
+    q = stationary - phi @ stationary @ phi.T
+    h = fp**2 * (model.c @ model.a @ model.a)
+    spectrum = lambda f: model_spectrum(model, f, fp, std)  # noqa: E731
+    return model, phi, q, h, std, spectrum
+
+
+def _augment(phi, q, h, c, extra_q):
+    """Add random-walk states (variances extra_q per step) entering the measurement with gain 1."""
+    n, m = phi.shape[0], len(extra_q)
+    big = np.eye(n + m)
+    big[:n, :n] = phi
+    qq = np.zeros((n + m, n + m))
+    qq[:n, :n] = q
+    qq[n:, n:] = np.diag(extra_q)
+    return big, qq, np.concatenate([h, np.ones(m)]), np.concatenate([c, np.zeros(m)])
+
+
+def test_fixed_lag_bound_is_the_error_of_a_state_augmented_kalman_smoother():
+    dt, sigma, lag = 0.05, 0.05, 6
+    model, phi, q, h, std, spectrum = _model_case(dt)
+    n = phi.shape[0]
+    # state (x_k, z_{k-1}, ..., z_{k-lag}): the smoother is the filter of the augmented state
+    size = n + lag
+    big = np.zeros((size, size))
+    big[:n, :n] = phi
+    big[n, :n] = model.c
+    for i in range(1, lag):
+        big[n + i, n + i - 1] = 1.0
+    qq = np.zeros((size, size))
+    qq[:n, :n] = q
+    hh = np.concatenate([h, np.zeros(lag)])
+    p = linalg.solve_discrete_are(big.T, hh[:, None], qq, np.array([[sigma**2]]))
+    post = p - np.outer(p @ hh, p @ hh) / (hh @ p @ hh + sigma**2)
+    # the last augmented state is z_{k-lag} given y up to k
+    kalman = math.sqrt(post[-1, -1]) / std
+    bound = fixed_lag_bound(spectrum, sigma, lag * dt, dt, points=2**14)
+    assert bound == pytest.approx(kalman, rel=0.01)
+    assert bound < causal_bound(spectrum, sigma, dt, points=2**14)
+    assert wiener_bound(spectrum, sigma, dt, points=2**14) < bound
+
+
+def test_attitude_coupled_bound_is_the_kalman_error_with_a_tilt_random_walk():
+    dt, sigma, gyro, drift = 0.05, 0.05, 0.01, 2e-3
+    model, phi, q, h, std, spectrum = _model_case(dt)
+    # the two random walks (bias, g x tilt) add up to one in the measurement
+    big, qq, hh, cc = _augment(phi, q, h, model.c, [drift**2 * dt + (9.81 * gyro * dt) ** 2])
+    p = linalg.solve_discrete_are(big.T, hh[:, None], qq, np.array([[sigma**2]]))
+    post = p - np.outer(p @ hh, p @ hh) / (hh @ p @ hh + sigma**2)
+    kalman = math.sqrt(float(cc @ post @ cc)) / std
+    bound = causal_bound(spectrum, sigma, dt, bias_drift=drift, gyro_noise=gyro, points=2**15)
+    assert bound == pytest.approx(kalman, rel=0.02)
+    assert bound > causal_bound(spectrum, sigma, dt, bias_drift=drift, points=2**15) * 1.1
+
+
+def test_fixed_lag_bounds_reproduce_design_md():
+    # DESIGN.md, sigma 0.05, moderate, band-limited: 0.1 s 7.9, 0.25 s 6.7, 0.5 s 5.0, 1 s 2.8 %
+    for lag, expected in ((0.1, 0.079), (0.25, 0.067), (0.5, 0.050), (1.0, 0.028)):
+        assert fixed_lag_bound("moderate", 0.05, lag) == pytest.approx(expected, abs=0.0015)
+    with pytest.raises(InvalidInputError):
+        fixed_lag_bound("moderate", 0.05, -1.0)

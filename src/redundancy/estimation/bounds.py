@@ -19,6 +19,10 @@ standard deviation ``accel_noise`` per sample and ``b`` a random walk of density
 
   ``h = lead / dt`` samples ahead (``lead = 0``: estimation; ``lead > 0``: heave predicted from
   the accelerometer, the end-to-end limit of an estimator followed by a predictor).
+* :func:`fixed_lag_bound` is :func:`causal_bound` with a negative lead: the delayed heave of a
+  fixed-lag smoother (``-lead`` samples of the future used), between the causal and the
+  non-causal bounds. With ``gyro_noise`` the same bounds hold for surge and sway, whose
+  level-frame acceleration carries ``g`` times the (random-walk) attitude error.
 * :func:`prediction_bound` is the error of the best linear predictor of the heave from its own
   past observed with white noise of standard deviation ``heave_noise`` [m] per sample.
 
@@ -35,10 +39,16 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .._validation import as_scalar, as_vector
+from .._validation import as_scalar, as_vector, check_options
 from ..errors import InvalidInputError
 
-__all__ = ["causal_bound", "heave_spectrum", "prediction_bound", "wiener_bound"]
+__all__ = [
+    "causal_bound",
+    "fixed_lag_bound",
+    "heave_spectrum",
+    "prediction_bound",
+    "wiener_bound",
+]
 
 DEFAULT_POINTS = 2**17  # FFT grid of the factorisation: 655 s of lags at 100 Hz (4 digits)
 
@@ -152,7 +162,10 @@ def _causal_error(p_y: np.ndarray, p_zy: np.ndarray, r_z0: float, lead: int) -> 
     causal[n // 2] = 0.5 * cep[n // 2]
     l_w = np.exp(np.fft.fft(causal))  # L(e^{iw}) = exp(sum_{m>=1} c_m e^{-iwm})
     r_ze = np.fft.ifft(p_zy / np.conj(l_w)).real  # R_ze(m) = E[z_{k+m} e_k]
-    tail = r_ze[lead : n // 2]
+    if lead >= 0:
+        tail = r_ze[lead : n // 2]
+    else:  # fixed-lag smoothing: innovations up to -lead samples after z_k also count
+        tail = np.concatenate([r_ze[n + lead :], r_ze[: n // 2]])
     return max(r_z0 - float(tail @ tail) / sigma2, 0.0)
 
 
@@ -163,18 +176,40 @@ def causal_bound(
     *,
     bias_drift: float = 0.0,
     lead: float = 0.0,
+    gyro_noise: float = 0.0,
+    gravity: float = 9.81,
     band: object = (0.6, 4.0),
     points: int = DEFAULT_POINTS,
 ) -> float:
-    """Causal (real-time) bound of heave from acceleration: the causal Wiener / Kalman error.
+    r"""Causal (real-time) bound of heave from acceleration: the causal Wiener / Kalman error.
+
+    The same bound holds for any displacement measured through its acceleration: surge or sway
+    from the level-frame horizontal accelerometer, whose reading also carries ``g`` times the
+    attitude error. An attitude kept by integrating a gyro of white noise ``gyro_noise`` per
+    sample has an error that is a random walk (increment ``gyro_noise dt`` per sample), so the
+    horizontal channel sees an extra random walk of density ``g gyro_noise sqrt(dt)``
+    [m/s^2/sqrt(s)] on top of the accelerometer's bias drift; with ``gyro_noise > 0`` that
+    attitude-coupling term is included. (A constant gyro bias costs nothing in the steady
+    state, like a constant accelerometer bias.)
+
+    .. math:: y_k = \ddot z_k + b_k + g\,\delta	heta_k + n_k, \qquad
+              b_{k+1} - b_k \sim N(0, q_b^2 dt), \quad
+              \delta	heta_{k+1} - \delta	heta_k \sim N(0, \sigma_g^2 dt^2)
 
     Args:
-        sea: Sea-state name, SeaState or callable ``S(f)`` [m^2/Hz].
+        sea: Sea-state name, SeaState or callable ``S(f)`` [m^2/Hz] (e.g. a pose coordinate's
+            spectrum from :meth:`redundancy.estimation.signals.SynthesizedMotion.axis_spectrum`).
         accel_noise: Accelerometer white-noise sigma per sample [m/s^2]; 0 gives 0 error for
             ``lead = 0`` (up to the grid's round-off).
         dt: Sample period [s].
         bias_drift: Random-walk density of the accelerometer bias [m/s^2/sqrt(s)].
-        lead: Time ahead [s] of the estimated heave (0: the current heave).
+        lead: Time ahead [s] of the estimated heave (0: the current heave; > 0: prediction
+            from the accelerometer; < 0: fixed-lag smoothing, the heave ``-lead`` seconds ago
+            from the record up to now; see :func:`fixed_lag_bound`).
+        gyro_noise: Gyro white-noise sigma per sample [rad/s] of the attitude the
+            acceleration was levelled with (0: the heave channel, where it enters only to
+            second order).
+        gravity: Gravity [m/s^2].
         band: Band of a JONSWAP state (see :func:`heave_spectrum`).
         points: FFT grid size (the factorisation's lag range is ``points dt / 2``).
 
@@ -184,7 +219,10 @@ def causal_bound(
     dt = as_scalar("dt", dt, positive=True)
     sigma = as_scalar("accel_noise", accel_noise, nonnegative=True)
     drift = as_scalar("bias_drift", bias_drift, nonnegative=True)
-    steps = int(round(as_scalar("lead", lead, nonnegative=True) / dt))
+    tilt = as_scalar("gyro_noise", gyro_noise, nonnegative=True)
+    g = as_scalar("gravity", gravity, positive=True)
+    drift = math.hypot(drift, g * tilt * math.sqrt(dt))
+    steps = int(round(as_scalar("lead", lead) / dt))
     n = _points(points)
     p_z, w = _heave_density(sea, band, dt, n)
     p_a = w**4 * p_z
@@ -199,6 +237,36 @@ def causal_bound(
     r_z0 = float(p_z.mean())  # (1 / 2 pi) int P_z dw on the grid
     p_zy = -(w**2) * p_z
     return float(math.sqrt(_causal_error(p_y, p_zy, r_z0, steps) / r_z0))
+
+
+def fixed_lag_bound(
+    sea: object,
+    accel_noise: float,
+    lag: float,
+    dt: float = 0.01,
+    **options: object,
+) -> float:
+    """Fixed-lag ("delayed heave") bound: the heave ``lag`` seconds ago from the record up to now.
+
+    The best linear estimate of ``z(t - lag)`` from the acceleration up to ``t``; ``lag = 0`` is
+    :func:`causal_bound`, ``lag -> inf`` the non-causal :func:`wiener_bound`.
+
+    Args:
+        sea: Sea-state name, SeaState or callable ``S(f)`` [m^2/Hz].
+        accel_noise: Accelerometer white-noise sigma per sample [m/s^2].
+        lag: Delay [s], >= 0.
+        dt: Sample period [s].
+        **options: ``bias_drift``, ``gyro_noise``, ``gravity``, ``band``, ``points`` as for
+            :func:`causal_bound`.
+
+    Returns:
+        Error RMS / heave RMS [-].
+    """
+    lag = as_scalar("lag", lag, nonnegative=True)
+    check_options(
+        "fixed_lag_bound", options, ("bias_drift", "gyro_noise", "gravity", "band", "points")
+    )
+    return causal_bound(sea, accel_noise, dt, lead=-lag, **options)  # type: ignore[arg-type]
 
 
 def prediction_bound(

@@ -8,6 +8,9 @@
 * :class:`HighPassHeave`: double integration with a Butterworth high-pass.
 * :class:`HeaveEstimator`: Kalman filter on an adaptive wave model with a bias state (the best).
 * :class:`HeavePredictor`: heave (or pitch) over a horizon from an on-line autoregressive model.
+* :class:`MotionReferenceUnit`: roll, pitch, yaw rate, heave, surge and sway (and velocities,
+  delayed heave, forecasts with variances) from a six-axis IMU, told only the IMU grade.
+* :mod:`.signals`: continuous-spectrum 6-DOF test signals and the tune/held-out grid.
 * :func:`wiener_bound`, :func:`causal_bound`, :func:`prediction_bound`: the physical limits
   of heave estimation and prediction from a noisy accelerometer (``bounds``).
 
@@ -16,7 +19,7 @@ non-finite samples (dropouts) are bridged and flagged instead of entering the st
 """
 
 from .baseline import HighPassHeave, SpringDamperHeave
-from .bounds import causal_bound, heave_spectrum, prediction_bound, wiener_bound
+from .bounds import causal_bound, fixed_lag_bound, heave_spectrum, prediction_bound, wiener_bound
 from .complementary import (
     ComplementaryFilter,
     accelerometer_attitude,
@@ -24,16 +27,22 @@ from .complementary import (
     world_acceleration,
 )
 from .heave import HeaveEstimator, wave_component
+from .mru import Forecast, MotionEstimate, MotionEstimates, MotionReferenceUnit
 from .predictor import HeavePredictor
 
 __all__ = [
     "ComplementaryFilter",
+    "Forecast",
     "HeaveEstimator",
     "HeavePredictor",
     "HighPassHeave",
+    "MotionEstimate",
+    "MotionEstimates",
+    "MotionReferenceUnit",
     "SpringDamperHeave",
     "accelerometer_attitude",
     "causal_bound",
+    "fixed_lag_bound",
     "heave_spectrum",
     "prediction_bound",
     "vertical_acceleration",

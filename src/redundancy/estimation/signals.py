@@ -43,8 +43,10 @@ from ..errors import InvalidInputError
 
 __all__ = [
     "GridCase",
+    "MotionTruth",
     "SeaSpectrum",
     "SynthesizedMotion",
+    "motion_truth",
     "synthesize_motion",
     "test_grid",
 ]
@@ -209,14 +211,27 @@ class SynthesizedMotion:
         if not 0 <= axis < 6:
             raise InvalidInputError("axis", f"expected 0..5, got {axis!r}")
 
+        if math.isinf(self.spreading):
+            beta = np.array([self.heading])
+            weight = np.ones(1)
+        else:
+            beta = np.linspace(-math.pi, math.pi, 721)
+            weight = np.cos(beta / 2.0) ** (2.0 * self.spreading)
+            weight /= weight.sum()
+            beta = beta + self.heading
+        # |H_j|^2 = (frequency part)^2 (direction part)^2: average the direction part once
+        unit = _responses(np.ones(1), beta, {**self.gains, "averaging_length": 0.0})[:, :]
+        direction = np.abs(unit) ** 2 @ weight  # (6,) at k = omega^2 / g of f = 1 Hz
+        k1 = (2.0 * math.pi) ** 2 / GRAVITY
+
         def spectrum(f: np.ndarray) -> np.ndarray:
-            freq = np.asarray(f, dtype=float)
-            flat = np.abs(freq.ravel())
-            out = np.zeros(flat.shape)
-            positive = flat > 0
-            if np.any(positive):
-                out[positive] = self.cross_spectrum(flat[positive])[:, axis, axis].real
-            return out.reshape(freq.shape)
+            freq = np.abs(np.asarray(f, dtype=float))
+            out = self.spectrum(freq) * direction[axis]
+            if axis >= 3:  # slope responses scale with (W k)^2
+                k = (2.0 * math.pi * freq) ** 2 / GRAVITY
+                wk = k * np.exp(-0.5 * (k * self.gains["averaging_length"]) ** 2)
+                out = out * (wk / k1) ** 2
+            return out
 
         return spectrum
 
@@ -305,6 +320,48 @@ def synthesize_motion(
     pose[:, 2] += neutral
     samples = MotionSamples(time, pose, np.ascontiguousarray(vel), np.ascontiguousarray(acc))
     return SynthesizedMotion(samples, spectrum, heading, spreading, gains, neutral, 1.0 / (n * dt))
+
+
+@dataclass(frozen=True)
+class MotionTruth:
+    """True motion in the quantities a motion reference unit reports.
+
+    Attributes:
+        roll, pitch, yaw: ``(N,)`` [rad].
+        heave: ``(N,)`` ``z - neutral`` [m].
+        surge, sway: ``(N,)`` horizontal displacement in the level frame turned by the yaw
+            (heading-following) [m].
+        heave_rate, surge_rate, sway_rate: ``(N,)`` their rates [m/s] (world-frame velocity
+            turned by the yaw).
+    """
+
+    roll: np.ndarray
+    pitch: np.ndarray
+    yaw: np.ndarray
+    heave: np.ndarray
+    surge: np.ndarray
+    sway: np.ndarray
+    heave_rate: np.ndarray
+    surge_rate: np.ndarray
+    sway_rate: np.ndarray
+
+
+def motion_truth(samples: object, neutral_height: float = 1.0) -> MotionTruth:
+    """The :class:`MotionTruth` of platform-origin motion samples (``MotionSamples``)."""
+    pose = np.asarray(samples.pose, dtype=float)  # type: ignore[attr-defined]
+    vel = np.asarray(samples.velocity, dtype=float)  # type: ignore[attr-defined]
+    c, s = np.cos(pose[:, 5]), np.sin(pose[:, 5])
+    return MotionTruth(
+        roll=pose[:, 3].copy(),
+        pitch=pose[:, 4].copy(),
+        yaw=pose[:, 5].copy(),
+        heave=pose[:, 2] - neutral_height,
+        surge=c * pose[:, 0] + s * pose[:, 1],
+        sway=-s * pose[:, 0] + c * pose[:, 1],
+        heave_rate=vel[:, 2].copy(),
+        surge_rate=c * vel[:, 0] + s * vel[:, 1],
+        sway_rate=-s * vel[:, 0] + c * vel[:, 1],
+    )
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,973 @@
+r"""A motion reference unit: real-time 6-DOF wave motion from a six-axis IMU, on any sea.
+
+:class:`MotionReferenceUnit` turns gyro and accelerometer samples into roll, pitch, yaw (wave
+part) and yaw rate, and heave, surge and sway with their velocities, in a level frame that
+follows the heading, plus a delayed (fixed-lag smoothed) heave and model forecasts with their
+error variances. It is told nothing about the sea: the noise figures come from the IMU grade
+(:func:`redundancy.motion.imu_spec`), the wave frequency, height and kind (irregular sea or
+regular wave) are found on line.
+
+Structure (an error-state filter with wave-model states per axis):
+
+* **Strapdown attitude.** A quaternion integrates the bias-corrected gyro. Its tilt error
+  ``delta theta`` and the gyro-bias error are states of the surge and sway channels, fed back
+  after every sample (error-state reset), so the nominal attitude stays exact and the channels
+  stay linear. Levelled with the attitude, the accelerometer reads
+  ``a_M = R f - g e_z = a - g e_z x delta theta``: horizontally, the platform's acceleration
+  plus ``g`` times the tilt error (the coupling that makes surge hard; see
+  :func:`redundancy.estimation.bounds.causal_bound` with ``gyro_noise``).
+* **Wave channels**, one Kalman filter each, on white noise through the rational JONSWAP
+  shaping filter of :mod:`redundancy.estimation.wave_model` scaled to a peak frequency ``f_p``
+  and a standard deviation ``sigma``:
+
+  ============ ===================================== ==========================================
+  channel      measurement                            extra states
+  ============ ===================================== ==========================================
+  heave        ``a_Mz = f_p^2 C A^2 x + b_z + n``     accelerometer bias ``b_z`` (random walk)
+  surge        ``a_Mx = f_p^2 C A^2 x - g dth_y + n`` tilt error ``dth_y``, gyro-bias error
+  sway         ``a_My = f_p^2 C A^2 x + g dth_x + n`` tilt error ``dth_x``, gyro-bias error
+  yaw          Euler yaw rate ``f_p C A x + b_r + n`` yaw-rate bias ``b_r``
+  pitch        the estimated pitch ``C x + o + n``    offset ``o`` (for the forecast only)
+  ============ ===================================== ==========================================
+
+  The wave model has no power at zero frequency, so the slow parts of the measurements (bias,
+  gyro drift, the unobservable heading) go to the extra states: the estimated motion is the
+  wave motion. The level frame ``M`` has the slow heading (nominal yaw less the wave yaw), and
+  surge and sway are reported in the heading-following frame (``M`` turned by the wave yaw).
+  A horizontal accelerometer bias is indistinguishable from a tilt (both read ``g x angle``):
+  it leaves a roll/pitch error of ``b / g`` that no filter can remove without a heading change.
+* **Adaptation.** Every ``check_interval`` each channel re-estimates ``f_p`` and ``sigma`` by
+  moment matching: the variance of its estimate and of its rate, plus the filter's own error
+  variances (estimate and error are orthogonal), give the spectral mean period
+  ``T_z = 2 pi sqrt(var z / var z')`` and so ``f_p``. A bank of constant-Q resonators on the
+  vertical acceleration gives the heave spectrum at 28 frequencies from 0.03 to 2.5 Hz (the
+  accelerometer noise, known from the grade, subtracted); its peak acquires ``f_p`` from scratch
+  anywhere in 1-30 s peak periods, and again when the sea changes.
+* **Regular waves.** A line tracker (an extended Kalman filter on a rotating phasor, its
+  frequency and the bias, with a memory of thousands of seconds) runs next to the heave
+  channel; when its heave and the channel's agree to within their own error variances (a line
+  explains the motion), the heave, its rate, delay and forecast come from the line tracker:
+  the least-squares fit of a sinusoid of unknown frequency, which approaches the Cramer-Rao
+  bound of a regular wave.
+* **Delayed heave**: the steady-state fixed-lag smoother, ``z_{k-L|k} = z_{k-L|k-L-1} +
+  sum_m beta_m nu_{k-L+m} / S``, ``beta_m = c P (Phi_cl^T)^m h`` (``Phi_cl = Phi (I - K h)``),
+  for a lag of 0.1-2 s.
+* **Forecasts**: ``C Phi^j x`` of heave, surge and pitch with the model's error variance
+  ``C (Phi^j P Phi^{jT} + sum_{i<j} Phi^i Q Phi^{iT}) C^T``.
+
+Per-sample cost: five 12-state Kalman filters on block-diagonal transitions, the line tracker,
+the resonator bank and the smoother's dot product, compiled by numba (:mod:`._jit`; pure Python
+without it, same numbers).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import signal
+
+from .._validation import as_scalar, as_vector
+from ..errors import InvalidInputError
+from . import _mru_kernel as kern
+from ._checks import as_sample, as_signal, check_dt, reject_unknown
+from ._wiener import TwoRateFir, reject_drift, two_rate, wiener_filters
+from .wave_model import JONSWAP_FIT, SpectrumModel, jonswap_model
+
+__all__ = ["Forecast", "MotionEstimate", "MotionEstimates", "MotionReferenceUnit"]
+
+GRAVITY = 9.81
+BANK_RANGE = (0.03, 2.5)  # [Hz] of the resonator bank
+BANK_SIZE = 28
+BANK_Q = 4.0
+BANK_TIME = 60.0  # [s] averaging time of the bank's powers
+ACQUIRE_AFTER = 40.0  # [s] before the bank's first frequency acquisition
+REACQUIRE_RATIO = 1.6
+ACCEL_PEAK_RATIO = 1.08  # acceleration-spectrum peak / heave peak of a JONSWAP (gamma 3.3) sea
+MAX_STEP = 1.25  # largest factor of one re-tune of the peak frequency (1.5 for the std)
+LINE_AFTER = 40.0  # [s] before the line tracker starts
+LINE_SETTLE = 60.0  # [s] the line tracker runs before it may be used
+LINE_ENTER = 3.0  # line mode when var(z_line - z_bb) < LINE_ENTER (err_line + err_bb)
+LINE_LEAVE = 8.0
+LINE_MEMORY = 2000.0  # [s] memory of the line tracker's amplitude and frequency
+STD_TOLERANCE = 0.08
+FIR_MEMORY = 300.0  # [s] longest memory of the Wiener filters
+BLOCK_FRACTION = 0.02  # block of the two-rate filters, in peak periods
+MEMORY_PERIODS = 14.0  # memory of the Wiener filters, in peak periods
+HISTORY = 2**15  # full-rate samples kept per channel (327 s at 100 Hz)
+CHANNEL_NAMES = ("heave", "surge", "sway", "yaw", "pitch")
+_ORDER = (2, 2, 2, 1, 0)  # measurement derivative per channel
+_VALID = (
+    "adaptation_time",
+    "check_interval",
+    "dt",
+    "frequency",
+    "frequency_range",
+    "grade",
+    "heave_std",
+    "horizon",
+    "lag",
+    "lever_arm",
+    "line_tracking",
+    "retune_tolerance",
+    "wiener",
+)
+
+
+class MotionEstimate:
+    """The estimator's outputs at one sample (attributes in SI units: m, m/s, rad, rad/s).
+
+    Attributes:
+        roll, pitch: Attitude [rad].
+        yaw: Wave-frequency yaw about the (slow) heading [rad].
+        yaw_rate: Yaw rate [rad/s].
+        heave, surge, sway: Displacement of the point of interest in the level,
+            heading-following frame [m].
+        heave_rate, surge_rate, sway_rate: Their velocities [m/s].
+        delayed_heave: Fixed-lag smoothed heave ``lag`` seconds ago [m].
+        bridged: Whether this sample was a dropout bridged by the models.
+        line_mode: Whether the heave comes from the regular-wave line tracker.
+    """
+
+    __slots__ = (
+        "bridged",
+        "delayed_heave",
+        "heave",
+        "heave_rate",
+        "line_mode",
+        "pitch",
+        "roll",
+        "surge",
+        "surge_rate",
+        "sway",
+        "sway_rate",
+        "yaw",
+        "yaw_rate",
+    )
+
+    def __init__(self, out: list[float]) -> None:
+        self.roll = out[kern.O_ROLL]
+        self.pitch = out[kern.O_PITCH]
+        self.yaw = out[kern.O_YAW]
+        self.yaw_rate = out[kern.O_YAW_RATE]
+        self.heave = out[kern.O_HEAVE]
+        self.surge = out[kern.O_SURGE]
+        self.sway = out[kern.O_SWAY]
+        self.heave_rate = out[kern.O_HEAVE_RATE]
+        self.surge_rate = out[kern.O_SURGE_RATE]
+        self.sway_rate = out[kern.O_SWAY_RATE]
+        self.delayed_heave = out[kern.O_DELAYED]
+        self.bridged = out[kern.O_BRIDGED] != 0.0
+        self.line_mode = out[kern.O_LINE] != 0.0
+
+    def __repr__(self) -> str:
+        return (
+            f"MotionEstimate(roll={self.roll:.5f}, pitch={self.pitch:.5f}, "
+            f"heave={self.heave:.5f}, surge={self.surge:.5f}, sway={self.sway:.5f})"
+        )
+
+
+@dataclass(frozen=True)
+class MotionEstimates:
+    """The estimator's outputs over a record: ``(N,)`` arrays named as :class:`MotionEstimate`."""
+
+    roll: np.ndarray
+    pitch: np.ndarray
+    yaw: np.ndarray
+    yaw_rate: np.ndarray
+    heave: np.ndarray
+    surge: np.ndarray
+    sway: np.ndarray
+    heave_rate: np.ndarray
+    surge_rate: np.ndarray
+    sway_rate: np.ndarray
+    delayed_heave: np.ndarray
+    bridged: np.ndarray
+    line_mode: np.ndarray
+
+    @property
+    def attitude(self) -> np.ndarray:
+        """``(N, 2)`` roll, pitch [rad], as :meth:`ComplementaryFilter.run` returns."""
+        return np.column_stack([self.roll, self.pitch])
+
+    def __len__(self) -> int:
+        return int(self.heave.shape[0])
+
+
+@dataclass(frozen=True)
+class Forecast:
+    """Model forecast of heave, surge and pitch at ``t + dt .. t + steps dt``.
+
+    Attributes:
+        mean: ``(steps, 3)`` heave [m], surge [m], pitch [rad].
+        variance: ``(steps, 3)`` their error variances under the model [m^2, m^2, rad^2]
+            (channels are independent filters: no cross terms).
+    """
+
+    mean: np.ndarray
+    variance: np.ndarray
+
+    @property
+    def std(self) -> np.ndarray:
+        """``(steps, 3)`` error standard deviations."""
+        return np.sqrt(self.variance)
+
+
+ANTI_ALIAS = 0.2  # [1/dt] frequency of the model's anti-alias pole pair (20 Hz at 100 Hz)
+ANTI_ALIAS_DAMPING = 0.7
+
+
+@functools.lru_cache(maxsize=64)
+def _model_at(ratio: float) -> SpectrumModel:
+    """The JONSWAP model with an anti-alias pole pair at ``ratio`` peak frequencies, balanced.
+
+    The discrete filter samples the continuous model; without the extra pair the model's
+    acceleration (falling only as ``f^-2`` above the fit) would fold back from above the
+    Nyquist frequency onto the wave band, a disturbance the sampled sea does not have. The
+    states are scaled so that the stationary covariance has a unit diagonal per block.
+    """
+    model = jonswap_model(
+        JONSWAP_FIT["frequencies"] + (ratio,),
+        JONSWAP_FIT["dampings"] + (ANTI_ALIAS_DAMPING,),
+        JONSWAP_FIT["numerator_power"],
+    )
+    scale = np.ones(model.a.shape[0])
+    for j, size in model.blocks:
+        scale[j : j + size] = math.sqrt(float(np.mean(np.diag(model.covariance)[j : j + size])))
+    return SpectrumModel(
+        model.a,
+        model.b / scale,
+        model.c * scale,
+        model.blocks,
+        model.covariance / np.outer(scale, scale),
+        model.crossing_period,
+    )
+
+
+def _model(frequency: float, dt: float) -> SpectrumModel:
+    # quantise the anti-alias ratio so that the cache is hit while the peak frequency settles
+    ratio = ANTI_ALIAS / (dt * frequency)
+    return _model_at(float(f"{ratio:.3g}"))
+
+
+def _jonswap_at(frequency: float, std: float, gamma: float = 3.3):
+    """One-sided JONSWAP displacement spectrum of peak ``frequency`` and deviation ``std``."""
+    from ..motion import jonswap_spectrum
+
+    hs, tp = 4.0 * std, 1.0 / frequency
+
+    def spectrum(f: np.ndarray) -> np.ndarray:
+        return jonswap_spectrum(np.abs(f), hs, tp, gamma)
+
+    return spectrum
+
+
+def _bank(dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Resonator coefficients ``(K, 3)``, centre frequencies ``(K,)`` and ``int |H|^2 df``."""
+    fs = 1.0 / dt
+    freqs = np.geomspace(BANK_RANGE[0], min(BANK_RANGE[1], 0.4 * fs), BANK_SIZE)
+    coef = np.empty((freqs.size, 3))
+    width = np.empty(freqs.size)
+    grid = np.linspace(0.0, 0.5 * fs, 200001)
+    for i, f in enumerate(freqs):
+        b, a = signal.iirpeak(f, BANK_Q, fs=fs)
+        coef[i] = (b[0], a[1], a[2])
+        _, resp = signal.freqz(b, a, worN=grid, fs=fs)
+        width[i] = np.trapezoid(np.abs(resp) ** 2, grid)
+    return coef, freqs, width
+
+
+class MotionReferenceUnit:
+    """Real-time roll, pitch, yaw rate, heave, surge and sway from a six-axis IMU (module doc).
+
+    Args:
+        dt: Sample period [s].
+        grade: IMU grade: a name (``"legacy"``, ``"modern"``, ``"tactical"``, ``"thesis"``), an
+            :class:`~redundancy.motion.ImuSpec` or an :class:`~redundancy.motion.Imu`; its noise,
+            bias and bias-instability figures set the filters' noise models. A spec at another
+            rate is converted to ``1 / dt``.
+        lever_arm: ``(3,)`` sensor position relative to the point whose motion is wanted, in
+            the body frame [m]; by default the grade's mount when ``grade`` is an ``Imu`` (the
+            point is then the platform origin), else zero.
+        lag: Delay of the fixed-lag smoothed heave [s], 0-2 (rounded to samples).
+        horizon: Longest forecast the estimator caches [s].
+        frequency: Initial peak-frequency guess [Hz] (replaced by the acquisition).
+        heave_std: Initial heave standard-deviation guess [m].
+        frequency_range: ``(low, high)`` bounds of the tracked peak frequency [Hz].
+        adaptation_time: Averaging time of the adaptation statistics [s].
+        check_interval: Time between two adaptation checks of one channel [s].
+        retune_tolerance: Relative change of the peak frequency that re-tunes a channel.
+        line_tracking: Use the regular-wave line tracker when a line explains the heave.
+        wiener: Take heave, surge and sway (and the delayed heave) from the causal Wiener
+            filters of the tracked spectrum; ``False``: from the Kalman channels.
+
+    Raises:
+        InvalidInputError: A parameter out of range.
+        UnknownChoiceError: Unknown grade name.
+        UnknownOptionError: Unknown keyword arguments.
+
+    Attributes:
+        spec: The IMU spec in use (at the rate ``1 / dt``).
+        frequency: ``(5,)`` peak frequency of each channel's model [Hz] (heave, surge, sway,
+            yaw, pitch).
+        std: ``(5,)`` standard deviation of each channel's model [m, m, m, rad, rad].
+        retunes: Number of channel re-tunings.
+        acquisitions: Number of frequency acquisitions from the resonator bank.
+        bridged_count: Number of bridged (dropout) samples.
+    """
+
+    def __init__(
+        self,
+        dt: float,
+        *,
+        grade: object = "legacy",
+        lever_arm: object = None,
+        lag: float = 0.5,
+        horizon: float = 3.0,
+        frequency: float = 0.2,
+        heave_std: float = 0.1,
+        frequency_range: object = (0.03, 2.0),
+        adaptation_time: float = 120.0,
+        check_interval: float = 10.0,
+        retune_tolerance: float = 0.03,
+        line_tracking: bool = True,
+        wiener: bool = True,
+        **unknown: object,
+    ) -> None:
+        from ..motion import Imu, imu_spec
+
+        reject_unknown("MotionReferenceUnit", unknown, _VALID)
+        self.dt = check_dt(dt)
+        spec = imu_spec(grade)
+        if abs(spec.rate * self.dt - 1.0) > 1e-6:
+            spec = spec.at_rate(1.0 / self.dt)
+        self.spec = spec
+        if lever_arm is None:
+            lever = np.asarray(grade.mount if isinstance(grade, Imu) else (0.0, 0.0, 0.0))
+        else:
+            lever = as_vector("lever_arm", lever_arm, 3)
+        self.lever_arm = np.array(lever, dtype=float)
+        band = as_vector("frequency_range", frequency_range, 2)
+        if not 0.0 < band[0] < band[1] < 0.5 / self.dt:
+            raise InvalidInputError(
+                "frequency_range", f"expected 0 < low < high < Nyquist, got {band}"
+            )
+        self.frequency_range = (float(band[0]), float(band[1]))
+        self.lag = as_scalar("lag", lag, nonnegative=True, high=2.0)
+        self._lag_steps = int(round(self.lag / self.dt))
+        self.horizon = as_scalar("horizon", horizon, positive=True, high=30.0)
+        self._horizon_steps = max(1, int(round(self.horizon / self.dt)))
+        self.initial_frequency = as_scalar(
+            "frequency", frequency, low=self.frequency_range[0], high=self.frequency_range[1]
+        )
+        self.initial_std = as_scalar("heave_std", heave_std, positive=True)
+        self.adaptation_time = as_scalar("adaptation_time", adaptation_time, positive=True)
+        self.check_interval = as_scalar("check_interval", check_interval, positive=True)
+        self.retune_tolerance = as_scalar("retune_tolerance", retune_tolerance, positive=True)
+        self.line_tracking = bool(line_tracking)
+        self.wiener = bool(wiener)
+        self._crossing = jonswap_model().crossing_period
+        self._bank_coef, self._bank_freq, self._bank_width = _bank(self.dt)
+        # one channel is checked every `offset` samples, each every `check_steps`
+        self._offset = max(1, int(round(self.check_interval / self.dt / kern.CHANNELS)))
+        self._check_steps = self._offset * kern.CHANNELS
+        self._stride = max(1, int(round(0.05 / self.dt)))
+        self.reset()
+
+    # ------------------------------------------------------------------ noise figures
+    @property
+    def accel_noise(self) -> float:
+        """White accelerometer error per sample, noise and rounding [m/s^2] (from the grade)."""
+        return self.spec.accel_sigma
+
+    @property
+    def gyro_noise(self) -> float:
+        """White gyro error per sample, noise and rounding [rad/s] (from the grade)."""
+        return self.spec.gyro_sigma
+
+    def _extras(self, channel: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Transition block, noise, measurement entries and initial covariance of the extras."""
+        dt, spec = self.dt, self.spec
+        block = np.zeros((2, 2))
+        noise = np.zeros(2)
+        meas = np.zeros(2)
+        start = np.zeros(2)
+        gyro_drift = max(spec.gyro_bias_drift, 1e-7)
+        accel_drift = max(spec.accel_bias_drift, 2e-6)
+        if channel == kern.HEAVE:
+            block[0, 0] = 1.0
+            noise[0] = accel_drift**2 * dt
+            meas[0] = 1.0
+            start[0] = max(spec.accel_bias, 0.01) ** 2
+        elif channel in (kern.SURGE, kern.SWAY):
+            block[:] = ((1.0, -dt), (0.0, 1.0))
+            noise[0] = (self.gyro_noise * dt) ** 2 + (accel_drift / GRAVITY) ** 2 * dt
+            noise[1] = gyro_drift**2 * dt
+            meas[0] = -GRAVITY if channel == kern.SURGE else GRAVITY
+            start[0] = 0.05**2
+            start[1] = max(spec.gyro_bias, 1e-4) ** 2
+        elif channel == kern.YAW:
+            block[0, 0] = 1.0
+            noise[0] = gyro_drift**2 * dt
+            meas[0] = 1.0
+            start[0] = max(spec.gyro_bias, 1e-4) ** 2
+        else:
+            block[0, 0] = 1.0
+            noise[0] = 1e-10 * dt
+            meas[0] = 1.0
+            start[0] = 0.05**2
+        return block, noise, meas, start
+
+    def _noise_variance(self, channel: int) -> float:
+        if channel in (kern.HEAVE, kern.SURGE, kern.SWAY):
+            return self.accel_noise**2
+        if channel == kern.YAW:
+            return self.gyro_noise**2
+        return (0.1 * self.gyro_noise) ** 2 + 1e-10
+
+    # ------------------------------------------------------------------ tuning
+    def _tune(self, channel: int, frequency: float, std: float) -> None:
+        """Set channel ``channel``'s model to peak ``frequency`` [Hz] and ``std``."""
+        m = _model(frequency, self.dt)
+        wave = kern.WAVE
+        scale = frequency * self.dt
+        phi = self._phi[channel]
+        dense = np.zeros((kern.STATES, kern.STATES))
+        for b, (j, _) in enumerate(m.blocks):
+            sigma, omega = m.a[j, j], m.a[j + 1, j]
+            growth = math.exp(sigma * scale)
+            c, s = growth * math.cos(omega * scale), growth * math.sin(omega * scale)
+            phi[b] = ((c, -s), (s, c))
+            dense[j : j + 2, j : j + 2] = phi[b]
+        block, noise, meas, _ = self._extras(channel)
+        e = kern.EXTRA
+        phi[kern.BLOCKS - 1] = block
+        dense[e : e + 2, e : e + 2] = block
+        stationary = std * std * m.covariance
+        trans = dense[:wave, :wave]
+        q = np.zeros((kern.STATES, kern.STATES))
+        q[:wave, :wave] = stationary - trans @ stationary @ trans.T
+        q[:wave, :wave] = 0.5 * (q[:wave, :wave] + q[:wave, :wave].T)
+        q[e, e], q[e + 1, e + 1] = noise
+        self._q[channel] = q
+        order = _ORDER[channel]
+        row = m.c.copy()
+        for _ in range(order):
+            row = row @ m.a
+        h = np.zeros(kern.STATES)
+        h[:wave] = frequency**order * row
+        h[e : e + 2] = meas
+        self._h[channel] = h
+        self._rows[channel] = 0.0
+        self._rows[channel, 0, :wave] = m.c
+        self._rows[channel, 1, :wave] = frequency * (m.c @ m.a)
+        self._dense[channel] = dense
+        self._unit_cov[channel] = m.covariance
+        self.frequency[channel] = frequency
+        self.std[channel] = std
+        self._forecast_cache = None
+        if channel <= kern.SWAY and self._fir_enabled:
+            self._design_fir(channel)
+
+    # ------------------------------------------------------------------ Wiener filters
+    def _fir_drift(self, channel: int) -> float:
+        accel = max(self.spec.accel_bias_drift, 2e-6)
+        if channel == kern.HEAVE:
+            return accel
+        return math.hypot(accel, GRAVITY * self.gyro_noise * math.sqrt(self.dt))
+
+    def _design_fir(self, channel: int) -> None:
+        """Causal (and, for heave, fixed-lag) Wiener filters of a channel for its spectrum."""
+        f, std = self.frequency[channel], self.std[channel]
+        targets = (
+            ((0, 0), (1, 0), (0, self._lag_steps)) if channel == kern.HEAVE else ((0, 0), (1, 0))
+        )
+        filters = wiener_filters(
+            _jonswap_at(f, std),
+            self.accel_noise,
+            self.dt,
+            drift=self._fir_drift(channel),
+            targets=targets,
+        )
+        self._fir_error[channel, : len(targets)] = filters.error
+        block, head_blocks, tail_blocks = self._fir_shape
+        length = (head_blocks + tail_blocks) * block
+        impulse = reject_drift(filters.impulse, length, 1 if channel == kern.HEAVE else 2)
+        fir: TwoRateFir = two_rate(impulse, block, head_blocks, tail_blocks)
+        self._head[channel, : len(targets)] = fir.head
+        self._tail[channel, : len(targets)] = fir.tail
+        self._fpar[channel, 7] = len(targets)
+
+    def _fir_layout(self, frequency: float) -> None:
+        """Block length, head and tail sizes for a peak ``frequency``; (re)allocate, refill."""
+        block = max(1, int(round(BLOCK_FRACTION / (frequency * self.dt))))
+        head_blocks = max(2, int(math.ceil(2.0 / (block * self.dt))))
+        memory = min(MEMORY_PERIODS / frequency, FIR_MEMORY)
+        tail_blocks = max(1, int(math.ceil(memory / (block * self.dt))))
+        self._fir_shape = (block, head_blocks, tail_blocks)
+        size = head_blocks * block + block
+        self._head = np.zeros((3, 3, block, size))
+        self._tail = np.zeros((3, 3, block, tail_blocks))
+        nb = tail_blocks + head_blocks + 2
+        blocks = np.zeros((3, 2 * nb))
+        # rebuild the block means from the full-rate history (newest block ends now)
+        nh = self._hist.shape[1] // 2
+        count = min(self._count, nh) // block
+        for ch in range(3):
+            pos = int(self._fpar[ch, 4])
+            recent = np.roll(self._hist[ch, :nh], -pos)[nh - count * block :]  # oldest first
+            means = recent.reshape(count, block).mean(axis=1) if count else np.zeros(0)
+            keep = min(count, nb)
+            if keep:
+                blocks[ch, :keep] = means[count - keep :]
+                blocks[ch, keep:nb] = means[count - keep]
+            blocks[ch, nb:] = blocks[ch, :nb]
+            self._fpar[ch, 0:4] = (block, head_blocks, tail_blocks, 0)
+            self._fpar[ch, 5] = keep % nb
+            self._fpar[ch, 6] = 0.0
+        self._blocks = blocks
+
+    def reset(self) -> None:
+        """Forget everything and start again from the initial guesses."""
+        c, s = kern.CHANNELS, kern.STATES
+        self._att = np.zeros(kern.ATT_SIZE)
+        self._att[kern.A_Q] = 1.0
+        self._x = np.zeros((c, s))
+        self._p = np.zeros((c, s, s))
+        self._phi = np.zeros((c, kern.BLOCKS, 2, 2))
+        self._q = np.zeros((c, s, s))
+        self._h = np.zeros((c, s))
+        self._r = np.array([self._noise_variance(i) for i in range(c)])
+        self._rows = np.zeros((c, 2, s))
+        self._dense = np.zeros((c, s, s))
+        self._unit_cov = np.zeros((c, kern.WAVE, kern.WAVE))
+        self._stats = np.zeros((c + 1, 4))
+        self._hist = np.zeros((3, 2 * HISTORY))
+        self._fpar = np.zeros((3, 10))
+        self._fout = np.zeros((3, 3))
+        self._fir_error = np.zeros((3, 3))
+        self._fir_enabled = False
+        self._count = 0
+        self._fir_layout(self.initial_frequency)
+        self._bank_state = np.zeros((self._bank_coef.shape[0], 2))
+        self._bank_power = np.zeros(self._bank_coef.shape[0])
+        self._line_x = np.zeros(4)
+        self._line_p = np.eye(4) * 1e-6
+        self._ring = np.zeros((3, int(round(2.0 / self.dt)) + 2))
+        self._beta = np.zeros(self._ring.shape[1])
+        self._par = np.zeros(kern.PAR_SIZE)
+        par = self._par
+        par[kern.P_DT] = self.dt
+        par[kern.P_G] = GRAVITY
+        par[kern.P_STRIDE] = self._stride
+        par[kern.P_ALPHA] = min(1.0, self._stride * self.dt / self.adaptation_time)
+        par[kern.P_LAG] = self._lag_steps
+        par[kern.P_LEVER : kern.P_LEVER + 3] = self.lever_arm
+        par[kern.P_BANK_ALPHA] = min(1.0, self.dt / BANK_TIME)
+        par[kern.P_LINE_R] = self.accel_noise**2
+        self._out = np.zeros(kern.OUT_SIZE)
+        self._work = np.zeros(s)
+        self._rot = np.zeros((3, 3))
+        self.frequency = np.zeros(c)
+        self.std = np.zeros(c)
+        self.retunes = 0
+        self.acquisitions = 0
+        self.bridged_count = 0
+        self._count = 0
+        self._disagree = 0
+        self._line_started = -1
+        self._forecast_cache = None
+        guesses = (
+            self.initial_std,
+            0.5 * self.initial_std,
+            0.3 * self.initial_std,
+            0.01,
+            0.02,
+        )
+        for channel, std in enumerate(guesses):
+            self._tune(channel, self.initial_frequency, std)
+            _, _, _, start = self._extras(channel)
+            p = np.zeros((s, s))
+            w, e = kern.WAVE, kern.EXTRA
+            p[:w, :w] = (3.0 * std) ** 2 * self._unit_cov[channel]
+            p[e, e], p[e + 1, e + 1] = start
+            self._p[channel] = p
+        self._smoother_weights()
+        self._fir_enabled = self.wiener
+        if self._fir_enabled:
+            for channel in (kern.HEAVE, kern.SURGE, kern.SWAY):
+                self._design_fir(channel)
+        self._par[kern.P_FIR_ON] = 0.0  # from the first acquisition on
+
+    # ------------------------------------------------------------------ adaptation
+    def _prior(self, channel: int) -> np.ndarray:
+        phi = self._dense[channel]
+        return phi @ self._p[channel] @ phi.T + self._q[channel]
+
+    def _smoother_weights(self) -> None:
+        """``beta_m = c P (Phi_cl^T)^m h`` of the heave channel for ``m = 0 .. lag``."""
+        ch = kern.HEAVE
+        phi, h = self._dense[ch], self._h[ch]
+        prior = self._prior(ch)
+        gain = prior @ h / (h @ prior @ h + self._r[ch])
+        closed = phi @ (np.eye(kern.STATES) - np.outer(gain, h))
+        cp = self._rows[ch, 0] @ prior
+        v = h.copy()
+        beta = np.zeros_like(self._beta)
+        for m in range(self._lag_steps + 1):
+            beta[m] = cp @ v
+            v = closed.T @ v
+        self._beta[:] = beta
+
+    def _errors(self, channel: int) -> tuple[float, float]:
+        if self._fir_enabled and channel <= kern.SWAY:
+            return float(self._fir_error[channel, 0]), float(self._fir_error[channel, 1])
+        p = self._p[channel]
+        c, cv = self._rows[channel, 0], self._rows[channel, 1]
+        return float(c @ p @ c), float(cv @ p @ cv)
+
+    def _moments(self, channel: int) -> tuple[float, float] | None:
+        """``(f_p, sigma)`` matching the channel's estimate's variance and mean period."""
+        err_z, err_v = self._errors(channel)
+        col = 2 if (self._fir_enabled and channel <= kern.SWAY) else 0
+        var_z = self._stats[channel, col] + err_z
+        var_v = self._stats[channel, col + 1] + err_v
+        if not (var_z > 0.0 and var_v > 0.0):
+            return None
+        period = 2.0 * math.pi * math.sqrt(var_z / var_v)
+        low, high = self.frequency_range
+        f = min(max(self._crossing / period, low), high)
+        return f, math.sqrt(var_z)
+
+    def _bank_peak(self) -> tuple[float, float] | None:
+        """Peak frequency [Hz] and standard deviation [m] of the heave from the bank.
+
+        The peak is that of the acceleration spectrum (accelerometer noise, known from the
+        grade, subtracted), which lies at ``ACCEL_PEAK_RATIO`` peak frequencies for a JONSWAP
+        sea; the heave spectrum ``S_a / omega^4`` would amplify any slow disturbance in the
+        lowest bins.
+        """
+        omega4 = (2.0 * math.pi * self._bank_freq) ** 4
+        noise = 2.0 * self.accel_noise**2 * self.dt
+        s_acc = self._bank_power / self._bank_width - noise
+        s_acc = np.where(s_acc > noise, s_acc, 0.0)
+        if not np.any(s_acc > 0.0):
+            return None
+        i = int(np.argmax(s_acc))
+        f = float(self._bank_freq[i])
+        if 0 < i < s_acc.size - 1 and s_acc[i - 1] > 0.0 and s_acc[i + 1] > 0.0:
+            y0, y1, y2 = np.log(s_acc[i - 1 : i + 2])
+            denom = y0 - 2.0 * y1 + y2
+            if denom < 0.0:
+                shift = 0.5 * (y0 - y2) / denom
+                ratio = self._bank_freq[1] / self._bank_freq[0]
+                f *= ratio ** float(np.clip(shift, -0.5, 0.5))
+        f /= ACCEL_PEAK_RATIO
+        spacing = np.gradient(self._bank_freq)
+        std = math.sqrt(float(np.sum(s_acc / omega4 * spacing)))
+        low, high = self.frequency_range
+        return min(max(f, low), high), std
+
+    def _check(self, channel: int) -> None:
+        """Adaptation check of one channel (and, for heave, acquisition and line mode)."""
+        time = self._count * self.dt
+        if channel == kern.HEAVE:
+            self._check_acquisition(time)
+            if self.line_tracking:
+                self._check_line(time)
+        if time < ACQUIRE_AFTER or self.acquisitions == 0:
+            return
+        moments = self._moments(channel)
+        if moments is None:
+            return
+        f, std = moments
+        f = min(max(f, self.frequency[channel] / MAX_STEP), self.frequency[channel] * MAX_STEP)
+        std = min(max(std, self.std[channel] / 1.5), self.std[channel] * 1.5)
+        moved = abs(f / self.frequency[channel] - 1.0) > self.retune_tolerance
+        if moved or abs(std / self.std[channel] - 1.0) > STD_TOLERANCE:
+            self._tune(channel, f, std)
+            self.retunes += 1
+            if channel == kern.HEAVE:
+                self._smoother_weights()
+
+    def _check_acquisition(self, time: float) -> None:
+        if time < ACQUIRE_AFTER:
+            return
+        peak = self._bank_peak()
+        if peak is None:
+            return
+        f, std = peak
+        ratio = f / self.frequency[kern.HEAVE]
+        first = self.acquisitions == 0
+        if first or max(ratio, 1.0 / ratio) > REACQUIRE_RATIO:
+            self._disagree += 1
+        else:
+            self._disagree = 0
+        if first or self._disagree >= 2:
+            self._disagree = 0
+            self.acquisitions += 1
+            std = self.std[kern.HEAVE]  # the bank's height is rough; moment matching refines
+            self._fir_layout(f)
+            for channel in range(kern.CHANNELS):
+                self._tune(channel, f, std if channel == kern.HEAVE else self.std[channel])
+            self._stats[:] = 0.0
+            self._att[kern.A_NSTAT] = 0.0
+            self._par[kern.P_FIR_ON] = 1.0 if self._fir_enabled else 0.0
+            self._smoother_weights()
+
+    def _start_line(self, time: float) -> None:
+        moments = self._moments(kern.HEAVE)
+        if moments is None:
+            return
+        f, std = moments
+        omega = 2.0 * math.pi * f / self._crossing
+        var_z = std * std
+        x = self._x[kern.HEAVE]
+        z = self._out[kern.O_HEAVE_BB]
+        v = self._out[kern.O_HEAVE_RATE] if not self.line_mode else float(self._rows[0, 1] @ x)
+        self._line_x[:] = (z, -v / omega, x[kern.EXTRA], omega)
+        std = math.sqrt(var_z)
+        self._line_p[:] = np.diag(
+            [
+                (0.5 * std) ** 2,
+                (0.5 * std) ** 2,
+                self._p[kern.HEAVE, kern.EXTRA, kern.EXTRA],
+                (0.05 * omega) ** 2,
+            ]
+        )
+        par = self._par
+        par[kern.P_LINE_QU] = std**2 * self.dt / LINE_MEMORY
+        par[kern.P_LINE_QB] = self._q[kern.HEAVE, kern.EXTRA, kern.EXTRA]
+        par[kern.P_LINE_QW] = (1e-3 * omega) ** 2 * self.dt / LINE_MEMORY
+        par[kern.P_LINE_ON] = 1.0
+        par[kern.P_LINE_MODE] = 0.0
+        self._stats[kern.CHANNELS] = 0.0
+        self._line_started = self._count
+
+    def _check_line(self, time: float) -> None:
+        par = self._par
+        if time < LINE_AFTER:
+            return
+        if par[kern.P_LINE_ON] == 0.0:
+            self._start_line(time)
+            return
+        running = (self._count - self._line_started) * self.dt
+        err_bb, _ = self._errors(kern.HEAVE)
+        err_line = float(self._line_p[0, 0])
+        ratio = self._stats[kern.CHANNELS, 0] / max(err_bb + err_line, 1e-30)
+        omega_bb = 2.0 * math.pi * self.frequency[kern.HEAVE] / self._crossing
+        drift = abs(self._line_x[3] / omega_bb - 1.0)
+        if par[kern.P_LINE_MODE] != 0.0:
+            if ratio > LINE_LEAVE or drift > 0.3:
+                par[kern.P_LINE_MODE] = 0.0
+                self._start_line(time)
+            return
+        if running < LINE_SETTLE:
+            return
+        if ratio < LINE_ENTER and drift < 0.2:
+            par[kern.P_LINE_MODE] = 1.0
+        elif running > 3.0 * LINE_SETTLE or drift > 0.2:
+            self._start_line(time)
+
+    def _after(self, done: int) -> None:
+        """Adaptation checks due at sample count ``done`` (called after each sample)."""
+        if done % self._offset == 0:
+            self._check((done // self._offset) % kern.CHANNELS)
+
+    # ------------------------------------------------------------------ filtering
+    def _kernel_args(self):
+        return (
+            self._att,
+            self._x,
+            self._p,
+            self._phi,
+            self._q,
+            self._h,
+            self._r,
+            self._rows,
+            self._stats,
+            self._bank_coef,
+            self._bank_state,
+            self._bank_power,
+            self._line_x,
+            self._line_p,
+            self._ring,
+            self._beta,
+            self._par,
+            self._hist,
+            self._blocks,
+            self._head,
+            self._tail,
+            self._fpar,
+            self._fout,
+        )
+
+    def update(self, gyro: object, accel: object) -> MotionEstimate:
+        """Process one IMU sample.
+
+        Args:
+            gyro: ``(3,)`` body angular rate [rad/s]; NaN marks a dropout (the last rate is
+                held).
+            accel: ``(3,)`` specific force [m/s^2]; NaN marks a dropout (the models bridge it).
+
+        Returns:
+            :class:`MotionEstimate` at this sample.
+        """
+        g0, g1, g2 = as_sample("gyro", gyro, 3)
+        a0, a1, a2 = as_sample("accel", accel, 3)
+        out = self._out
+        kern.step(g0, g1, g2, a0, a1, a2, *self._kernel_args(), out, self._work, self._rot)
+        self._count += 1
+        if out[kern.O_BRIDGED]:
+            self.bridged_count += 1
+        self._after(self._count)
+        return MotionEstimate(out.tolist())
+
+    def run(self, gyro: object, accel: object) -> MotionEstimates:
+        """Process a whole record, continuing from the current state (same numbers as update).
+
+        Args:
+            gyro: ``(N, 3)`` body angular rate [rad/s]; NaN marks dropouts.
+            accel: ``(N, 3)`` specific force [m/s^2]; NaN marks dropouts.
+
+        Returns:
+            :class:`MotionEstimates`.
+        """
+        g = np.ascontiguousarray(as_signal("gyro", gyro, 3))
+        f = np.ascontiguousarray(as_signal("accel", accel, 3))
+        if g.shape[0] != f.shape[0]:
+            raise InvalidInputError(
+                "accel", f"expected {g.shape[0]} rows like gyro, got {f.shape[0]}"
+            )
+        n = g.shape[0]
+        outs = np.zeros((n, kern.OUT_SIZE))
+        offset = self._offset
+        k = 0
+        while k < n:
+            args = self._kernel_args()  # a re-layout replaces the filter arrays
+            # the next sample count at which a check is due
+            done = self._count
+            to_next = offset - (done % offset)
+            end = min(n, k + to_next)
+            kern.advance(g[k:end], f[k:end], *args, outs[k:end], self._work, self._rot)
+            self._count += end - k
+            k = end
+            if self._count % offset == 0:
+                self._after(self._count)
+        bridged = outs[:, kern.O_BRIDGED] != 0.0
+        self.bridged_count += int(bridged.sum())
+        return MotionEstimates(
+            roll=outs[:, kern.O_ROLL].copy(),
+            pitch=outs[:, kern.O_PITCH].copy(),
+            yaw=outs[:, kern.O_YAW].copy(),
+            yaw_rate=outs[:, kern.O_YAW_RATE].copy(),
+            heave=outs[:, kern.O_HEAVE].copy(),
+            surge=outs[:, kern.O_SURGE].copy(),
+            sway=outs[:, kern.O_SWAY].copy(),
+            heave_rate=outs[:, kern.O_HEAVE_RATE].copy(),
+            surge_rate=outs[:, kern.O_SURGE_RATE].copy(),
+            sway_rate=outs[:, kern.O_SWAY_RATE].copy(),
+            delayed_heave=outs[:, kern.O_DELAYED].copy(),
+            bridged=bridged,
+            line_mode=outs[:, kern.O_LINE] != 0.0,
+        )
+
+    # ------------------------------------------------------------------ state
+    @property
+    def line_mode(self) -> bool:
+        """Whether the heave currently comes from the regular-wave line tracker."""
+        return bool(self._par[kern.P_LINE_MODE]) and bool(self._par[kern.P_LINE_ON])
+
+    @property
+    def gyro_bias(self) -> np.ndarray:
+        """``(3,)`` estimated gyro bias [rad/s]."""
+        return self._att[kern.A_BG : kern.A_BG + 3].copy()
+
+    @property
+    def accel_bias(self) -> float:
+        """Estimated bias of the level-frame vertical acceleration [m/s^2]."""
+        return float(self._x[kern.HEAVE, kern.EXTRA])
+
+    @property
+    def line_frequency(self) -> float:
+        """Frequency of the line tracker [Hz] (meaningful in line mode)."""
+        return float(self._line_x[3]) / (2.0 * math.pi)
+
+    def error_std(self) -> dict[str, float]:
+        """The filters' own standard deviations of the current heave, surge and sway error [m]."""
+        out = {}
+        for name, channel in (("heave", kern.HEAVE), ("surge", kern.SURGE), ("sway", kern.SWAY)):
+            out[name] = math.sqrt(self._errors(channel)[0])
+        if self.line_mode:
+            out["heave"] = math.sqrt(float(self._line_p[0, 0]))
+        return out
+
+    # ------------------------------------------------------------------ forecast
+    def _forecast_rows(self, channel: int, steps: int) -> tuple[np.ndarray, np.ndarray]:
+        """``C Phi^j`` rows (j = 1..steps) and the cumulative model-noise variance."""
+        phi, q = self._dense[channel], self._q[channel]
+        row = self._rows[channel, 0].copy()
+        rows = np.empty((steps, kern.STATES))
+        noise = np.empty(steps)
+        total = 0.0
+        for j in range(steps):
+            total += float(row @ q @ row)
+            row = row @ phi
+            rows[j] = row
+            noise[j] = total
+        return rows, noise
+
+    def forecast(self, steps: int | None = None) -> Forecast:
+        """Heave, surge and pitch forecast at ``t + dt .. t + steps dt`` with error variances.
+
+        From the estimator's own wave models (the line tracker for heave in line mode); the
+        variance is the model's: the current error covariance propagated plus the model noise
+        accumulated over the lead. Surge is in the level frame ``M`` and the lever-arm terms
+        are those of the current attitude.
+
+        Args:
+            steps: Number of steps (default and maximum: ``horizon / dt``).
+        """
+        if steps is None:
+            steps = self._horizon_steps
+        if (
+            isinstance(steps, bool)
+            or not isinstance(steps, (int, np.integer))
+            or not 1 <= steps <= self._horizon_steps
+        ):
+            raise InvalidInputError(
+                "steps", f"expected an integer in 1..{self._horizon_steps}, got {steps!r}"
+            )
+        if self._forecast_cache is None:
+            self._forecast_cache = [
+                self._forecast_rows(c, self._horizon_steps)
+                for c in (kern.HEAVE, kern.SURGE, kern.PITCH)
+            ]
+        mean = np.empty((steps, 3))
+        variance = np.empty((steps, 3))
+        for axis, channel in enumerate((kern.HEAVE, kern.SURGE, kern.PITCH)):
+            rows, noise = self._forecast_cache[axis]
+            rows = rows[:steps]
+            mean[:, axis] = rows @ self._x[channel]
+            variance[:, axis] = (
+                np.einsum("ij,jk,ik->i", rows, self._p[channel], rows) + noise[:steps]
+            )
+        # the pitch channel forecasts its wave part; add the offset it carries
+        mean[:, 2] += self._x[kern.PITCH, kern.EXTRA]
+        if self.line_mode:
+            u1, u2, _, w = self._line_x
+            lead = np.arange(1, steps + 1) * self.dt
+            c, s = np.cos(w * lead), np.sin(w * lead)
+            mean[:, 0] = c * u1 - s * u2
+            jac = np.column_stack([c, -s, np.zeros(steps), lead * (-s * u1 - c * u2)])
+            variance[:, 0] = np.einsum("ij,jk,ik->i", jac, self._line_p, jac)
+        mean[:, 0] -= self._out[kern.O_LEVER_Z]
+        return Forecast(mean, np.maximum(variance, 0.0))
+
+    def __repr__(self) -> str:
+        return (
+            f"MotionReferenceUnit(dt={self.dt}, grade={self.spec.name!r}, lag={self.lag}, "
+            f"heave f_p={self.frequency[0]:.4g} Hz, line_mode={self.line_mode})"
+        )

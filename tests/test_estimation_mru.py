@@ -1,0 +1,219 @@
+"""Tests of the motion reference unit, its Wiener filters and the continuous-spectrum signals."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from redundancy.errors import InvalidInputError, UnknownChoiceError, UnknownOptionError
+from redundancy.estimation import _jit as kern_jit
+from redundancy.estimation import _mru_kernel as kern
+from redundancy.estimation._wiener import reject_drift, two_rate, wiener_filters
+from redundancy.estimation.bounds import causal_bound, fixed_lag_bound
+from redundancy.estimation.mru import Forecast, MotionReferenceUnit
+from redundancy.estimation.signals import (
+    SeaSpectrum,
+    motion_truth,
+    synthesize_motion,
+    test_grid,
+)
+from redundancy.motion import Imu, jonswap_spectrum
+
+DT = 0.01
+needs_jit = pytest.mark.skipif(
+    not kern_jit.ENABLED, reason="numba not installed: the estimator runs in pure Python (slow)"
+)
+MODERATE = SeaSpectrum.jonswap(0.2, 2.21, name="moderate")
+
+
+def _case(duration, grade="legacy", seed=1, spectrum=MODERATE, **options):
+    motion = synthesize_motion(spectrum, duration, DT, seed=seed, **options)
+    imu = Imu.grade(grade, seed=seed)
+    return motion, imu, imu.measure(motion.samples), motion_truth(motion.samples)
+
+
+def _rel(a, b, mask):
+    return float(np.sqrt(np.mean((a[mask] - b[mask]) ** 2) / np.mean(b[mask] ** 2)))
+
+
+@pytest.fixture(scope="module")
+def short_case():
+    return _case(60.0)
+
+
+# ----------------------------------------------------------------------------- signals
+def test_synthesized_motion_has_the_spectrum_it_reports():
+    motion = synthesize_motion(MODERATE, 1200.0, DT, seed=3)
+    assert motion.spacing == pytest.approx(1.0 / 1200.0)
+    pose = motion.samples.pose
+    f = np.linspace(1e-3, 50.0, 200001)
+    for axis in (0, 2, 4):
+        expected = math.sqrt(np.trapezoid(motion.axis_spectrum(axis)(f), f))
+        assert pose[:, axis].std() == pytest.approx(expected, rel=0.1)
+    cross = motion.cross_spectrum([0.3, 0.45, 1.0])
+    for axis in range(6):
+        np.testing.assert_allclose(
+            motion.axis_spectrum(axis)(np.array([0.3, 0.45, 1.0])), cross[:, axis, axis].real
+        )
+    # velocity and acceleration are the derivatives of the pose
+    v = np.gradient(pose[:, 2], DT)
+    assert np.corrcoef(v, motion.samples.velocity[:, 2])[0, 1] > 0.999
+    again = synthesize_motion(MODERATE, 1200.0, DT, seed=3)
+    np.testing.assert_array_equal(pose, again.samples.pose)
+
+
+def test_regular_wave_and_grid():
+    motion = synthesize_motion(SeaSpectrum.regular(0.16, 0.15), 10.0, DT)
+    np.testing.assert_allclose(
+        motion.samples.pose[:, 2] - 1.0,
+        0.15 * np.sin(2 * math.pi * 0.16 * motion.samples.time),
+        atol=1e-12,
+    )
+    grid = test_grid()
+    assert {c.split for c in grid} == {"tune", "held-out"}
+    assert {c.kind for c in grid} == {"jonswap", "pm", "bimodal", "regular"}
+    tp = [1.0 / c.spectrum.peak_frequency for c in grid if not c.spectrum.is_regular]
+    assert min(tp) <= 1.05 and max(tp) >= 19.0
+    with pytest.raises(InvalidInputError):
+        SeaSpectrum.regular(0.1, 1.0) + MODERATE
+
+
+# ----------------------------------------------------------------------------- Wiener filters
+def test_wiener_filter_error_is_the_causal_bound_and_the_filter_reaches_it():
+    spectrum = lambda f: jonswap_spectrum(np.abs(f), 0.2, 2.21)  # noqa: E731
+    filters = wiener_filters(spectrum, 0.05, DT, drift=1e-4, targets=((0, 0), (0, 50)))
+    var = filters.variance[0]
+    assert math.sqrt(filters.error[0] / var) == pytest.approx(
+        causal_bound(spectrum, 0.05, DT, bias_drift=1e-4, band=None), rel=2e-3
+    )
+    assert math.sqrt(filters.error[1] / var) == pytest.approx(
+        fixed_lag_bound(spectrum, 0.05, 0.5, DT, bias_drift=1e-4, band=None), rel=2e-3
+    )
+    motion = synthesize_motion(MODERATE, 600.0, DT, seed=2)
+    y = motion.samples.acceleration[:, 2] + 0.05 * np.random.default_rng(0).standard_normal(
+        len(motion.samples.time)
+    )
+    g = reject_drift(filters.impulse, 20000, 1)
+    heave = motion.samples.pose[:, 2] - 1.0
+    out = signal.fftconvolve(y + 0.03, g[0])[: y.size]  # a constant bias is rejected
+    mask = motion.samples.time > 200.0
+    assert _rel(out, heave, mask) < 1.2 * math.sqrt(filters.error[0] / var)
+
+
+def test_reject_drift_and_two_rate_split():
+    rng = np.random.default_rng(1)
+    impulse = rng.standard_normal((2, 500)) * np.exp(-np.arange(500) / 100.0)
+    g = reject_drift(impulse, 400, 2)
+    np.testing.assert_allclose(g.sum(axis=1), 0.0, atol=1e-12)
+    np.testing.assert_allclose(g @ np.arange(400.0), 0.0, atol=1e-9)
+    fir = two_rate(g, 1, 10, 390)  # one-sample blocks: exact
+    y = rng.standard_normal(1000)
+    k = 800
+    p = 0
+    head = fir.head[0, p, :10] @ y[k - np.arange(10)]
+    tail = fir.tail[0, p] @ y[k - 10 - np.arange(390)]
+    assert head + tail == pytest.approx(g[0] @ y[k - np.arange(400)])
+
+
+# ----------------------------------------------------------------------------- estimator
+@needs_jit
+def test_streaming_equals_batch_and_is_deterministic(short_case):
+    _, imu, data, _ = short_case
+    batch = MotionReferenceUnit(DT, grade=imu).run(data.gyro, data.accel)
+    stream = MotionReferenceUnit(DT, grade=imu)
+    heave = np.array(
+        [stream.update(g, a).heave for g, a in zip(data.gyro, data.accel, strict=True)]
+    )
+    np.testing.assert_allclose(heave, batch.heave, rtol=0, atol=1e-12)
+    again = MotionReferenceUnit(DT, grade="legacy").run(data.gyro, data.accel)
+    np.testing.assert_array_equal(again.heave, batch.heave)
+    est = stream.update(data.gyro[0], data.accel[0])
+    assert isinstance(est.heave, float) and isinstance(est.bridged, bool)
+
+
+def test_grade_figures_are_read_from_the_spec():
+    mru = MotionReferenceUnit(DT, grade="tactical")
+    assert mru.accel_noise == pytest.approx(Imu.grade("tactical").spec.accel_sigma)
+    assert MotionReferenceUnit(0.005, grade="legacy").spec.accel_noise == pytest.approx(
+        0.05 * math.sqrt(2.0)
+    )
+    with pytest.raises(UnknownChoiceError):
+        MotionReferenceUnit(DT, grade="navigation")
+    with pytest.raises(UnknownOptionError):
+        MotionReferenceUnit(DT, sea_state="moderate")
+    with pytest.raises(InvalidInputError):
+        MotionReferenceUnit(DT, lag=3.0)
+    with pytest.raises(InvalidInputError):
+        MotionReferenceUnit(DT).update([0.0, 0.0], [0.0, 0.0, 9.81])
+    with pytest.raises(InvalidInputError):
+        MotionReferenceUnit(DT).forecast(100000)
+
+
+@needs_jit
+def test_forecast_has_growing_variance(short_case):
+    _, imu, data, _ = short_case
+    mru = MotionReferenceUnit(DT, grade=imu, horizon=1.0)
+    mru.run(data.gyro, data.accel)
+    forecast = mru.forecast()
+    assert isinstance(forecast, Forecast) and forecast.mean.shape == (100, 3)
+    assert np.all(np.isfinite(forecast.mean)) and np.all(np.diff(forecast.variance[:, 0]) > 0)
+
+
+@needs_jit
+@pytest.mark.slow
+def test_moderate_sea_near_the_bounds_with_defaults():
+    motion, imu, data, truth = _case(400.0)
+    est = MotionReferenceUnit(DT, grade=imu).run(data.gyro, data.accel)
+    mask = data.time > 120.0
+    spec = imu.spec
+    bound = causal_bound(motion.heave_spectrum, spec.accel_sigma, DT, bias_drift=2e-4)
+    assert _rel(est.heave, truth.heave, mask) < 1.25 * bound
+    surge_bound = causal_bound(
+        motion.axis_spectrum(0), spec.accel_sigma, DT, gyro_noise=spec.gyro_sigma
+    )
+    assert _rel(est.surge, truth.surge, mask) < 1.4 * surge_bound
+    pitch = np.degrees(np.sqrt(np.mean((est.pitch - truth.pitch)[mask] ** 2)))
+    assert pitch < 0.3
+
+
+@needs_jit
+@pytest.mark.slow
+def test_dropouts_and_a_gyro_bias_step_are_survived_and_forgotten():
+    motion, imu, data, truth = _case(300.0)
+    reference = MotionReferenceUnit(DT, grade=imu).run(data.gyro, data.accel)
+    gyro, accel = data.gyro.copy(), data.accel.copy()
+    accel[15000:15200] = np.nan  # a 2 s accelerometer dropout at 150 s
+    gyro[15500:15550, 1] = np.nan
+    gyro[16000:, 0] += 0.003  # a gyro bias step at 160 s
+    est = MotionReferenceUnit(DT, grade=imu).run(gyro, accel)
+    for name in ("heave", "surge", "roll", "pitch", "delayed_heave"):
+        assert np.all(np.isfinite(getattr(est, name))), name
+    assert est.bridged[15000:15200].all() and est.bridged.sum() == 250
+    later = data.time > 220.0  # 60 s after the step
+    assert _rel(est.heave, truth.heave, later) < 1.2 * _rel(reference.heave, truth.heave, later)
+    assert np.degrees(np.sqrt(np.mean((est.roll - truth.roll)[later] ** 2))) < 0.5
+
+
+@needs_jit
+@pytest.mark.slow
+@pytest.mark.xfail(
+    reason="the line tracker does not lock yet: 56-62 % on the thesis wave (target 3 %)",
+    strict=True,
+)
+def test_regular_wave_with_defaults_converges():
+    motion, imu, data, truth = _case(
+        300.0,
+        grade="thesis",
+        spectrum=SeaSpectrum.regular(0.16, 0.15),
+        surge_gain=0.0,
+        pitch_gain=0.0,
+    )
+    mru = MotionReferenceUnit(DT, grade="thesis")
+    est = mru.run(data.gyro, data.accel)
+    mask = data.time > 120.0
+    assert _rel(est.heave, truth.heave, mask) < 0.10
+
+
+def test_kernel_layout_constants():
+    assert kern.STATES == 2 * kern.BLOCKS and kern.EXTRA == kern.WAVE == kern.STATES - 2

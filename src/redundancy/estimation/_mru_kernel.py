@@ -153,6 +153,10 @@ def _correct(x, p, h, r, y, work):
     for i in range(n):
         if p[i, i] < 0.0:
             p[i, i] = 0.0
+        for j in range(i):  # keep P symmetric against round-off
+            v = 0.5 * (p[i, j] + p[j, i])
+            p[i, j] = v
+            p[j, i] = v
     return nu, s
 
 
@@ -563,6 +567,16 @@ def step(
             delayed += beta[m] * ring[1, (old + m) % size]
     out[O_DELAYED] = delayed - ring[2, old]
     att[A_RING] = float((ring_pos + 1) % size)
+    # never a non-finite output: a diverged channel is zeroed and the sample flagged
+    for c in range(CHANNELS):
+        if not math.isfinite(_dot(x[c], x[c])):
+            for i in range(STATES):
+                x[c, i] = 0.0
+            out[O_BRIDGED] = 1.0
+    for i in range(OUT_SIZE):
+        if not math.isfinite(out[i]):
+            out[i] = 0.0
+            out[O_BRIDGED] = 1.0
     # ---------------------------------------------------------------- adaptation statistics
     att[A_SINCE] += 1.0
     if att[A_SINCE] >= par[P_STRIDE]:

@@ -14,7 +14,8 @@
 * :class:`PlatformSensor`: the platform's own pose from its leg-length encoders (noise,
   quantisation, forward kinematics at the controller's rate, latency, causal velocity).
 * :class:`ArmMount`: the arm-base frame on the top platform and its world transforms.
-* :class:`Imu`: ADIS16350-like specific force and angular rate; :func:`thesis_heave_case` is
+* :class:`Imu`: specific force and angular rate, ADIS16350-like or of a grade of DESIGN.md
+  (:meth:`Imu.grade`, :data:`IMU_GRADES`, :class:`ImuSpec`); :func:`thesis_heave_case` is
   the sec. 4.2 heave-estimation case.
 
 Pose convention: ``(x, y, z, roll, pitch, yaw)`` [m, rad] of the top platform in the world,
@@ -22,7 +23,7 @@ Pose convention: ``(x, y, z, roll, pitch, yaw)`` [m, rad] of the top platform in
 """
 
 from .drawing import draw_joint_layout, draw_platform
-from .imu import Imu, ImuData
+from .imu import IMU_GRADES, Imu, ImuData, ImuSpec, imu_spec
 from .mount import ArmMount
 from .platform_motion import MotionSamples, PlatformMotion, platform_motion
 from .platform_sensor import PlatformReading, PlatformSensor, PlatformSensorData
@@ -47,8 +48,10 @@ __all__ = [
     "DirectionalSea",
     "GRAVITY",
     "HermiteRecord",
+    "IMU_GRADES",
     "Imu",
     "ImuData",
+    "ImuSpec",
     "MotionSamples",
     "PlatformMotion",
     "PlatformReading",
@@ -64,6 +67,7 @@ __all__ = [
     "draw_joint_layout",
     "draw_platform",
     "froude_scale",
+    "imu_spec",
     "jonswap_spectrum",
     "pierson_moskowitz_spectrum",
     "platform_motion",

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from redundancy.errors import InvalidInputError, UnknownChoiceError, UnknownOptionError
 from redundancy import _jit as kern_jit
+from redundancy.errors import InvalidInputError, UnknownChoiceError, UnknownOptionError
 from redundancy.estimation import _mru_kernel as kern
 from redundancy.estimation._wiener import reject_drift, two_rate, wiener_filters
 from redundancy.estimation.bounds import causal_bound, fixed_lag_bound

@@ -1,9 +1,9 @@
 r"""The per-sample arithmetic of :class:`~redundancy.estimation.mru.MotionReferenceUnit`.
 
-Plain loops over small numpy arrays, compiled by numba when it is installed (:mod:`redundancy._jit`);
-the same source runs in pure Python without it. :mod:`.mru` owns the models, the adaptation
-and the public interface; this module only advances the state by one sample (:func:`step`) or
-by a block of samples (:func:`advance`).
+Plain loops over small numpy arrays, compiled by numba when it is installed
+(:mod:`redundancy._jit`); the same source runs in pure Python without it. :mod:`.mru` owns the
+models, the adaptation and the public interface; this module only advances the state by one
+sample (:func:`step`) or by a block of samples (:func:`advance`).
 
 Layout. ``C = 5`` wave channels (:data:`HEAVE`, :data:`SURGE`, :data:`SWAY`, :data:`YAW`,
 :data:`PITCH`), each a Kalman filter on ``S = 14`` states whose transition is block diagonal

@@ -56,8 +56,8 @@ Structure (an error-state filter with wave-model states per axis):
   ``C (Phi^j P Phi^{jT} + sum_{i<j} Phi^i Q Phi^{iT}) C^T``.
 
 Per-sample cost: five 12-state Kalman filters on block-diagonal transitions, the line tracker,
-the resonator bank and the smoother's dot product, compiled by numba (:mod:`redundancy._jit`; pure Python
-without it, same numbers).
+the resonator bank and the smoother's dot product, compiled by numba (:mod:`redundancy._jit`;
+pure Python without it, same numbers).
 """
 
 from __future__ import annotations

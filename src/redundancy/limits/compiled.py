@@ -140,7 +140,8 @@ def evaluate(
     Box limits merge into the tightest bounds ``lo``, ``hi`` (which start as given, e.g.
     ``-inf``/``+inf``), with the index of the limit that sets each side in ``lo_owner``,
     ``hi_owner`` (unchanged where none does); row limits append their rows to ``G``, ``h``
-    (capacity: the sum of :func:`row_count`), with their limit index in ``row_owner``.
+    (capacity: the sum of :func:`row_count`), with their limit index in ``row_owner``. Owner
+    arrays may be float (indices are stored exactly) or integer.
 
     Returns:
         The number of rows written.

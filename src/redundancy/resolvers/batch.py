@@ -58,5 +58,5 @@ def resolve_batch(
             out.append(resolver.step(q, x, dt))
         X = np.array([r.qdot for r in out]).reshape(Q.shape[0], n)
         return X, np.array([r.status for r in out], dtype=object)
-    X, codes = step_batch(resolver._data, resolver._ints, Q, XDOT, dt, resolver._jacobian)
+    X, codes = step_batch(resolver._data, resolver._ints, Q, XDOT, dt, resolver._no_extra)
     return X, table[codes]

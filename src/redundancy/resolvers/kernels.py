@@ -172,48 +172,56 @@ def prepare(
     q: np.ndarray,
     xdot: np.ndarray,
     dt: float,
-    J_given: np.ndarray,
-    use_given: bool,
-    extra_lo: np.ndarray,
-    extra_hi: np.ndarray,
-    extra_owner: np.ndarray,
-    extra_G: np.ndarray,
-    extra_h: np.ndarray,
-    extra_row_owner: np.ndarray,
+    extra: np.ndarray,
+    J: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    owner: np.ndarray,
+    G: np.ndarray,
+    h: np.ndarray,
+    row_owner: np.ndarray,
 ) -> tuple:
-    """Everything a step needs at ``q``: Jacobian, limits, scaled task, secondary velocity.
+    """Everything a step needs at ``q``, written into the given arrays; returns ``(u, xs, k)``.
 
-    ``extra_*`` are the bounds and rows of the limits evaluated in Python (their owners
-    numbered after the compiled limits; ``-1`` where none). Returns ``(J, u, xs, lo, hi,
-    lo_owner, hi_owner, G, h, row_owner)`` with ``u`` the task after the reach scaling.
+    Fills the task Jacobian ``J`` (the arm's, or the one in ``extra``), the merged velocity
+    bounds ``lo``, ``hi`` with the limit owning each side in ``owner`` (lower sides first, then
+    upper; ``-1`` where none), and the first ``k`` rows of ``G``, ``h`` with their limits in
+    ``row_owner``. ``extra`` is the packed input of :func:`no_extra`: a given Jacobian and the
+    bounds and rows of the limits written in Python (their owners numbered after the compiled
+    limits). Returns the task ``u`` after the reach scaling, the secondary velocity ``xs`` and
+    the number of rows.
     """
     revolute, lengths, geometry, kinds, offsets, params, weights, mid, box_lo, box_hi, vmax, o = (
         spec
     )
     n = q.shape[0]
     m = xdot.shape[0]
-    J = np.empty((m, n))
-    if use_given or revolute.shape[0] == 0:
-        J[:, :] = J_given
+    # extra = [use_given, k_extra, J (m n), lo (n), hi (n), owner (2 n), G (k n), h (k), owners (k)]
+    k_extra = int(extra[1])
+    if extra[0] > 0.5 or revolute.shape[0] == 0:
+        for r in range(m):
+            for i in range(n):
+                J[r, i] = extra[2 + r * n + i]
     else:
         tool_jacobian(revolute, lengths, q, J)
+    e = 2 + m * n
+    for i in range(n):
+        lo[i] = extra[e + i]
+        hi[i] = extra[e + n + i]
+        owner[i] = extra[e + 2 * n + i]
+        owner[n + i] = extra[e + 3 * n + i]
     lever = np.ones(n)
     if geometry.shape[0] == n:
         cylinder_levers(geometry, q, lever)
-    lo = extra_lo.copy()
-    hi = extra_hi.copy()
-    lo_owner = extra_owner[:n].copy()
-    hi_owner = extra_owner[n:].copy()
-    k_compiled = row_capacity(kinds, offsets, params, n)
-    k_extra = extra_h.shape[0]
-    G = np.zeros((k_compiled + k_extra, n))
-    h = np.empty(k_compiled + k_extra)
-    row_owner = np.empty(k_compiled + k_extra, dtype=np.int64)
-    evaluate(kinds, offsets, params, q, lever, dt, lo, hi, lo_owner, hi_owner, G, h, row_owner)
+    k = evaluate(kinds, offsets, params, q, lever, dt, lo, hi, owner[:n], owner[n:], G, h,
+                 row_owner)
+    e += 4 * n
     for j in range(k_extra):
-        G[k_compiled + j] = extra_G[j]
-        h[k_compiled + j] = extra_h[j]
-        row_owner[k_compiled + j] = extra_row_owner[j]
+        for i in range(n):
+            G[k + j, i] = extra[e + j * n + i]
+        h[k + j] = extra[e + k_extra * n + j]
+        row_owner[k + j] = extra[e + k_extra * (n + 1) + j]
+    k += k_extra
     # Task scaling: a task far beyond the joints' reach is scaled along its direction.
     u = xdot.copy()
     finite = True
@@ -230,7 +238,8 @@ def prepare(
         cap = TASK_SCALE_CAP * math.sqrt(reach)
         speed = _norm(xdot)
         if speed > cap > 0.0:
-            u = xdot * (cap / speed)
+            for r in range(m):
+                u[r] = xdot[r] * (cap / speed)
     xs = np.zeros(n)
     if o[O_AVOIDANCE] > 0.0:
         for i in range(n):
@@ -243,7 +252,7 @@ def prepare(
             qm[i] -= _GRADIENT_STEP
             grad = (_manipulability(revolute, lengths, qp) - _manipulability(revolute, lengths, qm))
             xs[i] += o[O_MANIPULABILITY] * grad / (2.0 * _GRADIENT_STEP) / weights[i]
-    return J, u, xs, lo, hi, lo_owner, hi_owner, G, h, row_owner
+    return u, xs, k
 
 
 @njit
@@ -301,6 +310,18 @@ def _met_by_residual(residual: float, xdot: np.ndarray, tolerance: float) -> boo
     return residual <= tolerance * _norm(xdot) + ABSOLUTE_TOLERANCE
 
 
+@njit
+def _residual(J: np.ndarray, x: np.ndarray, xdot: np.ndarray) -> float:
+    """``||J x - xdot||``."""
+    total = 0.0
+    for r in range(J.shape[0]):
+        e = -xdot[r]
+        for i in range(J.shape[1]):
+            e += J[r, i] * x[i]
+        total += e * e
+    return math.sqrt(total)
+
+
 @dual
 def solve_step(
     workspace: object,
@@ -308,56 +329,55 @@ def solve_step(
     q: np.ndarray,
     xdot: np.ndarray,
     dt: float,
-    J_given: np.ndarray,
-    use_given: bool,
-    extra_lo: np.ndarray,
-    extra_hi: np.ndarray,
-    extra_owner: np.ndarray,
-    extra_G: np.ndarray,
-    extra_h: np.ndarray,
-    extra_row_owner: np.ndarray,
+    extra: np.ndarray,
     warm: np.ndarray,
+    J: np.ndarray,
+    x: np.ndarray,
+    z_box: np.ndarray,
+    z: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    owner: np.ndarray,
+    G: np.ndarray,
+    h: np.ndarray,
+    row_owner: np.ndarray,
 ) -> tuple:
-    """One resolution step of the method in ``spec`` (module docstring), on unpacked data.
+    """One resolution step of the method in ``spec`` (module docstring), into the given arrays.
+
+    ``J``, ``lo`` ... ``row_owner`` are filled as by :func:`prepare`; ``x`` gets the joint
+    velocity (zero when FAILED), ``z_box`` and ``z`` the multipliers of the bounds (> 0 upper,
+    < 0 lower) and of the rows.
 
     Returns:
-        ``(x, status, residual, iterations, z_box, z, lo, hi, lo_owner, hi_owner, G, h,
-        row_owner, active)``: the joint velocity (zero when FAILED), status code, task
-        residual ``||J x - xdot||`` [m/s] (for condition, the tool-point miss of the step over
-        ``dt``), solver iterations, the multipliers of the bounds (> 0 upper, < 0 lower) and
-        rows, the merged bounds and rows with the limit owning each side and row, and the
-        active stacked rows (the next warm start).
+        ``(status, residual, iterations, k, active)``: status code, task residual
+        ``||J x - xdot||`` [m/s] (for condition, the tool-point miss of the step over ``dt``),
+        solver iterations, the number of rows and the active constraints (the next warm start).
     """
     o = spec[11]
     method = int(o[O_METHOD])
     n = q.shape[0]
-    J, u, xs, lo, hi, lo_owner, hi_owner, G, h, row_owner = prepare(
-        spec, q, xdot, dt, J_given, use_given, extra_lo, extra_hi, extra_owner, extra_G,
-        extra_h, extra_row_owner,
-    )
-    k = h.shape[0]
-    z_box = np.zeros(n)
-    z = np.zeros(k)
+    u, xs, k = prepare(spec, q, xdot, dt, extra, J, lo, hi, owner, G, h, row_owner)
+    for i in range(n):
+        x[i] = 0.0
+        z_box[i] = 0.0
+    for j in range(k):
+        z[j] = 0.0
     none = np.zeros(0, dtype=np.int64)
     tolerance = o[O_TASK_TOLERANCE]
     if method == PINV or method == DLS:
         scale = 1.0 / np.sqrt(spec[6])
         if method == PINV:
-            x = pseudo_inverse(J, u, scale, o[O_RCOND])
+            v = pseudo_inverse(J, u, scale, o[O_RCOND])
         else:
             lam = adaptive_damping(J * scale, o[O_DAMPING], int(o[O_ADAPTIVE]), o[O_THRESHOLD])
-            x = damped_least_squares(J, u, lam, scale)
-        finite = True
+            v = damped_least_squares(J, u, lam, scale)
         for i in range(n):
-            if not math.isfinite(x[i]):
-                finite = False
-        if not finite:
-            return (np.zeros(n), FAILED, _norm(xdot), 0, z_box, z, lo, hi, lo_owner, hi_owner,
-                    G, h, row_owner, none)
-        residual = _norm(matvec(J, x) - xdot)
-        status = status_of(_met_by_residual(residual, xdot, tolerance), False, True)
-        return (x, status, residual, 0, z_box, z, lo, hi, lo_owner, hi_owner, G, h, row_owner,
-                none)
+            if not math.isfinite(v[i]):
+                return FAILED, _norm(xdot), 0, k, none
+        for i in range(n):
+            x[i] = v[i]
+        residual = _residual(J, x, xdot)
+        return status_of(_met_by_residual(residual, xdot, tolerance), False, True), residual, 0, k, none
     if method == CONDITION:
         revolute, lengths, box_lo, box_hi = spec[0], spec[1], spec[8], spec[9]
         p = np.empty(2)
@@ -370,9 +390,9 @@ def solve_step(
             q_next = condition_faithful(tx, ty, l1, l2, box_lo, box_hi)
         else:
             q_next = condition_step(tx, ty, q, l1, l2, box_lo, box_hi)
-        x = (q_next - q) / dt
         active = False
         for i in range(n):
+            x[i] = (q_next[i] - q[i]) / dt
             # A joint outside its position box (after an overshoot or a disturbance) comes back
             # at the recovery speed of the limits, inside the speed limit, as in the QP methods;
             # inside the box the thesis algorithm's own step is kept.
@@ -390,48 +410,43 @@ def solve_step(
             if min(q[i] + x[i] * dt - box_lo[i], box_hi[i] - q[i] - x[i] * dt) <= 1e-9:
                 active = True
         status = status_of(_met_by_residual(residual, xdot, tolerance), active, True)
-        return (x, status, residual, 0, z_box, z, lo, hi, lo_owner, hi_owner, G, h, row_owner,
-                none)
+        return status, residual, 0, k, none
     for i in range(n):
         if lo[i] > hi[i]:  # contradictory limits: no velocity satisfies them
-            return (np.zeros(n), FAILED, _norm(xdot), 0, z_box, z, lo, hi, lo_owner,
-                    hi_owner, G, h, row_owner, none)
+            return FAILED, _norm(xdot), 0, k, none
     H, f, D, exact = qp_terms(spec, q, J, u, xs)
     max_iter = int(o[O_MAX_ITER])
+    Gk = G[:k]
+    hk = h[:k]
     if exact:
-        x, met, code, iterations, z_box, z, active = lexicographic(
-            workspace, J, u, D, xs, lo, hi, G, h, warm, max_iter
+        v, met, code, iterations, zb, zr, active = lexicographic(
+            workspace, J, u, D, xs, lo, hi, Gk, hk, warm, max_iter
         )
     else:
         no_A = np.zeros((0, n))
         no_b = np.zeros(0)
-        x, code, iterations, z_box, z, y, active = qp_solve(
-            workspace, H, f, lo, hi, G, h, no_A, no_b, warm, max_iter
+        v, code, iterations, zb, zr, y, active = qp_solve(
+            workspace, H, f, lo, hi, Gk, hk, no_A, no_b, warm, max_iter
         )
         met = True
     if code != 0:
-        return (np.zeros(n), FAILED, _norm(xdot), iterations, np.zeros(n), np.zeros(k), lo, hi,
-                lo_owner, hi_owner, G, h, row_owner, none)
+        return FAILED, _norm(xdot), iterations, k, none
+    binding = False
     for i in range(n):  # remove round-off beyond a bound: q + x dt stays inside a position box
-        if x[i] > hi[i]:
-            x[i] = hi[i]
-        elif x[i] < lo[i]:
-            x[i] = lo[i]
-    residual = _norm(matvec(J, x) - xdot)
+        x[i] = hi[i] if v[i] > hi[i] else (lo[i] if v[i] < lo[i] else v[i])
+        z_box[i] = zb[i]
+        if abs(zb[i]) > _DUAL:
+            binding = True
+    for j in range(k):
+        z[j] = zr[j]
+        if zr[j] > _DUAL:
+            binding = True
+    residual = _residual(J, x, xdot)
     if not exact:
         met = _met_by_residual(residual, xdot, tolerance)
     elif _norm(u - xdot) > 0.0:  # a task beyond ten times the reach was scaled: not met
         met = False
-    binding = False
-    for i in range(n):
-        if abs(z_box[i]) > _DUAL:
-            binding = True
-    for j in range(k):
-        if z[j] > _DUAL:
-            binding = True
-    status = status_of(met, binding, True)
-    return (x, status, residual, iterations, z_box, z, lo, hi, lo_owner, hi_owner, G, h, row_owner,
-            active)
+    return status_of(met, binding, True), residual, iterations, k, active
 
 
 # ---------------------------------------------------------------------- packed data
@@ -512,7 +527,11 @@ def extra_size(n: int, m: int, k: int) -> int:
 
 
 def no_extra(n: int, m: int, J: np.ndarray | None = None) -> np.ndarray:
-    """The ``extra`` input with no Python limits (and the given Jacobian ``J``, if any)."""
+    """The ``extra`` input with no Python limits (and the given Jacobian ``J``, if any).
+
+    Layout: ``[use_given, k, J (m n), lo (n), hi (n), owners (2 n), G (k n), h (k),
+    row owners (k)]``.
+    """
     extra = np.zeros(extra_size(n, m, 0))
     if J is not None:
         extra[0] = 1.0
@@ -523,47 +542,34 @@ def no_extra(n: int, m: int, J: np.ndarray | None = None) -> np.ndarray:
     return extra
 
 
-def out_size(n: int, capacity: int) -> int:
+def out_size(n: int, m: int, capacity: int) -> int:
     """Length of the ``out`` buffer of :func:`step` for ``capacity`` rows."""
-    return OUT_HEADER + 6 * n + capacity * (n + 3) + 2 * n + capacity
+    return OUT_HEADER + m * n + 6 * n + capacity * (n + 3) + 2 * n + capacity
 
 
-def out_buffer(n: int, capacity: int) -> np.ndarray:
+def out_buffer(n: int, m: int, capacity: int) -> np.ndarray:
     """A fresh ``out`` buffer of :func:`step` (no warm start yet)."""
-    out = np.zeros(out_size(n, capacity))
+    out = np.zeros(out_size(n, m, capacity))
     out[OUT_CAPACITY] = capacity
     return out
 
 
 @njit
-def _unpack_extra(extra: np.ndarray, n: int, m: int) -> tuple:
-    use_given = extra[0] > 0.5
-    k = int(extra[1])
-    o = 2
-    J = extra[o : o + m * n].reshape((m, n))
-    o += m * n
-    lo = extra[o : o + n]
-    hi = extra[o + n : o + 2 * n]
-    owner = extra[o + 2 * n : o + 4 * n].astype(np.int64)
-    o += 4 * n
-    G = extra[o : o + k * n].reshape((k, n))
-    o += k * n
-    h = extra[o : o + k]
-    row_owner = extra[o + k : o + 2 * k].astype(np.int64)
-    return J, use_given, lo, hi, owner, G, h, row_owner
+def out_views(out: np.ndarray, n: int, m: int) -> tuple:
+    """Views of ``out``: ``(J, x, z_box, lo, hi, owner, z, h, row_owner, G, warm)``.
 
-
-@njit
-def out_views(out: np.ndarray, n: int) -> tuple:
-    """Views of ``out``: ``(x, z_box, lo, hi, lo_owner, hi_owner, z, h, row_owner, G, warm)``."""
+    ``owner`` holds the lower sides' owners, then the upper sides'; owners are limit indices
+    (``-1`` none) stored as floats.
+    """
     K = int(out[OUT_CAPACITY])
     o = OUT_HEADER
+    J = out[o : o + m * n].reshape((m, n))
+    o += m * n
     x = out[o : o + n]
     z_box = out[o + n : o + 2 * n]
     lo = out[o + 2 * n : o + 3 * n]
     hi = out[o + 3 * n : o + 4 * n]
-    lo_owner = out[o + 4 * n : o + 5 * n]
-    hi_owner = out[o + 5 * n : o + 6 * n]
+    owner = out[o + 4 * n : o + 6 * n]
     o += 6 * n
     z = out[o : o + K]
     h = out[o + K : o + 2 * K]
@@ -571,7 +577,7 @@ def out_views(out: np.ndarray, n: int) -> tuple:
     G = out[o + 3 * K : o + 3 * K + K * n].reshape((K, n))
     o += 3 * K + K * n
     warm = out[o : o + 2 * n + K]
-    return x, z_box, lo, hi, lo_owner, hi_owner, z, h, row_owner, G, warm
+    return J, x, z_box, lo, hi, owner, z, h, row_owner, G, warm
 
 
 def step(
@@ -581,40 +587,34 @@ def step(
     """One resolution step (:func:`solve_step`) on packed data; results written into ``out``.
 
     ``out`` also carries the exact solver's warm start from one step to the next (the active
-    rows of the last step; ``out[OUT_WARM_COUNT] = 0`` starts cold).
+    constraints of the last step; ``out[OUT_WARM_COUNT] = 0`` starts cold).
 
     Returns:
-        The status code.
+        The status code, or ``-1`` if ``q``, ``xdot`` or ``dt`` is not finite (or ``dt <= 0``):
+        the caller raises the typed error.
     """
+    for i in range(q.shape[0]):
+        if not math.isfinite(q[i]):
+            return -1
+    for i in range(xdot.shape[0]):
+        if not math.isfinite(xdot[i]):
+            return -1
+    if not (dt > 0.0 and math.isfinite(dt)):
+        return -1
     n, m = ints[0], ints[1]
     spec = unpack(data, ints)
-    J, use_given, elo, ehi, eowner, eG, eh, erow = _unpack_extra(extra, n, m)
-    x_o, zb_o, lo_o, hi_o, lown_o, hown_o, z_o, h_o, row_o, G_o, warm_o = out_views(out, n)
+    J, x, z_box, lo, hi, owner, z, h, row_owner, G, warm_o = out_views(out, n, m)
     count = int(out[OUT_WARM_COUNT])
     warm = np.empty(count, dtype=np.int64)
     for i in range(count):
         warm[i] = int(warm_o[i])
-    (x, status, residual, iterations, z_box, z, lo, hi, lo_owner, hi_owner, G, h, row_owner,
-     active) = solve_step(workspace, spec, q, xdot, dt, J, use_given, elo, ehi, eowner, eG, eh,
-                          erow, warm)
-    k = h.shape[0]
+    status, residual, iterations, k, active = solve_step(
+        workspace, spec, q, xdot, dt, extra, warm, J, x, z_box, z, lo, hi, owner, G, h, row_owner
+    )
     out[OUT_STATUS] = status
     out[OUT_RESIDUAL] = residual
     out[OUT_ITERATIONS] = iterations
     out[OUT_ROWS] = k
-    for i in range(n):
-        x_o[i] = x[i]
-        zb_o[i] = z_box[i]
-        lo_o[i] = lo[i]
-        hi_o[i] = hi[i]
-        lown_o[i] = lo_owner[i]
-        hown_o[i] = hi_owner[i]
-    for j in range(k):
-        z_o[j] = z[j]
-        h_o[j] = h[j]
-        row_o[j] = row_owner[j]
-        for i in range(n):
-            G_o[j, i] = G[j, i]
     count = min(active.shape[0], warm_o.shape[0])
     for i in range(count):
         warm_o[i] = active[i]
@@ -629,27 +629,32 @@ step_compiled = njit(step)
 @njit
 def step_batch(
     data: np.ndarray, ints: np.ndarray, Q: np.ndarray, XDOT: np.ndarray, dt: float,
-    J: np.ndarray,
+    extra: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`solve_step` (exact solver, cold) at every row of ``Q``, ``XDOT``: ``(X, status)``.
 
-    ``J`` is the task's fixed Jacobian (used when the task has no arm).
+    ``extra`` is :func:`no_extra` (with the task's fixed Jacobian when it has no arm).
     """
     B = Q.shape[0]
-    n = ints[0]
+    n, m = ints[0], ints[1]
     spec = unpack(data, ints)
+    K = int(ints[3])
     X = np.empty((B, n))
     status = np.empty(B, dtype=np.int64)
-    inf = np.full(n, math.inf)
-    owner = np.full(2 * n, -1, dtype=np.int64)
-    no_G = np.zeros((0, n))
-    no_h = np.zeros(0)
-    no_owner = np.zeros(0, dtype=np.int64)
+    J = np.empty((m, n))
+    z_box = np.empty(n)
+    z = np.empty(K)
+    lo = np.empty(n)
+    hi = np.empty(n)
+    owner = np.empty(2 * n)
+    G = np.zeros((K, n))
+    h = np.empty(K)
+    row_owner = np.empty(K)
     cold = np.zeros(0, dtype=np.int64)
     exact = np.int64(0)
     for b in range(B):
-        out = solve_step(exact, spec, Q[b], XDOT[b], dt, J, False, -inf, inf, owner, no_G, no_h,
-                         no_owner, cold)
-        X[b] = out[0]
-        status[b] = out[1]
+        status[b], _, _, _, _ = solve_step(
+            exact, spec, Q[b], XDOT[b], dt, extra, cold, J, X[b], z_box, z, lo, hi, owner, G, h,
+            row_owner,
+        )
     return X, status

@@ -159,15 +159,21 @@ class Resolver:
             self._static_speed(),
             option_values,
         )
-        self._capacity = self._compiled_rows + self._python_rows
-        self._out = kernels.out_buffer(self.n, self._capacity)
+        self._allocate(self._compiled_rows + self._python_rows)
         self._no_extra = kernels.no_extra(
             self.n, self.m, None if self.arm is not None else self._jacobian
         )
         # Compiled with the project's solver; interpreted (the same source) with another
         # backend, whose solves then go through its workspace.
         self._kernel = kernels.step_compiled if self.workspace is None else kernels.step
-        self._views = getattr(kernels.out_views, "py_func", kernels.out_views)
+
+    def _allocate(self, capacity: int) -> None:
+        """The kernel's output buffer for ``capacity`` rows, and Python views into it."""
+        self._capacity = capacity
+        self._out = kernels.out_buffer(self.n, self.m, capacity)
+        views = getattr(kernels.out_views, "py_func", kernels.out_views)
+        self._views = views(self._out, self.n, self.m)
+        self._x = self._views[1]
 
     # ------------------------------------------------------------------ construction
     def _make_weights(self, weights: object, vmax: np.ndarray | None) -> np.ndarray:
@@ -353,22 +359,25 @@ class Resolver:
 
     # ------------------------------------------------------------------ stepping
     def _inputs(self, q: object, xdot: object, dt: object, jacobian: object) -> tuple:
+        """Checked inputs; float64 arrays of the right shape pass as they are (the kernel
+        checks their entries: a non-finite one comes back as code -1, see :meth:`_reject`)."""
         n, m = self.n, self.m
-        if type(q) is np.ndarray and q.dtype == _F64 and q.shape == (n,):
-            if not all(map(math.isfinite, q.tolist())):
-                as_vector("q", q, n)
-        else:
+        if not (type(q) is np.ndarray and q.dtype == _F64 and q.shape == (n,)):
             q = as_vector("q", q, n)
-        if type(xdot) is np.ndarray and xdot.dtype == _F64 and xdot.shape == (m,):
-            if not all(map(math.isfinite, xdot.tolist())):
-                as_vector("xdot", xdot, m)
-        else:
+        if not (type(xdot) is np.ndarray and xdot.dtype == _F64 and xdot.shape == (m,)):
             xdot = as_vector("xdot", xdot, m)
-        if type(dt) is not float or not (0.0 < dt < math.inf):
+        if type(dt) is not float:
             dt = as_scalar("dt", dt, positive=True)
         if jacobian is None:
             return q, xdot, dt, None
         return q, xdot, dt, as_matrix("jacobian", jacobian, (m, n))
+
+    def _reject(self, q: np.ndarray, xdot: np.ndarray, dt: float) -> None:
+        """Raise the typed error for inputs the kernel refused (non-finite, ``dt <= 0``)."""
+        as_vector("q", q, self.n)
+        as_vector("xdot", xdot, self.m)
+        as_scalar("dt", dt, positive=True)
+        raise InvalidInputError("q", "rejected by the step")  # unreachable: one check fails
 
     def _extra(self, q: np.ndarray, dt: float, J: np.ndarray | None) -> np.ndarray:
         """The kernel's ``extra`` input: a given Jacobian and the limits written in Python."""
@@ -400,8 +409,7 @@ class Resolver:
                 rows_owner.append(np.full(rows.h.shape[1], float(code)))
         k = sum(int(h.shape[0]) for h in rows_h)
         if self._compiled_rows + k > self._capacity:  # a Python limit gave more rows than before
-            self._capacity = self._compiled_rows + k
-            self._out = kernels.out_buffer(n, self._capacity)
+            self._allocate(self._compiled_rows + k)
         parts = [
             [0.0 if J is None else 1.0, float(k)],
             np.zeros(m * n) if J is None else J.ravel(),
@@ -431,26 +439,27 @@ class Resolver:
         """
         t0 = time.perf_counter()
         q, xdot, dt, J = self._inputs(q, xdot, dt, jacobian)
-        extra = self._extra(q, dt, J)
+        extra = self._no_extra if J is None and not self._python else self._extra(q, dt, J)
         out = self._out
         t1 = time.perf_counter()
         code = self._kernel(self.workspace or 0, self._data, self._ints, q, xdot, dt, extra, out)
         t2 = time.perf_counter()
-        n = self.n
-        x = out[kernels.OUT_HEADER : kernels.OUT_HEADER + n].copy()
-        status = _STATUS[code]
+        if code < 0:
+            self._reject(q, xdot, dt)
+        x = self._x.copy()
         active = self._active(x) if code == 1 or code == 2 else ()
         message = ""
         if code == 3 and self.workspace is not None and self.workspace.last is not None:
             message = self.workspace.last.message
         return Resolution(
-            x, status, float(out[kernels.OUT_RESIDUAL]), active, t1 - t0, t2 - t1,
-            int(out[kernels.OUT_ITERATIONS]), message,
+            x, _STATUS[code], out.item(kernels.OUT_RESIDUAL), active, t1 - t0, t2 - t1,
+            int(out.item(kernels.OUT_ITERATIONS)), message,
         )
 
     def _active(self, x: np.ndarray) -> tuple[ActiveLimit, ...]:
         """Name the limits whose multipliers are positive (or, for condition, that it hit)."""
-        _, z_box, lo, hi, lo_owner, hi_owner, z, h, row_owner, G, _ = self._views(self._out, self.n)
+        _, _, z_box, lo, hi, owner, z, h, row_owner, G, _ = self._views
+        lo_owner, hi_owner = owner[: self.n], owner[self.n :]
         k = int(self._out[kernels.OUT_ROWS])
         z, h, row_owner, G = z[:k], h[:k], row_owner[:k], G[:k]
         names = self._names
@@ -485,11 +494,16 @@ class Resolver:
                 "method", "condition is a geometric (position-level) algorithm, not a QP"
             )
         q, xdot, dt, J_in = self._inputs(q, xdot, dt, jacobian)
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(xdot)) and dt > 0):
+            self._reject(q, xdot, dt)
         spec = kernels.unpack(self._data, self._ints)
-        extra = kernels._unpack_extra(self._extra(q, dt, J_in), self.n, self.m)
-        J, u, xs, lo, hi, lo_owner, hi_owner, G, h, row_owner = kernels.prepare(
-            spec, q, xdot, dt, *extra
-        )
+        n, m, K = self.n, self.m, self._capacity
+        J, lo, hi, owner = np.empty((m, n)), np.empty(n), np.empty(n), np.empty(2 * n)
+        G, h, row_owner = np.zeros((K, n)), np.empty(K), np.empty(K)
+        extra = self._extra(q, dt, J_in)
+        u, xs, k = kernels.prepare(spec, q, xdot, dt, extra, J, lo, hi, owner, G, h, row_owner)
+        G, h, row_owner = G[:k], h[:k], row_owner[:k].astype(np.int64)
+        lo_owner, hi_owner = owner[:n].astype(np.int64), owner[n:].astype(np.int64)
         from ..backends import QPProblem
 
         if self.spec.kind == "qp":

@@ -36,9 +36,9 @@ from redundancy.estimation.bounds import causal_bound, fixed_lag_bound  # noqa: 
 from redundancy.estimation.mru import MotionReferenceUnit  # noqa: E402
 from redundancy.estimation.signals import (  # noqa: E402
     SeaSpectrum,
+    case_grid,
     motion_truth,
     synthesize_motion,
-    test_grid,
 )
 from redundancy.motion import Imu  # noqa: E402
 
@@ -184,7 +184,7 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="the lab JONSWAP seas only")
     args = parser.parse_args()
     print(f"machine load (1 min): {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
-    cells = test_grid(args.grades, args.split)
+    cells = case_grid(args.grades, args.split)
     if args.quick:
         cells = [c for c in cells if c.name in ("calm", "moderate", "rough")]
     if args.seas:

@@ -14,9 +14,9 @@ from redundancy.estimation.bounds import causal_bound, fixed_lag_bound
 from redundancy.estimation.mru import Forecast, MotionReferenceUnit
 from redundancy.estimation.signals import (
     SeaSpectrum,
+    case_grid,
     motion_truth,
     synthesize_motion,
-    test_grid,
 )
 from redundancy.motion import Imu, jonswap_spectrum
 
@@ -70,7 +70,7 @@ def test_regular_wave_and_grid():
         0.15 * np.sin(2 * math.pi * 0.16 * motion.samples.time),
         atol=1e-12,
     )
-    grid = test_grid()
+    grid = case_grid()
     assert {c.split for c in grid} == {"tune", "held-out"}
     assert {c.kind for c in grid} == {"jonswap", "pm", "bimodal", "regular"}
     tp = [1.0 / c.spectrum.peak_frequency for c in grid if not c.spectrum.is_regular]

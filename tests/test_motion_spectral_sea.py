@@ -9,7 +9,7 @@ from scipy.integrate import quad
 from redundancy.errors import InvalidInputError
 from redundancy.motion import DirectionalSea, jonswap_spectrum, sea_state, spreading_moments
 from redundancy.motion._harmonics import harmonic_sum
-from redundancy.motion.spectral_sea import record_step
+from redundancy.motion.spectral_sea import SeaSpectrum, record_step, sea_spectrum
 
 MODERATE = sea_state("moderate")
 
@@ -125,3 +125,28 @@ def test_synthesis_is_the_trigonometric_sum_and_its_derivatives():
 def test_rejects_what_is_not_an_irregular_sea():
     with pytest.raises(InvalidInputError, match="JONSWAP"):
         DirectionalSea(sea_state("thesis-regular"), seed=0, duration=10.0)
+
+
+def test_any_irregular_spectrum_swell_plus_wind_sea_at_full_scale():
+    """One synthesis for every spectrum: a sum's band runs from the lowest to the highest peak."""
+    swell, wind = SeaSpectrum.jonswap(1.0, 14.0, 5.0), SeaSpectrum.pierson_moskowitz(1.5, 6.0)
+    both = swell + wind
+    assert both.variance == pytest.approx((1.0**2 + 1.5**2) / 16)
+    assert both.cutoff((0.0, 10.0)) == (0.0, pytest.approx(10 / 6.0))
+    assert both.peak_frequency == pytest.approx(1 / 14.0)
+    sea = DirectionalSea(both, seed=2, duration=1800.0)
+    assert sea.high == pytest.approx(10 / 6.0) and sea.spacing <= 1 / 1800.0
+    f = np.linspace(1e-4, sea.high, 200001)
+    assert sea.energies.sum() == pytest.approx(np.trapezoid(both(f), f), rel=1e-3)
+    np.testing.assert_allclose(
+        sea.spectrum(np.array([0.05, 0.2, 2.0])),
+        [both(0.05), both(0.2), 0.0],
+    )
+    # a state and its spectrum give the same record
+    state = DirectionalSea(MODERATE, seed=1, duration=100.0)
+    spectrum = DirectionalSea(sea_spectrum(MODERATE), seed=1, duration=100.0)
+    np.testing.assert_array_equal(state.amplitudes, spectrum.amplitudes)
+    with pytest.raises(InvalidInputError):
+        DirectionalSea(SeaSpectrum.regular(0.2, 0.1), seed=0, duration=10.0)
+    with pytest.raises(InvalidInputError):
+        SeaSpectrum.regular(0.1, 1.0) + wind

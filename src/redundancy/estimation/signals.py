@@ -1,33 +1,40 @@
-r"""Test signals for the motion estimators: continuous-spectrum seas, 6-DOF platform motion, a grid.
+r"""Test signals for the motion estimators: continuous-spectrum 6-DOF platform motion, and a grid.
 
 An estimator is only as well tested as its signals. These are built so that no record is a
-resolvable sum of lines and the spectrum's tail is not cut:
+resolvable sum of lines and the spectrum's tail is not cut short of where the platform's own
+motion is:
 
-* :class:`SeaSpectrum`: a one-sided surface-elevation spectrum ``S(f)`` [m^2/Hz] (JONSWAP,
-  Pierson-Moskowitz, a sum of them such as swell plus wind sea, or a regular wave's line), a
-  plain callable, so it can be handed to :mod:`redundancy.estimation.bounds` as it is.
-* :func:`synthesize_motion`: random-amplitude, random-phase FFT synthesis over the whole record
-  (component spacing ``1 / duration``, every bin from ``1 / duration`` to the Nyquist frequency,
-  so the full ``f^-5`` tail), each frequency travelling in a direction drawn from a cos-2s
-  spreading function, through the response operators of :mod:`redundancy.motion.platform_motion`
-  (heave follows the surface, surge/sway the orbital motion, roll/pitch/yaw the slope averaged
-  over the footprint). It returns :class:`~redundancy.motion.MotionSamples` that
-  :meth:`redundancy.motion.Imu.measure` takes, and the pose cross-spectral density
-  ``S_ij(f)`` of the simulated motion (:meth:`SynthesizedMotion.cross_spectrum`, pose order
-  x, y, z, roll, pitch, yaw), the spectrum the bounds are computed for.
-* :func:`test_grid`: the seas x grades x seeds on which the estimators are tuned (``"tune"``) and
+* :class:`~redundancy.motion.spectral_sea.SeaSpectrum` (re-exported here): a one-sided
+  surface-elevation spectrum ``S(f)`` [m^2/Hz] (JONSWAP, Pierson-Moskowitz, a sum of them such
+  as swell plus wind sea, or a regular wave's line), a plain callable, so it can be handed to
+  :mod:`redundancy.estimation.bounds` as it is.
+* :func:`synthesize_motion`: the motion package's one FFT synthesis
+  (:class:`~redundancy.motion.spectral_sea.DirectionalSea`: random-amplitude, random-phase
+  components at the spacing ``1 / P <= 1 / duration``, the band ``(0, 10)`` peak frequencies by
+  default, cos-2s spreading through four directional moment processes) on the sample grid
+  itself (record step ``dt``: no interpolation), through the platform's response operators
+  (:mod:`redundancy.motion.platform_motion`: heave follows the surface, surge/sway the orbital
+  motion, roll/pitch/yaw the slope averaged over the footprint), without the workspace scaling
+  of :func:`~redundancy.motion.platform_motion` (full-scale seas keep their size). A regular
+  wave stays one line, analytic at every sample. It returns
+  :class:`~redundancy.motion.MotionSamples` that :meth:`redundancy.motion.Imu.measure` takes,
+  and the pose cross-spectral density of the simulated motion
+  (:meth:`SynthesizedMotion.cross_spectrum`, pose order x, y, z, roll, pitch, yaw), the
+  spectrum the bounds are computed for.
+* :func:`case_grid`: the seas x grades on which the estimators are tuned (``"tune"``) and
   reported (``"held-out"``); nothing is tuned per case.
 
-With complex amplitudes ``A_k`` (circular Gaussian, ``E|A_k|^2 = 2 S(f_k) df``) the elevation is
-``eta(t) = Re sum_k A_k e^{i omega_k t}`` and each pose coordinate ``j`` is
-``Re sum_k H_j(f_k, beta_k) A_k e^{i omega_k t}`` with
+With the directional moments ``m_b(f) = int A(f, beta) g_b(beta) d beta``,
+``g = (1, cos beta, sin beta, sin beta cos beta)``, each pose coordinate is
+``Re sum_k sum_b H_jb(f_k) m_b(f_k) e^{i omega_k t}`` with
 
-.. math:: H_z = G_z, \quad H_x = -i G_x \cos\beta, \quad H_y = -i G_y \sin\beta, \quad
-          H_\phi = -i G_\phi W k \sin\beta, \quad H_\theta = i G_\theta W k \cos\beta, \quad
-          H_\psi = G_\psi W k \sin\beta \cos\beta
+.. math:: H_z = G_z g_1, \quad H_x = -i G_x g_2, \quad H_y = -i G_y g_3, \quad
+          H_\phi = -i G_\phi W k g_3, \quad H_\theta = i G_\theta W k g_2, \quad
+          H_\psi = G_\psi W k g_4
 
 ``k = omega^2 / g``, ``W = exp(-(k l)^2 / 2)`` (the response operators of
-:func:`redundancy.motion.platform_motion`, same default gains).
+:func:`redundancy.motion.platform_motion`, same default gains), and the cross-spectral density
+is ``S(f) H M H^H`` with ``M`` the cos-2s moment matrix.
 """
 
 from __future__ import annotations
@@ -40,129 +47,30 @@ import numpy as np
 
 from .._validation import as_scalar, check_options
 from ..errors import InvalidInputError
+from ..motion.platform_motion import _GAINS, MotionSamples, _transfer
+from ..motion.spectral_sea import DEFAULT_BAND, DirectionalSea, SeaSpectrum
 
 __all__ = [
+    "GAINS",
     "GridCase",
     "MotionTruth",
     "SeaSpectrum",
     "SynthesizedMotion",
     "motion_truth",
+    "case_grid",
     "synthesize_motion",
-    "test_grid",
 ]
 
-GRAVITY = 9.81
-GAINS = {
-    "heave_gain": 1.0,
-    "surge_gain": 0.5,
-    "sway_gain": 0.5,
-    "roll_gain": 0.5,
-    "pitch_gain": 0.5,
-    "yaw_gain": 0.2,
-    "averaging_length": 0.25,
-}
-"""Response-operator gains, as :func:`redundancy.motion.platform_motion` uses by default."""
+GAINS: dict[str, float] = dict(_GAINS)
+"""Response-operator gains, those :func:`redundancy.motion.platform_motion` uses by default."""
+
+_SYNTH_OPTIONS = ("band", "heading", "neutral_height", "spreading", *GAINS)
 
 
-@dataclass(frozen=True)
-class SeaSpectrum:
-    """A one-sided surface-elevation spectrum: a sum of JONSWAP / PM parts, or a regular line.
-
-    Build it with :meth:`jonswap`, :meth:`pierson_moskowitz`, :meth:`regular` or ``a + b``
-    (e.g. swell plus wind sea).
-
-    Attributes:
-        name: Label.
-        parts: ``(hs [m], tp [s], gamma [-])`` of each JONSWAP part (gamma 1: PM).
-        line: ``(frequency [Hz], amplitude [m])`` of a regular wave, or ``None``.
-    """
-
-    name: str
-    parts: tuple[tuple[float, float, float], ...] = ()
-    line: tuple[float, float] | None = None
-
-    @classmethod
-    def jonswap(cls, hs: float, tp: float, gamma: float = 3.3, name: str = "") -> SeaSpectrum:
-        """JONSWAP sea of significant height ``hs`` [m] and peak period ``tp`` [s]."""
-        hs = as_scalar("hs", hs, positive=True)
-        tp = as_scalar("tp", tp, positive=True)
-        gamma = as_scalar("gamma", gamma, low=1.0)
-        return cls(name or f"JONSWAP Hs {hs:g} Tp {tp:g} g {gamma:g}", ((hs, tp, gamma),))
-
-    @classmethod
-    def pierson_moskowitz(cls, hs: float, tp: float, name: str = "") -> SeaSpectrum:
-        """Pierson-Moskowitz (fully developed) sea: JONSWAP with gamma 1."""
-        return cls.jonswap(hs, tp, 1.0, name or f"PM Hs {hs:g} Tp {tp:g}")
-
-    @classmethod
-    def regular(cls, frequency: float, amplitude: float, name: str = "") -> SeaSpectrum:
-        """A regular wave ``amplitude sin(2 pi frequency t)`` (a line, no continuous part)."""
-        f = as_scalar("frequency", frequency, positive=True)
-        a = as_scalar("amplitude", amplitude, positive=True)
-        return cls(name or f"regular {f:g} Hz {a:g} m", (), (f, a))
-
-    def __add__(self, other: SeaSpectrum) -> SeaSpectrum:
-        if self.line is not None or other.line is not None:
-            raise InvalidInputError("other", "a regular wave cannot be added to a sea")
-        return SeaSpectrum(f"{self.name} + {other.name}", self.parts + other.parts)
-
-    @property
-    def is_regular(self) -> bool:
-        """Whether this is a line (regular wave)."""
-        return self.line is not None
-
-    @property
-    def variance(self) -> float:
-        """Elevation variance [m^2] (``Hs^2 / 16`` summed, or ``a^2 / 2``)."""
-        if self.line is not None:
-            return 0.5 * self.line[1] ** 2
-        return sum(hs * hs / 16.0 for hs, _, _ in self.parts)
-
-    @property
-    def peak_frequency(self) -> float:
-        """Frequency [Hz] of the largest spectral peak (or of the line)."""
-        if self.line is not None:
-            return self.line[0]
-        f = np.geomspace(1e-3, 10.0, 4000)
-        return float(f[np.argmax(self(f))])
-
-    def __call__(self, f: object) -> np.ndarray:
-        """``S(f)`` [m^2/Hz] at frequencies ``f`` [Hz] (zero for a regular wave)."""
-        from ..motion import jonswap_spectrum
-
-        freq = np.asarray(f, dtype=float)
-        out = np.zeros_like(freq)
-        for hs, tp, gamma in self.parts:
-            out = out + jonswap_spectrum(np.abs(freq), hs, tp, gamma)
-        return out
-
-
-def _spread(rng: np.random.Generator, count: int, spreading: float) -> np.ndarray:
-    """Directions from ``D(beta) ~ cos^(2s)(beta / 2)`` by inverse-CDF sampling."""
-    if math.isinf(spreading):
-        return np.zeros(count)
-    grid = np.linspace(-math.pi, math.pi, 4097)
-    pdf = np.cos(grid / 2.0) ** (2.0 * spreading)
-    cdf = np.concatenate([[0.0], np.cumsum(0.5 * (pdf[1:] + pdf[:-1]))])
-    return np.interp(rng.uniform(size=count), cdf / cdf[-1], grid)
-
-
-def _responses(f: np.ndarray, beta: np.ndarray, gains: dict[str, float]) -> np.ndarray:
-    """``(6, ...)`` complex response operators of the pose to the elevation (module docstring)."""
-    k = (2.0 * math.pi * f) ** 2 / GRAVITY
-    wk = k * np.exp(-0.5 * (k * gains["averaging_length"]) ** 2)
-    cb, sb = np.cos(beta), np.sin(beta)
-    one = np.ones(np.broadcast(f, beta).shape)
-    return np.stack(
-        [
-            -1j * gains["surge_gain"] * cb * one,
-            -1j * gains["sway_gain"] * sb * one,
-            gains["heave_gain"] * one + 0j,
-            -1j * gains["roll_gain"] * wk * sb,
-            1j * gains["pitch_gain"] * wk * cb,
-            gains["yaw_gain"] * wk * sb * cb + 0j,
-        ]
-    )
+def _moments_of(heading: float) -> np.ndarray:
+    """``g(beta) = (1, cos beta, sin beta, sin beta cos beta)`` of one direction."""
+    c, s = math.cos(heading), math.sin(heading)
+    return np.array([1.0, c, s, s * c])
 
 
 @dataclass(frozen=True)
@@ -176,62 +84,47 @@ class SynthesizedMotion:
         spreading: cos-2s exponent ``s`` [-] (``inf``: long-crested).
         gains: Response-operator gains.
         neutral_height: Height of the neutral pose [m].
-        spacing: Component spacing ``1 / duration`` [Hz].
+        spacing: Component spacing ``1 / P`` [Hz] (``<= 1 / duration``; 0 for a line).
+        sea: The :class:`~redundancy.motion.spectral_sea.DirectionalSea` of an irregular sea
+            (grid, band, amplitudes), or ``None`` for a regular wave.
     """
 
-    samples: object
+    samples: MotionSamples
     spectrum: SeaSpectrum
     heading: float
     spreading: float
     gains: dict[str, float] = field(repr=False)
     neutral_height: float
     spacing: float
+    sea: DirectionalSea | None = field(default=None, repr=False)
 
     def cross_spectrum(self, f: object) -> np.ndarray:
         """``(F, 6, 6)`` one-sided cross-spectral density of the pose deviation [m^2/Hz, ...].
 
-        ``S_ij(f) = S(f) E_beta[H_i H_j^*]`` over the spreading function; Hermitian per
-        frequency, real on the diagonal. Pose order x, y, z, roll, pitch, yaw.
+        ``S_ij(f) = S(f) (H M H^H)_ij`` inside the record's band, zero outside (and for a
+        regular wave, a line with no density); Hermitian per frequency, real on the diagonal.
+        Pose order x, y, z, roll, pitch, yaw.
         """
-        freq = np.atleast_1d(np.asarray(f, dtype=float))
-        if math.isinf(self.spreading):
-            beta = np.array([self.heading])
-            weight = np.ones(1)
-        else:
-            beta = np.linspace(-math.pi, math.pi, 721)
-            weight = np.cos(beta / 2.0) ** (2.0 * self.spreading)
-            weight /= weight.sum()
-            beta = beta + self.heading
-        h = _responses(freq[:, None], beta[None, :], self.gains)  # (6, F, B)
-        cross = np.einsum("ifb,jfb,b->fij", h, np.conj(h), weight)
-        return cross * self.spectrum(freq)[:, None, None]
+        freq = np.atleast_1d(np.asarray(f, dtype=float)).reshape(-1)
+        if self.sea is None:
+            return np.zeros((freq.size, 6, 6), dtype=complex)
+        response = _transfer(np.abs(freq), self.gains)  # (F, 6, 4)
+        out = response @ self.sea.moments @ np.conj(response.transpose(0, 2, 1))
+        return out * self.sea.spectrum(np.abs(freq))[:, None, None]
 
     def axis_spectrum(self, axis: int) -> Callable[[np.ndarray], np.ndarray]:
-        """``S_jj(f)`` of one pose coordinate as a callable (for the bounds)."""
-        if not 0 <= axis < 6:
-            raise InvalidInputError("axis", f"expected 0..5, got {axis!r}")
-
-        if math.isinf(self.spreading):
-            beta = np.array([self.heading])
-            weight = np.ones(1)
-        else:
-            beta = np.linspace(-math.pi, math.pi, 721)
-            weight = np.cos(beta / 2.0) ** (2.0 * self.spreading)
-            weight /= weight.sum()
-            beta = beta + self.heading
-        # |H_j|^2 = (frequency part)^2 (direction part)^2: average the direction part once
-        unit = _responses(np.ones(1), beta, {**self.gains, "averaging_length": 0.0})[:, :]
-        direction = np.abs(unit) ** 2 @ weight  # (6,) at k = omega^2 / g of f = 1 Hz
-        k1 = (2.0 * math.pi) ** 2 / GRAVITY
+        """``S_jj(f)`` [units^2/Hz] of one pose coordinate as a callable (for the bounds)."""
+        if isinstance(axis, bool) or not isinstance(axis, (int, np.integer)) or not 0 <= axis < 6:
+            raise InvalidInputError("axis", f"expected an integer 0..5, got {axis!r}")
+        moments = None if self.sea is None else self.sea.moments
 
         def spectrum(f: np.ndarray) -> np.ndarray:
             freq = np.abs(np.asarray(f, dtype=float))
-            out = self.spectrum(freq) * direction[axis]
-            if axis >= 3:  # slope responses scale with (W k)^2
-                k = (2.0 * math.pi * freq) ** 2 / GRAVITY
-                wk = k * np.exp(-0.5 * (k * self.gains["averaging_length"]) ** 2)
-                out = out * (wk / k1) ** 2
-            return out
+            if moments is None:
+                return np.zeros(freq.shape)
+            row = _transfer(freq.reshape(-1), self.gains)[:, axis, :]  # (F, 4)
+            power = np.einsum("fb,bc,fc->f", row, moments, np.conj(row)).real
+            return (power * self.sea.spectrum(freq.reshape(-1))).reshape(freq.shape)
 
         return spectrum
 
@@ -247,27 +140,31 @@ def synthesize_motion(
     seed: int = 0,
     **options: object,
 ) -> SynthesizedMotion:
-    """Six-DOF platform motion from a sea spectrum by FFT synthesis (module docstring).
+    """Six-DOF platform motion of a sea on the sample grid (module docstring).
 
     Args:
-        spectrum: The elevation spectrum (a :class:`SeaSpectrum`).
-        duration: Record length [s]; the component spacing is ``1 / duration``.
-        dt: Sample period [s].
-        seed: Seed of amplitudes, phases and directions.
-        **options: ``heading`` [rad] (0), ``spreading`` (10; ``inf`` long-crested; a regular
-            wave defaults to ``inf``), ``neutral_height`` [m] (1.0), and any gain of
+        spectrum: The elevation spectrum (a :class:`SeaSpectrum`: irregular or a line).
+        duration: Record length [s]; the component spacing is ``<= 1 / duration``.
+        dt: Sample period [s], the record step of the synthesis (at least 6 samples per
+            period of the upper cut-off).
+        seed: Seed of the amplitudes, phases and directional moments.
+        **options: ``band`` ((low, high) multiples of the peak frequency, default (0, 10)),
+            ``heading`` [rad] (0), ``spreading`` (10; ``inf`` long-crested; a regular wave
+            travels along ``heading``), ``neutral_height`` [m] (1.0), and any gain of
             :data:`GAINS`.
 
     Returns:
-        :class:`SynthesizedMotion`.
+        :class:`SynthesizedMotion` with ``floor(duration / dt)`` samples.
 
     Raises:
-        InvalidInputError: Bad duration, dt or options.
+        InvalidInputError: Bad duration, dt, seed or options.
         UnknownOptionError: Unknown option.
     """
-    from ..motion import MotionSamples
-
-    check_options("synthesize_motion", options, ("heading", "spreading", "neutral_height", *GAINS))
+    check_options("synthesize_motion", options, _SYNTH_OPTIONS)
+    if not isinstance(spectrum, SeaSpectrum):
+        raise InvalidInputError(
+            "spectrum", f"expected a SeaSpectrum, got {type(spectrum).__name__}"
+        )
     duration = as_scalar("duration", duration, positive=True)
     dt = as_scalar("dt", dt, positive=True)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
@@ -277,8 +174,7 @@ def synthesize_motion(
         if name in options:
             gains[name] = as_scalar(name, options[name], nonnegative=True)
     heading = as_scalar("heading", options.get("heading", 0.0))
-    default_spread = math.inf if spectrum.is_regular else 10.0
-    spreading = float(options.get("spreading", default_spread))  # type: ignore[arg-type]
+    spreading = float(options.get("spreading", 10.0))  # type: ignore[arg-type]
     if math.isnan(spreading) or spreading < 0.0:
         raise InvalidInputError("spreading", f"must be >= 0 (or inf), got {spreading}")
     neutral = as_scalar("neutral_height", options.get("neutral_height", 1.0))
@@ -286,40 +182,29 @@ def synthesize_motion(
     if n < 4:
         raise InvalidInputError("duration", f"needs at least 4 samples, got {n}")
     time = np.arange(n) * dt
-    rng = np.random.default_rng([int(seed), 11])
+    sea = None
     if spectrum.is_regular:
         f0, a0 = spectrum.line  # type: ignore[misc]
         w0 = 2.0 * math.pi * f0
-        h = _responses(np.array([f0]), np.array([heading]), gains)[:, 0]
-        # eta = a sin(w t) = Re(-i a e^{iwt})
-        c = h * (-1j * a0)
-        e = np.exp(1j * w0 * time)
-        pose = (c[None, :] * e[:, None]).real
-        vel = (1j * w0 * c[None, :] * e[:, None]).real
-        acc = (-(w0**2) * c[None, :] * e[:, None]).real
+        # eta = a sin(w t) = Re(-i a e^{iwt}); one direction, the heading
+        c = (_transfer(np.array([f0]), gains)[0] @ _moments_of(heading)) * (-1j * a0)
+        e = np.exp(1j * w0 * time)[:, None]
+        pose = (c * e).real
+        vel = (1j * w0 * c * e).real
+        acc = (-(w0**2) * c * e).real
+        spacing = 0.0
     else:
-        record = n * dt
-        m = n // 2 + 1
-        f = np.arange(m) / record
-        df = 1.0 / record
-        s = spectrum(f)
-        s[0] = 0.0
-        if n % 2 == 0:
-            s[-1] = 0.0
-        amplitude = np.sqrt(s * df) * (rng.standard_normal(m) + 1j * rng.standard_normal(m))
-        beta = heading + _spread(rng, m, spreading)
-        h = _responses(f, beta, gains)  # (6, m)
-        w = 2.0 * math.pi * f
-        coef = h * amplitude[None, :]
-        # x(t_n) = Re sum_k C_k e^{i w_k t_n}; irfft(c, n) = (1/n) sum c_k e^{...} (Hermitian)
-        scale = n / 2.0
-        pose = np.fft.irfft(coef * scale, n, axis=1).T
-        vel = np.fft.irfft(1j * w * coef * scale, n, axis=1).T
-        acc = np.fft.irfft(-(w**2) * coef * scale, n, axis=1).T
-    pose = pose.copy()
+        band = options.get("band", DEFAULT_BAND)
+        sea = DirectionalSea(
+            spectrum, seed, duration, band=band, heading=heading, spreading=spreading, step=dt
+        )
+        unit = np.einsum("kcb,kb->kc", _transfer(sea.frequencies, gains), sea.amplitudes)
+        table = sea.synthesise(unit)[:, :, :n]  # (3, 6, n)
+        pose, vel, acc = (np.ascontiguousarray(table[d].T) for d in range(3))
+        spacing = sea.spacing
     pose[:, 2] += neutral
     samples = MotionSamples(time, pose, np.ascontiguousarray(vel), np.ascontiguousarray(acc))
-    return SynthesizedMotion(samples, spectrum, heading, spreading, gains, neutral, 1.0 / (n * dt))
+    return SynthesizedMotion(samples, spectrum, heading, spreading, gains, neutral, spacing, sea)
 
 
 @dataclass(frozen=True)
@@ -423,7 +308,7 @@ def _seas() -> list[tuple[str, SeaSpectrum, str, str]]:
     return seas
 
 
-def test_grid(
+def case_grid(
     grades: Sequence[str] = ("legacy", "modern", "tactical"), split: str | None = None
 ) -> list[GridCase]:
     """The estimator test grid: every sea of the grid with every grade.
@@ -447,5 +332,3 @@ def test_grid(
         if split is None or part == split
     ]
 
-
-test_grid.__test__ = False  # type: ignore[attr-defined]  # not a pytest test

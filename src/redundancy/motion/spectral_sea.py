@@ -10,8 +10,11 @@ periodic with period ``P``: its end joins its start smoothly, and nothing inside
 repeats. A record is one realisation per seed *and* length: the same seed with another
 length gives another grid, another sea.
 
-Spectrum and cut-off. The elevation spectrum is JONSWAP (Pierson-Moskowitz for gamma = 1)
-between ``band = (low, high)`` multiples of the peak frequency, default ``(0, 10)``: the whole
+Spectrum and cut-off. The elevation spectrum is any one-sided :class:`SeaSpectrum`: JONSWAP
+(Pierson-Moskowitz for gamma = 1), or a sum of them such as swell plus wind sea, at lab or full
+scale (a JONSWAP :class:`~redundancy.motion.SeaState` is turned into one). It is kept between
+``band = (low, high)`` multiples of the peak frequency (of a sum: ``low`` times the lowest and
+``high`` times the highest peak frequency of its parts), default ``(0, 10)``: the whole
 ``f^-5`` tail up to ``10 f_p``. Why that upper cut, and why the record carries it explicitly:
 
 * the elevation variance above ``10 f_p`` is ``1.25 A_gamma (f_p / f_c)^4 = 8e-5`` of ``m0``
@@ -52,6 +55,7 @@ of the pose's trigonometric interpolant; between samples
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import fft
@@ -65,7 +69,9 @@ __all__ = [
     "DEFAULT_BAND",
     "DEFAULT_DURATION",
     "DirectionalSea",
+    "SeaSpectrum",
     "record_step",
+    "sea_spectrum",
     "spreading_moments",
 ]
 
@@ -81,6 +87,106 @@ SAMPLES_PER_PERIOD = 8
 _MIN_SAMPLES_PER_PERIOD = 6  # coarsest record step accepted (see record_step)
 _GRID = 0.01  # [s] default record steps are 0.01 * 2^k or 0.01 / m: 100 Hz times fall on sub-steps
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(4)
+
+
+@dataclass(frozen=True)
+class SeaSpectrum:
+    r"""A one-sided surface-elevation spectrum: a sum of JONSWAP / PM parts, or a regular line.
+
+    Build it with :meth:`jonswap`, :meth:`pierson_moskowitz`, :meth:`regular`,
+    :func:`sea_spectrum` (from a sea state) or ``a + b`` (e.g. swell plus wind sea). Calling it
+    gives the density, so it can be handed to :mod:`redundancy.estimation.bounds` as it is.
+
+    .. math:: S(f) = \sum_j S_J(f; H_{s,j}, T_{p,j}, \gamma_j)
+
+    with ``S_J`` :func:`~redundancy.motion.jonswap_spectrum`.
+
+    Attributes:
+        name: Label.
+        parts: ``(hs [m], tp [s], gamma [-])`` of each JONSWAP part (gamma 1: PM).
+        line: ``(frequency [Hz], amplitude [m])`` of a regular wave, or ``None``.
+    """
+
+    name: str
+    parts: tuple[tuple[float, float, float], ...] = ()
+    line: tuple[float, float] | None = None
+
+    @classmethod
+    def jonswap(cls, hs: float, tp: float, gamma: float = 3.3, name: str = "") -> SeaSpectrum:
+        """JONSWAP sea of significant height ``hs`` [m] and peak period ``tp`` [s]."""
+        hs = as_scalar("hs", hs, positive=True)
+        tp = as_scalar("tp", tp, positive=True)
+        gamma = as_scalar("gamma", gamma, low=1.0)
+        return cls(name or f"JONSWAP Hs {hs:g} Tp {tp:g} g {gamma:g}", ((hs, tp, gamma),))
+
+    @classmethod
+    def pierson_moskowitz(cls, hs: float, tp: float, name: str = "") -> SeaSpectrum:
+        """Pierson-Moskowitz (fully developed) sea: JONSWAP with gamma 1."""
+        return cls.jonswap(hs, tp, 1.0, name or f"PM Hs {hs:g} Tp {tp:g}")
+
+    @classmethod
+    def regular(cls, frequency: float, amplitude: float, name: str = "") -> SeaSpectrum:
+        """A regular wave ``amplitude sin(2 pi frequency t)`` (a line, no continuous part)."""
+        f = as_scalar("frequency", frequency, positive=True)
+        a = as_scalar("amplitude", amplitude, positive=True)
+        return cls(name or f"regular {f:g} Hz {a:g} m", (), (f, a))
+
+    def __add__(self, other: SeaSpectrum) -> SeaSpectrum:
+        if not isinstance(other, SeaSpectrum):
+            return NotImplemented
+        if self.line is not None or other.line is not None:
+            raise InvalidInputError("other", "a regular wave cannot be added to a sea")
+        return SeaSpectrum(f"{self.name} + {other.name}", self.parts + other.parts)
+
+    @property
+    def is_regular(self) -> bool:
+        """Whether this is a line (regular wave)."""
+        return self.line is not None
+
+    @property
+    def variance(self) -> float:
+        """Elevation variance [m^2] (``Hs^2 / 16`` summed, or ``a^2 / 2``)."""
+        if self.line is not None:
+            return 0.5 * self.line[1] ** 2
+        return sum(hs * hs / 16.0 for hs, _, _ in self.parts)
+
+    @property
+    def peak_frequency(self) -> float:
+        """Frequency [Hz] of the largest spectral peak (or of the line)."""
+        if self.line is not None:
+            return self.line[0]
+        candidates = np.array([1.0 / tp for _, tp, _ in self.parts])
+        return float(candidates[np.argmax(self(candidates))])
+
+    def cutoff(self, band: tuple[float, float]) -> tuple[float, float]:
+        """``(low, high)`` [Hz]: ``band[0]`` times the lowest, ``band[1]`` the highest peak."""
+        if self.line is not None:
+            raise InvalidInputError("spectrum", "a regular wave has no band")
+        peaks = [1.0 / tp for _, tp, _ in self.parts]
+        return band[0] * min(peaks), band[1] * max(peaks)
+
+    def __call__(self, f: object) -> np.ndarray:
+        """``S(f)`` [m^2/Hz] at frequencies ``f`` [Hz] (zero for a regular wave)."""
+        freq = np.abs(np.asarray(f, dtype=float))
+        out = np.zeros_like(freq)
+        for hs, tp, gamma in self.parts:
+            out = out + jonswap_spectrum(freq, hs, tp, gamma)
+        return out
+
+
+def sea_spectrum(state: SeaState | SeaSpectrum) -> SeaSpectrum:
+    """The :class:`SeaSpectrum` of an irregular sea (a JONSWAP state with ``hs > 0``).
+
+    Raises:
+        InvalidInputError: A regular, still or zero-height state, or a regular line.
+    """
+    if isinstance(state, SeaSpectrum):
+        if state.is_regular or not state.parts:
+            raise InvalidInputError("state", f"expected an irregular sea, got {state.name!r}")
+        return state
+    if not isinstance(state, SeaState) or state.kind != "jonswap" or state.hs <= 0.0:
+        raise InvalidInputError("state", f"expected a JONSWAP sea with hs > 0, got {state!r}")
+    return SeaSpectrum(state.name, ((state.hs, state.tp, state.gamma),))
 
 
 def record_step(high: float, step: float | None = None) -> float:
@@ -169,18 +275,22 @@ def _factor(matrix: np.ndarray) -> np.ndarray:
 
 
 class DirectionalSea:
-    """One seeded record of a short-crested JONSWAP sea: its grid, spectrum and amplitudes.
+    """One seeded record of a short-crested irregular sea: its grid, spectrum and amplitudes.
 
     Args:
-        state: A JONSWAP :class:`SeaState`.
+        state: A JONSWAP :class:`SeaState` or any irregular :class:`SeaSpectrum` (JONSWAP,
+            PM, sums such as swell plus wind sea; lab or full scale).
         seed: Non-negative integer seed.
         duration: Record length ``T`` [s], > 0.
-        band: ``(low, high)`` multiples of the peak frequency, ``0 <= low < 1 < high``.
+        band: ``(low, high)`` multiples of the peak frequency (:meth:`SeaSpectrum.cutoff`),
+            ``0 <= low < 1 < high``.
         heading: Mean wave direction from the platform x axis [rad].
         spreading: cos-2s exponent [-], >= 0 or ``inf``.
         step: Record step [s], or ``None`` for :func:`record_step`'s default.
 
     Attributes:
+        state: The sea as given.
+        density: Its :class:`SeaSpectrum` (uncut).
         low, high: The band [Hz].
         step: Record step ``h`` [s].
         points: FFT length ``n`` (a fast length with ``n h >= T``).
@@ -202,15 +312,13 @@ class DirectionalSea:
         spreading: float = 10.0,
         step: float | None = None,
     ) -> None:
-        if state.kind != "jonswap" or state.hs <= 0.0:
-            raise InvalidInputError("state", f"expected a JONSWAP sea with hs > 0, got {state!r}")
         self.state = state
+        self.density = sea_spectrum(state)
         self.seed = int(seed)
         self.duration = float(duration)
         self.heading = float(heading)
         self.spreading = float(spreading)
-        fp = 1.0 / state.tp
-        self.low, self.high = band[0] * fp, band[1] * fp
+        self.low, self.high = self.density.cutoff(band)
         self.step = record_step(self.high, step)
         self.points = fft.next_fast_len(max(2, math.ceil(self.duration / self.step - 1e-9)), True)
         self.period = self.points * self.step
@@ -231,14 +339,14 @@ class DirectionalSea:
         upper = np.clip(self.frequencies + 0.5 * self.spacing, self.low, self.high)
         half = 0.5 * (upper - lower)
         nodes = (0.5 * (upper + lower))[:, None] + half[:, None] * _GAUSS_NODES
-        density = jonswap_spectrum(nodes, self.state.hs, self.state.tp, self.state.gamma)
-        return half * (density @ _GAUSS_WEIGHTS)
+        return half * (self.density(nodes) @ _GAUSS_WEIGHTS)
 
     def spectrum(self, f: np.ndarray) -> np.ndarray:
-        """Elevation spectrum ``S(f)`` [m^2/Hz] of the record: JONSWAP inside the band, else 0."""
+        """Elevation spectrum ``S(f)`` [m^2/Hz] of the record: the density in the band, else 0."""
+        f = np.asarray(f, dtype=float)
         inside = (f >= self.low) & (f <= self.high) & (f > 0.0)
         out = np.zeros(f.shape)
-        out[inside] = jonswap_spectrum(f[inside], self.state.hs, self.state.tp, self.state.gamma)
+        out[inside] = self.density(f[inside])
         return out
 
     def synthesise(self, lines: np.ndarray) -> np.ndarray:

@@ -14,6 +14,7 @@ from redundancy.estimation import (
     vertical_acceleration,
 )
 from redundancy.estimation.bounds import causal_bound
+from redundancy.estimation.heave import STD_TOLERANCE
 from redundancy.motion import Imu, platform_motion, sea_state, thesis_heave_case
 
 DT = 0.01
@@ -25,6 +26,21 @@ def fit_sinusoid(t, y, f):
     basis = np.column_stack([np.sin(w * t), np.cos(w * t), np.ones_like(t)])
     c = np.linalg.lstsq(basis, y, rcond=None)[0]
     return math.hypot(c[0], c[1]), math.degrees(math.atan2(c[1], c[0]))
+
+
+def _window_std(truth, est):
+    """The true heave's RMS as the estimator's statistics average its estimate.
+
+    Every 0.05 s once the transient gains are used, weights ``max(dt_s / adaptation_time,
+    1 / n)`` (a running mean, then exponential forgetting).
+    """
+    stride = int(round(0.05 / est.dt))
+    start = int(round(est.transient / est.dt))
+    alpha = stride * est.dt / est.adaptation_time
+    mean = 0.0
+    for n, value in enumerate(truth[start + stride - 1 :: stride], start=1):
+        mean += max(alpha, 1.0 / n) * (value * value - mean)
+    return math.sqrt(mean)
 
 
 def relative_rms(estimate, truth, mask):
@@ -197,9 +213,16 @@ def test_estimator_on_the_moderate_sea_with_estimated_attitude(moderate_case):
     assert error < 0.12
     assert baseline > 10 * error
     assert high_pass > 2.5 * error
-    # the adaptation finds the sea's peak frequency and heave std without being told
+    # the adaptation finds the sea's peak frequency and heave std without being told: the std
+    # it measures is that of the true heave over its own averaging window (the local height of
+    # a real sea varies: 0.055 m over the last 120 s of this record, 0.050 m over 120-600 s),
+    # and the model's std follows it within the re-tune tolerance
     assert est.frequency == pytest.approx(1.0 / sea_state("moderate").tp, rel=0.04)
-    assert est.heave_std == pytest.approx(d.true_heave[settled].std(), rel=0.05)
+    assert est.measured_heave_std == pytest.approx(
+        _window_std(d.true_heave, est), rel=0.02
+    )
+    assert est.heave_std == pytest.approx(est.measured_heave_std, rel=STD_TOLERANCE + 0.005)
+    assert est.heave_std == pytest.approx(d.true_heave[settled].std(), rel=0.08)
 
 
 def test_retuning_is_spread_over_samples(moderate_case):

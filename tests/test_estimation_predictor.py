@@ -40,17 +40,26 @@ def moderate_heave():
 
 
 def test_error_grows_with_horizon_on_the_moderate_sea(moderate_heave):
+    """Within 1.4-2.3x the best linear predictor of the simulated spectrum on the model's grid.
+
+    The sea carries its f^-5 tail up to 10 f_p (4.5 Hz), heave known exactly. The default
+    model samples at 10 Hz, which bounds what any predictor on that grid can do (0.1 s: 5.4 %,
+    0.5 s: 19.9 % of the heave RMS) above the full-rate bound (1.1 %, 14.8 %): the content
+    above ~2 Hz between the model's samples is lost. Between two model samples the newest data
+    are up to 0.09 s older than the lead says (the 0.1 s error is 7 % just after a model sample
+    and 16 % just before the next: 12 % RMS, 2.3x the grid's bound).
+    """
     horizons = [10, 50, 100, 200, 300]
     pred = HeavePredictor(DT, 300).run(moderate_heave)
     err = horizon_errors(pred, moderate_heave, horizons, int(120 / DT))
     assert np.all(np.diff(err) > 0)
-    assert err[0] < 0.02
-    # the best linear predictor of the untruncated JONSWAP spectrum, even from heave known to
-    # 0.01 mm, has about 0.20 at 0.5 s; this sea's band cut-off (0.6-4 f_p) lets a long
-    # memory do better, but not beyond the bound for the truncated spectrum
-    untruncated = prediction_bound("moderate", [0.5], DT, heave_noise=1e-5, band=None)[0]
-    truncated = prediction_bound("moderate", [0.5], DT, heave_noise=1e-5)[0]
-    assert truncated < err[1] < 0.8 * untruncated
+    spectrum = platform_motion("moderate", seed=5, duration=420.0 - DT).heave_spectrum
+    leads = [0.1, 0.5]
+    full_rate = prediction_bound(spectrum, leads, DT, heave_noise=1e-5)
+    on_grid = prediction_bound(spectrum, leads, 0.1, heave_noise=1e-5, points=2**15)
+    assert np.all(on_grid > full_rate)
+    assert on_grid[0] < err[0] < 2.5 * on_grid[0]
+    assert on_grid[1] < err[1] < 1.5 * on_grid[1]
     assert err[-1] < 1.0
 
 

@@ -395,6 +395,22 @@ class HeaveEstimator:
         return self._state[-1]
 
     @property
+    def measured_heave_std(self) -> float:
+        r"""The heave standard deviation [m] the adaptation measures now.
+
+        .. math:: \hat\sigma_z = \sqrt{\overline{\hat z^2} + P_z}
+
+        the mean square of the estimate over the adaptation statistics (averaged over
+        ``adaptation_time``, sampled every 0.05 s) plus the filter's own error variance (the
+        estimate and its error are orthogonal). The model's ``heave_std`` follows it when they
+        differ by more than 5 % (``STD_TOLERANCE``), so it is the sea's height over the last
+        ``adaptation_time``, not over the whole record. Zero before the first statistics.
+        """
+        if not self._statistics:
+            return 0.0
+        return math.sqrt(max(self._mean_z2 + self._error_z, 0.0))
+
+    @property
     def crossing_frequency(self) -> float:
         """Mean zero-crossing frequency ``1 / T_z`` of the tuned model [Hz]."""
         return self.frequency / self._spectrum.crossing_period

@@ -21,7 +21,15 @@ covariance kept in scaled form, so every ``update`` stays within a few microseco
 
 Limits: :func:`redundancy.estimation.bounds.prediction_bound` gives the best linear predictor
 of a sea's heave from its own (noisy) past, and :func:`~redundancy.estimation.bounds.causal_bound`
-with ``lead`` the best prediction from the accelerometer itself.
+with ``lead`` the best prediction from the accelerometer itself. The model's grid is a limit of
+its own: a sea's heave carries its ``f^-5`` tail (to 10 f_p, 4.5 Hz in the moderate lab sea),
+whose content between 10 Hz samples is lost, so on that sea the best predictor on the 10 Hz
+grid errs by 5.4 % of the heave RMS at 0.1 s and 19.9 % at 0.5 s (100 Hz: 1.1 %, 14.8 %); this
+predictor reaches 12 % and 28 %. ``decimation=5, order=128`` (20 Hz, the same 6.4 s span) gives
+2.2 % and 26 % at four times the cost. Roll and pitch, whose spectra fall steeply above the
+peak (the slope averaged over the footprint), lose nothing on the 10 Hz grid. For heave the
+motion reference unit's forecast (:meth:`MotionReferenceUnit.forecast
+<redundancy.estimation.MotionReferenceUnit.forecast>`) predicts from the accelerometer.
 """
 
 from __future__ import annotations

@@ -14,9 +14,9 @@ Compiled code is cached on disk, under ``<base>/<sources hash>``: the base is
 ``$REDUNDANCY_KERNEL_CACHE`` if set, else the project's cache for ``numba``
 (:func:`redundancy._compile.cache_dir`: under ``$REDUNDANCY_CACHE_DIR``, ``$XDG_CACHE_HOME``
 or ``~/.cache``); a ``NUMBA_CACHE_DIR`` set by the user is left to numba. numba invalidates a
-cached function
-only when *its own* file changes, not when a function it calls from another file does; keying
-the directory by a hash of all the package's sources makes any change recompile everything.
+cached function only when *its own* file changes, not when a function it calls from another
+file does; keying the directory by a hash of every module that holds compiled code, and of the
+modules they import, makes any change to them recompile everything.
 Older directories are evicted (:data:`KEEP_BUILDS` are kept). The first use in a fresh
 environment compiles, which takes a minute or two on a small machine; later processes load the
 cache in about a second.
@@ -31,6 +31,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+import re
 import shutil
 from collections.abc import Callable
 from pathlib import Path
@@ -47,10 +48,34 @@ KERNEL_CACHE_ENV = "REDUNDANCY_KERNEL_CACHE"
 """Environment variable naming the base folder of the compiled kernels' cache."""
 
 
+_IMPORT = re.compile(r"^\s*from (\.+)([\w.]*) import", re.MULTILINE)
+
+
+def _compiled_sources(package: Path) -> list[Path]:
+    """The modules holding compiled code (they import this module) and those they import.
+
+    A compiled function can only call compiled functions and read module constants, so these
+    files are all that compiled code depends on; editing any other module (the episode, the
+    MPC, the command line) leaves the compiled cache valid.
+    """
+    compiled = {p for p in package.rglob("*.py") if "_jit import" in p.read_text("utf-8")}
+    imported = set()
+    for path in compiled:
+        for dots, name in _IMPORT.findall(path.read_text("utf-8")):
+            base = path.parent
+            for _ in range(len(dots) - 1):
+                base = base.parent
+            target = base.joinpath(*name.split(".")) if name else base
+            for candidate in (target.with_suffix(".py"), target / "__init__.py"):
+                if candidate.is_file():
+                    imported.add(candidate)
+    return sorted(compiled | imported | {Path(__file__).resolve()})
+
+
 def _sources_hash() -> str:
     package = Path(__file__).resolve().parent
     digest = hashlib.sha256()
-    for path in sorted(package.rglob("*.py")):
+    for path in _compiled_sources(package):
         digest.update(str(path.relative_to(package)).encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]

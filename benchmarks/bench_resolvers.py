@@ -5,11 +5,14 @@ exact integration of the returned velocity) and times every ``make_resolver(...)
 which includes the input checks, the Jacobian, the limit rows and the solve. If pink and
 pinocchio are installed, the same paths run through pink + daqp (a planar RRP pinocchio model
 of the thesis arm, with its joint and stroke limits and speed limits) in the same process.
-A second table gives ``resolve_batch`` throughput.
+A second table times single steps on the *hard* workload (random configurations over the whole
+joint range, |xdot| ~ 0.3 m/s, so most steps meet a limit or relax the task). A third gives
+``resolve_batch`` throughput on the benign and the hard workload, and the largest deviation of
+the batch's answers from the single-step path on the same problems.
 
 Usage::
 
-    python benchmarks/bench_resolvers.py            # quick (about 30-60 s)
+    python benchmarks/bench_resolvers.py            # quick (a few minutes on a small machine)
     python benchmarks/bench_resolvers.py --steps 4000 --batch 1000000
 """
 
@@ -72,6 +75,42 @@ def run_resolver(method: str, backend: str, name: str, steps: int):
     return times, errors, outside
 
 
+def run_hard(method: str, backend: str, problems: int, seed: int = 1):
+    """Per-step times on random configurations and task velocities (each a fresh problem)."""
+    rng = np.random.default_rng(seed)
+    Q = LO + rng.uniform(size=(problems, 3)) * (HI - LO)
+    X = rng.normal(size=(problems, 2)) * 0.3
+    r = make_resolver(method, ARM, backend=backend)
+    times = np.empty(problems)
+    busy = 0
+    clock = time.perf_counter
+    for k in range(problems):
+        t0 = clock()
+        res = r.step(Q[k], X[k], DT)
+        times[k] = clock() - t0
+        busy += res.status.name != "MET"
+    return times, busy
+
+
+def workload(kind: str, size: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """``benign``: inside the limits, |xdot| ~ 0.1 m/s; ``hard``: whole range, |xdot| ~ 0.3."""
+    rng = np.random.default_rng(seed)
+    Q = LO + rng.uniform(size=(size, 3)) * (HI - LO)
+    X = rng.normal(size=(size, 2)) * (0.1 if kind == "benign" else 0.3)
+    return Q, X
+
+
+def batch_deviation(method: str, Q: np.ndarray, X: np.ndarray) -> float:
+    """Largest |qdot_batch - qdot_single| over the problems (single steps from a cold start)."""
+    qdot, _ = resolve_batch(method, ARM, Q, X, 0.01)
+    r = make_resolver(method, ARM)
+    worst = 0.0
+    for k in range(len(Q)):
+        r.reset()
+        worst = max(worst, float(np.max(np.abs(r.step(Q[k], X[k], 0.01).qdot - qdot[k]))))
+    return worst
+
+
 def pink_model():
     """A planar RRP pinocchio model of the thesis arm (z axes out of the plane)."""
     import pinocchio as pin
@@ -129,6 +168,10 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=400, help="steps per path")
     parser.add_argument("--paths", default="circle,square,line")
     parser.add_argument("--batch", type=int, default=200_000, help="problems for resolve_batch")
+    parser.add_argument("--hard", type=int, default=2000, help="single steps, hard workload")
+    parser.add_argument(
+        "--check", type=int, default=2000, help="problems compared batch against single"
+    )
     args = parser.parse_args()
     warnings.simplefilter("ignore")
     paths = args.paths.split(",")
@@ -177,50 +220,60 @@ def main() -> None:
         rows.append(pink_row)
     except ImportError as exc:
         print(f"pink not available: {exc}")
-    compiled = make_resolver("qp-pinv", ARM)._kernel is not None
+    compiled = make_resolver("qp-pinv", ARM).compiled
     print(f"per-step time through make_resolver(...).step, paths {paths}, {args.steps} steps each")
-    print(f"compiled task-exact kernel (qp-pinv, qp-condition on exact): {compiled}")
+    print(f"compiled step kernel (project solver): {compiled}")
     print(
         f"{'method':<14}{'backend':<18}{'median us':>10}{'p99 us':>10}"
         f"{'rms err mm':>12}{'steps out':>10}"
     )
     for method, backend, med, p99, rms, out in rows:
         print(f"{method:<14}{backend:<18}{med:>10.1f}{p99:>10.1f}{rms:>12.3f}{out:>10d}")
-    limited = [r for r in rows if r[0].startswith("qp-")]
+    limited = [r for r in rows if r[0].startswith("qp-") and r[1] == "exact"]
     best = min(limited, key=lambda r: r[2])
+    worst_p99 = max(r[3] for r in limited)
     print(
-        f"\nfastest limit-respecting: {best[0]} / {best[1]}: "
-        f"median {best[2]:.1f} us (target <= 10), "
-        f"p99 {best[3]:.1f} us (target <= 30)"
+        f"\nproject solver, QP methods: fastest median {best[2]:.1f} us ({best[0]}), "
+        f"worst p99 {worst_p99:.1f} us (targets <= 10 and <= 30)"
     )
     if pink_row is not None:
         print(
             f"pink + daqp median {pink_row[2]:.1f} us: "
-            f"ratio {pink_row[2] / best[2]:.1f}x (target >= 5x)"
+            f"ratio {pink_row[2] / best[2]:.1f}x (target >= 10x)"
         )
-    # batch throughput
-    rng = np.random.default_rng(0)
-    B = args.batch
-    Q = LO + rng.uniform(size=(B, 3)) * (HI - LO)
-    X = rng.normal(size=(B, 2)) * 0.1
-    print(
-        f"\nresolve_batch throughput, {B} random problems inside the limits "
-        "(|xdot| ~ 0.1 m/s), best of 3"
-    )
-    print(f"{'method':<14}{'problems/s':>14}{'limited/relaxed %':>20}")
+
+    print(f"\nhard workload: {args.hard} random problems over the whole joint range, |xdot| ~ 0.3")
+    print(f"{'method':<14}{'backend':<18}{'median us':>10}{'p99 us':>10}{'not MET %':>11}")
     for method in available_methods():
-        if method == "condition" and B > 20000:
-            Qm, Xm = Q[:20000], X[:20000]
-        else:
-            Qm, Xm = Q, X
-        best_t = np.inf
-        for _ in range(3):
-            t0 = time.perf_counter()
-            _, status = resolve_batch(method, ARM, Qm, Xm, 0.01)
-            best_t = min(best_t, time.perf_counter() - t0)
-        busy = 100.0 * np.mean([s.name != "MET" for s in status])
-        print(f"{method:<14}{len(Qm) / best_t:>14.0f}{busy:>20.1f}")
-    print("target: qp-dls >= 1,000,000 problems/s on one core")
+        backends = ["exact"] if not method.startswith("qp-") else available_backends()
+        for backend in backends:
+            t, busy = run_hard(method, backend, args.hard)
+            t = t[20:] * 1e6
+            print(
+                f"{method:<14}{backend:<18}{np.median(t):>10.1f}{np.percentile(t, 99):>10.1f}"
+                f"{100.0 * busy / args.hard:>11.1f}"
+            )
+
+    B = args.batch
+    print(f"\nresolve_batch, {B} problems per workload, best of 3, one thread")
+    print(
+        f"{'method':<14}{'workload':<10}{'problems/s':>14}{'not MET %':>11}"
+        f"{'max |batch - single|':>22}"
+    )
+    for method in available_methods():
+        for kind in ("benign", "hard"):
+            Q, X = workload(kind, B)
+            best_t = np.inf
+            for _ in range(3):
+                t0 = time.perf_counter()
+                _, status = resolve_batch(method, ARM, Q, X, 0.01)
+                best_t = min(best_t, time.perf_counter() - t0)
+            busy = 100.0 * np.mean([s.name != "MET" for s in status])
+            deviation = batch_deviation(method, Q[: args.check], X[: args.check])
+            print(
+                f"{method:<14}{kind:<10}{B / best_t:>14.0f}{busy:>11.1f}{deviation:>22.1e}"
+            )
+    print("targets: qp-dls >= 1,000,000 problems/s on one core; deviation <= 1e-12")
 
 
 if __name__ == "__main__":

@@ -5,12 +5,14 @@ corners), task velocities in random directions with magnitudes log-uniform from 
 m/s (mostly unreachable). Each case goes through ``make_resolver(...).step`` (the project's
 solver) and, separately, through ``resolve_batch``. A violation is ``q + qdot dt`` outside the
 box, ``|qdot|`` over the speed limit, a valve flow over its rating or the pump over its budget
-(tolerance 1e-9 relative), or a FAILED status. Limit-respecting methods must print 0.
+(tolerance 1e-9 relative), or a FAILED status. Limit-respecting methods must print 0. The
+QP methods run on every available backend; ``max ms`` is the slowest single step (every solve
+is bounded in time by the backend's ``SolveLimits``, so no step may hang).
 
 Usage::
 
-    python benchmarks/stress_resolvers.py                 # 100k cases per method
-    python benchmarks/stress_resolvers.py --cases 10000 --methods qp-dls
+    python benchmarks/stress_resolvers.py                 # 100k cases per method x backend
+    python benchmarks/stress_resolvers.py --cases 10000 --methods qp-dls --backends exact,daqp
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ import time
 import numpy as np
 
 import redundancy as rd
-from redundancy.resolvers import Status, make_resolver, resolve_batch
+from redundancy.resolvers import Status, available_backends, make_resolver, resolve_batch
 
 ARM = rd.thesis_arm()
 CYL = rd.thesis_cylinders()
@@ -71,22 +73,30 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=100_000)
     parser.add_argument("--methods", default="qp-pinv,qp-dls,qp-condition,pinv")
+    parser.add_argument("--backends", default=",".join(available_backends()))
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     Q, X, dt = cases(args.cases, args.seed)
     print(f"{args.cases} cases per method; violations (must be 0 for qp-* methods)")
     print(
-        f"{'method':<14}{'path':<8}{'box':>8}{'speed':>8}{'valve':>8}{'pump':>8}"
-        f"{'failed':>8}{'relaxed %':>11}{'time s':>8}"
+        f"{'method':<14}{'path':<18}{'box':>8}{'speed':>8}{'valve':>8}{'pump':>8}"
+        f"{'failed':>8}{'relaxed %':>11}{'time s':>8}{'max ms':>8}"
     )
     for method in args.methods.split(","):
-        r = make_resolver(method, ARM)
-        t0 = time.perf_counter()
-        out = [r.step(q, x, d) for q, x, d in zip(Q, X, dt, strict=True)]
-        elapsed = time.perf_counter() - t0
-        qdot = np.array([o.qdot for o in out])
-        status = np.array([o.status for o in out], dtype=object)
-        _row(method, "step", violations(Q, qdot, dt), status, elapsed)
+        backends = args.backends.split(",") if method.startswith("qp-") else ["exact"]
+        for backend in backends:
+            r = make_resolver(method, ARM, backend=backend)
+            out, slowest = [], 0.0
+            t0 = time.perf_counter()
+            for q, x, d in zip(Q, X, dt, strict=True):
+                t1 = time.perf_counter()
+                out.append(r.step(q, x, d))
+                slowest = max(slowest, time.perf_counter() - t1)
+            elapsed = time.perf_counter() - t0
+            qdot = np.array([o.qdot for o in out])
+            status = np.array([o.status for o in out], dtype=object)
+            counts = violations(Q, qdot, dt)
+            _row(method, f"step/{backend}", counts, status, elapsed, slowest)
         t0 = time.perf_counter()
         parts = [
             resolve_batch(method, ARM, Q[dt == d], X[dt == d], float(d)) for d in np.unique(dt)
@@ -99,12 +109,12 @@ def main() -> None:
         _row(method, "batch", violations(Q, qdot, dt), status, elapsed)
 
 
-def _row(method, path, counts, status, elapsed):
+def _row(method, path, counts, status, elapsed, slowest=float("nan")):
     failed = int(np.sum(status == Status.FAILED))
     relaxed = 100.0 * np.mean(status == Status.TASK_RELAXED)
     print(
-        f"{method:<14}{path:<8}{counts['box']:>8}{counts['speed']:>8}{counts['valve']:>8}"
-        f"{counts['pump']:>8}{failed:>8}{relaxed:>11.1f}{elapsed:>8.1f}"
+        f"{method:<14}{path:<18}{counts['box']:>8}{counts['speed']:>8}{counts['valve']:>8}"
+        f"{counts['pump']:>8}{failed:>8}{relaxed:>11.1f}{elapsed:>8.1f}{slowest * 1e3:>8.1f}"
     )
 
 

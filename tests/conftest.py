@@ -15,10 +15,13 @@ folder per session, removed at the end, so the suite writes nothing into the rep
 home folder. Subprocesses (notebook kernels, the command line, Dask and pool workers) inherit
 the variables. Set here, before any test module imports the package.
 
-The one exception is the numba kernels' compiled-code cache (``REDUNDANCY_KERNEL_CACHE``): like
-Python's own bytecode cache it stays where the package keeps it outside the tests (the user's
-cache, content-addressed by the sources' hash and bounded), since compiling the kernels takes a
-minute or two that a fresh folder would add to every run.
+Compiled kernels: :func:`pytest_configure` compiles them (or loads them from the cache) once,
+before the first test; with pytest-xdist (``-n``, on by default) the workers then load them.
+The one exception to the scratch folder is the numba kernels' compiled-code cache
+(``REDUNDANCY_KERNEL_CACHE``): like Python's own bytecode cache it stays where the package
+keeps it outside the tests (the user's cache, content-addressed by the sources' hash and
+bounded), since compiling the kernels takes a minute or two that a fresh folder would add to
+every run.
 """
 
 from __future__ import annotations
@@ -70,6 +73,15 @@ settings.load_profile(PROFILE)
 def pytest_report_header(config: object) -> str:
     """Name the hypothesis profile in pytest's header."""
     return f"hypothesis profile: {PROFILE}; scratch: {SESSION_DIR}"
+
+
+def pytest_configure(config: object) -> None:
+    """Compile the numba kernels once, before any test (and before pytest-xdist's workers
+    start, so that they load the cache instead of each compiling the same kernels)."""
+    if not hasattr(config, "workerinput"):  # the controlling process, or a run without xdist
+        from redundancy.precompile import precompile
+
+        precompile()
 
 
 def pytest_unconfigure(config: object) -> None:

@@ -24,6 +24,7 @@ from redundancy.errors import InvalidInputError, UnknownChoiceError
 
 BACKENDS = available_backends()
 WARM = [b for b in BACKENDS if make_workspace(b).warm_starts]
+GENEROUS = SolveLimits(time_budget=10.0)  # no test but the budget's own depends on the clock
 INF = np.inf
 
 
@@ -62,7 +63,7 @@ def _random_problem(rng, n=3, k=8, me=0, pull=1.0):
 @pytest.mark.parametrize("problem", CANONICAL, ids=[p[0] for p in CANONICAL])
 def test_canonical_optimum(backend, problem):
     _, H, f, G, h, lb, ub, expected = problem
-    solution = make_workspace(backend).solve_problem(QPProblem(H, f, G, h, lb=lb, ub=ub))
+    solution = make_workspace(backend, GENEROUS).solve_problem(QPProblem(H, f, G, h, lb=lb, ub=ub))
     assert solution.status is QPStatus.SOLVED, solution.message
     np.testing.assert_allclose(solution.x, expected, atol=1e-6)
 
@@ -72,7 +73,7 @@ def test_infeasible_gives_a_status_and_safe_zero(backend):
     # x0 >= 1 and x0 <= 0: no point.
     problem = QPProblem(np.eye(2), np.zeros(2), np.array([[1.0, 0.0]]), np.array([0.0]),
                         lb=np.array([1.0, -INF]), ub=np.full(2, INF))
-    solution = make_workspace(backend).solve_problem(problem)
+    solution = make_workspace(backend, GENEROUS).solve_problem(problem)
     assert not solution.found
     assert solution.status is not QPStatus.SOLVED
     np.testing.assert_array_equal(solution.x, 0.0)
@@ -81,7 +82,7 @@ def test_infeasible_gives_a_status_and_safe_zero(backend):
 @pytest.mark.parametrize("backend", [b for b in BACKENDS if b != "exact"])
 def test_backends_agree_with_exact_and_return_feasible_points(backend):
     rng = np.random.default_rng(1)
-    ws, exact = make_workspace(backend), make_workspace("exact")
+    ws, exact = make_workspace(backend, GENEROUS), make_workspace("exact", GENEROUS)
     for trial in range(40):
         problem = _random_problem(rng, me=trial % 2)
         a, b = exact.solve_problem(problem), ws.solve_problem(problem)
@@ -146,7 +147,7 @@ def test_exact_solver_interpreted_equals_compiled():
 @pytest.mark.parametrize("backend", WARM)
 def test_a_warm_resolve_of_the_same_problem_takes_at_most_one_iteration(backend):
     rng = np.random.default_rng(3)
-    ws = make_workspace(backend)
+    ws = make_workspace(backend, GENEROUS)
     with_active = 0
     for trial in range(12):
         problem = _random_problem(rng, me=trial % 2, pull=5.0)
@@ -162,7 +163,7 @@ def test_a_warm_resolve_of_the_same_problem_takes_at_most_one_iteration(backend)
 
 def test_daqp_warm_start_marks_lower_bounds_lower():
     pytest.importorskip("daqp")
-    ws = make_workspace("daqp")
+    ws = make_workspace("daqp", GENEROUS)
     # min 1/2 |x|^2 s.t. x >= 1: the lower bound is active at the solution
     problem = QPProblem(np.eye(1), np.zeros(1), lb=np.ones(1), ub=np.full(1, INF))
     assert ws.solve_problem(problem).z_box[0] < 0  # a lower bound's multiplier is negative
@@ -178,7 +179,7 @@ def test_active_constraints_are_the_positive_multipliers():
 def test_every_solve_is_bounded_in_iterations():
     rng = np.random.default_rng(5)
     problem = _random_problem(rng, n=6, k=0, pull=20.0)  # box only: feasible, many active
-    first = make_workspace("exact").solve_problem(problem)
+    first = make_workspace("exact", GENEROUS).solve_problem(problem)
     assert first.found and first.iterations > 1
     capped = make_workspace("exact", SolveLimits(max_iter=1)).solve_problem(problem)
     assert capped.status is QPStatus.ITERATION_LIMIT
@@ -231,7 +232,7 @@ def test_a_solution_outside_the_limits_is_repaired_exactly():
 def test_casadi_prints_nothing(capfd):
     if "casadi" not in BACKENDS:
         pytest.skip("casadi not installed")
-    ws = make_workspace("casadi")
+    ws = make_workspace("casadi", GENEROUS)
     rng = np.random.default_rng(7)
     for _ in range(5):
         ws.solve_problem(_random_problem(rng))

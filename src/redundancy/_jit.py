@@ -100,6 +100,8 @@ def _numba_cache_dir() -> Path | None:
 
 F = TypeVar("F", bound=Callable[..., Any])
 
+_numba: Any
+_numba_overload: Any
 try:  # pragma: no cover - depends on the environment
     import numba as _numba
     from numba.extending import overload as _numba_overload

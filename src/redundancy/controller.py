@@ -20,7 +20,7 @@ from __future__ import annotations
 import time as _time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -122,7 +122,7 @@ class ResolverController(Controller):
         kwargs = dict(options)
         if backend is not None:
             kwargs["backend"] = backend
-        self.resolver = make_resolver(method, arm, **kwargs)
+        self.resolver = make_resolver(method, arm, **cast(dict[str, Any], kwargs))
 
     def reset(self, q0: np.ndarray) -> None:
         """Reset the resolver's warm start."""

@@ -8,6 +8,8 @@ with ``printLevel = none``; the layer silences the process's output around the c
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from .problem import TOLERANCES, QPProblem, QPStatus
@@ -51,7 +53,7 @@ class CasadiWorkspace(Workspace):
         self.plugin = plugin or casadi_plugin()
         if self.plugin is None:
             raise ImportError("no CasADi conic plugin available")
-        self._solver = None
+        self._solver: Any = None
 
     def _setup(self, problem: QPProblem) -> None:
         ca = self._casadi

@@ -10,6 +10,8 @@ times the iteration cap of the active-set solvers.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from .problem import TOLERANCES, QPProblem, QPStatus
@@ -35,7 +37,7 @@ class OsqpWorkspace(Workspace):
 
         self._osqp = osqp
         self._sparse = sparse
-        self._solver = None
+        self._solver: Any = None
 
     def _reset(self) -> None:
         self._solver = None

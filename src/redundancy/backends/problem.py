@@ -151,8 +151,8 @@ class QPProblem:
     h: np.ndarray = field(default_factory=lambda: np.zeros(0))
     A: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
     b: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    lb: np.ndarray | None = None
-    ub: np.ndarray | None = None
+    lb: np.ndarray = None  # type: ignore[assignment]  # None: no bounds; an array after init
+    ub: np.ndarray = None  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         self.H = np.ascontiguousarray(self.H, dtype=float)

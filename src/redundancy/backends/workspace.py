@@ -113,10 +113,11 @@ class Workspace(ABC):
             return _failure(problem, QPStatus.FAILED, elapsed, f"{self.name}: non-finite x")
         z, y, z_box = _clean(z), _clean(y), _clean(z_box)
         if problem.violation(x) > TOLERANCES.verify or not _stationary(problem, x, z, y, z_box):
-            x, message, duals = self._repair(problem, x)
-            if x is None:
+            repaired, message, duals = self._repair(problem, x)
+            if repaired is None:
                 self.reset()
                 return _failure(problem, QPStatus.FAILED, elapsed, message, iterations)
+            x = repaired
             if duals is not None:
                 z, y, z_box = duals
         return QPSolution(x, QPStatus.SOLVED, int(iterations), z, y, z_box, 0.0, elapsed, message)

@@ -110,7 +110,7 @@ def as_steps(dt: object, count: int) -> np.ndarray:
     Raises:
         InvalidInputError: A step that is not finite and positive, or a wrong length.
     """
-    if np.ndim(dt) == 0:
+    if np.ndim(dt) == 0:  # type: ignore[arg-type]
         return np.full(count, as_scalar("dt", dt, positive=True))
     steps = as_vector("dt", dt, count)
     if not np.all(steps > 0.0):

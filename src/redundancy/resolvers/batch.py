@@ -9,6 +9,8 @@ with numba unavailable, loops in Python over :meth:`Resolver.step`.
 
 from __future__ import annotations
 
+from typing import Any, cast
+
 import numpy as np
 
 from .._jit import COMPILED
@@ -43,7 +45,7 @@ def resolve_batch(
         UnknownChoiceError, UnknownOptionError: As for :func:`make_resolver`.
     """
     options.pop("backend", None)
-    resolver = Resolver(method, arm, **options)
+    resolver = Resolver(method, arm, **cast(dict[str, Any], options))
     n, m = resolver.n, resolver.m
     Q = as_batch("Q", Q, n)
     XDOT = as_batch("XDOT", XDOT, m)

@@ -42,7 +42,7 @@ import math
 import numpy as np
 
 from .._jit import dual, njit
-from .._linalg import dot, matvec, rmatvec, transpose_product
+from .._linalg import dot, rmatvec, transpose_product
 from ..actuators import cylinder_levers
 from ..arm import tool_jacobian, tool_point
 from ..backends.bridge import qp_solve
@@ -377,7 +377,8 @@ def solve_step(
         for i in range(n):
             x[i] = v[i]
         residual = _residual(J, x, xdot)
-        return status_of(_met_by_residual(residual, xdot, tolerance), False, True), residual, 0, k, none
+        status = status_of(_met_by_residual(residual, xdot, tolerance), False, True)
+        return status, residual, 0, k, none
     if method == CONDITION:
         revolute, lengths, box_lo, box_hi = spec[0], spec[1], spec[8], spec[9]
         p = np.empty(2)
@@ -390,7 +391,7 @@ def solve_step(
             q_next = condition_faithful(tx, ty, l1, l2, box_lo, box_hi)
         else:
             q_next = condition_step(tx, ty, q, l1, l2, box_lo, box_hi)
-        active = False
+        hit = False
         for i in range(n):
             x[i] = (q_next[i] - q[i]) / dt
             # A joint outside its position box (after an overshoot or a disturbance) comes back
@@ -399,17 +400,17 @@ def solve_step(
             if q[i] < box_lo[i] or q[i] > box_hi[i]:
                 if x[i] > hi[i]:
                     x[i] = hi[i]
-                    active = True
+                    hit = True
                 elif x[i] < lo[i]:
                     x[i] = lo[i]
-                    active = True
+                    hit = True
         reached = np.empty(2)
         tool_point(revolute, lengths, q + x * dt, reached)
         residual = math.hypot(reached[0] - tx, reached[1] - ty) / dt
         for i in range(n):
             if min(q[i] + x[i] * dt - box_lo[i], box_hi[i] - q[i] - x[i] * dt) <= 1e-9:
-                active = True
-        status = status_of(_met_by_residual(residual, xdot, tolerance), active, True)
+                hit = True
+        status = status_of(_met_by_residual(residual, xdot, tolerance), hit, True)
         return status, residual, 0, k, none
     for i in range(n):
         if lo[i] > hi[i]:  # contradictory limits: no velocity satisfies them

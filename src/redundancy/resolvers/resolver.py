@@ -106,6 +106,9 @@ class Resolver:
         self.method = method
         self.options = opts
         self.arm: PlanarArm | None
+        lower: np.ndarray | None
+        upper: np.ndarray | None
+        vmax: np.ndarray | None
         if isinstance(task, PlanarArm):
             self.arm = task
             self.n, self.m = task.n, 2
@@ -196,13 +199,13 @@ class Resolver:
         self, opts: dict, lower: object, upper: object, vmax: np.ndarray | None
     ) -> list[Limit]:
         if opts["limits"] is not None:
-            limits = list(opts["limits"])  # type: ignore[call-overload]
-            for lim in limits:
+            given = list(opts["limits"])  # type: ignore[call-overload]
+            for lim in given:
                 if not isinstance(lim, Limit) or lim.n != self.n:
                     raise InvalidInputError(
                         "limits", f"expected Limit objects for {self.n} joints, got {lim!r}"
                     )
-            return limits
+            return given
         if self.arm is not None:
             cylinders = opts["cylinders"]
             if isinstance(cylinders, str):
@@ -358,19 +361,25 @@ class Resolver:
         return self.workspace is None and COMPILED
 
     # ------------------------------------------------------------------ stepping
-    def _inputs(self, q: object, xdot: object, dt: object, jacobian: object) -> tuple:
-        """Checked inputs; float64 arrays of the right shape pass as they are (the kernel
-        checks their entries: a non-finite one comes back as code -1, see :meth:`_reject`)."""
+    def _inputs(
+        self, q: object, xdot: object, dt: object, jacobian: object
+    ) -> tuple[np.ndarray, np.ndarray, float, np.ndarray | None]:
+        """Checked inputs; float64 arrays of the right shape pass as they are.
+
+        The kernel checks their entries: a non-finite one comes back as code -1 (see
+        :meth:`_reject`).
+        """
         n, m = self.n, self.m
-        if not (type(q) is np.ndarray and q.dtype == _F64 and q.shape == (n,)):
-            q = as_vector("q", q, n)
-        if not (type(xdot) is np.ndarray and xdot.dtype == _F64 and xdot.shape == (m,)):
-            xdot = as_vector("xdot", xdot, m)
-        if type(dt) is not float:
-            dt = as_scalar("dt", dt, positive=True)
+        qv = q if type(q) is np.ndarray and q.dtype == _F64 and q.shape == (n,) else (
+            as_vector("q", q, n)
+        )
+        xv = xdot if (
+            type(xdot) is np.ndarray and xdot.dtype == _F64 and xdot.shape == (m,)
+        ) else as_vector("xdot", xdot, m)
+        step = dt if type(dt) is float else as_scalar("dt", dt, positive=True)
         if jacobian is None:
-            return q, xdot, dt, None
-        return q, xdot, dt, as_matrix("jacobian", jacobian, (m, n))
+            return qv, xv, step, None
+        return qv, xv, step, as_matrix("jacobian", jacobian, (m, n))
 
     def _reject(self, q: np.ndarray, xdot: np.ndarray, dt: float) -> None:
         """Raise the typed error for inputs the kernel refused (non-finite, ``dt <= 0``)."""
@@ -526,7 +535,7 @@ class Resolver:
                  for j, o in enumerate(row_owner.tolist())]
         return ResolverProblem(
             problem, J, u, xs, tuple(label), tuple(label_hi),
-            tuple(names[i] for i in row_owner.tolist()), tuple(index),
+            tuple(names[int(i)] for i in row_owner.tolist()), tuple(index),
         )
 
 

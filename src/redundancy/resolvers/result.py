@@ -40,7 +40,7 @@ class ActiveLimit(NamedTuple):
     """
 
     name: str
-    index: int
+    index: int  # type: ignore[assignment]  # the joint or row index, not tuple.index
     margin: float
 
 

@@ -1,0 +1,60 @@
+"""Compile every numba kernel of the package now, instead of on first use.
+
+The compiled kernels (:mod:`redundancy._jit`) are cached on disk; in a fresh environment the
+first use compiles them, which takes a minute or two of CPU on a small machine. A process pool
+or a Dask cluster that starts before the cache exists compiles them once *per worker*, all at
+the same time. :func:`precompile` does the work once, up front, in the calling process: the
+command line calls it before it starts workers, the test suite before its first test, and a
+user can call it after installing (``python -c "import redundancy.precompile as p; p.main()"``
+or ``python -m redundancy.precompile``).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ._jit import COMPILED
+
+__all__ = ["precompile"]
+
+_DONE = False
+
+
+def precompile() -> float:
+    """Compile (or load from the cache) every kernel; returns the seconds it took.
+
+    Covers the resolvers' step and batch kernels (every method shares one kernel per path),
+    the project's QP solver, and the motion reference unit's filter. Without numba, or with
+    ``NUMBA_DISABLE_JIT=1``, there is nothing to compile and it returns at once; so it does
+    on a second call in the same process.
+    """
+    global _DONE
+    if not COMPILED or _DONE:
+        return 0.0
+    from .arm import thesis_arm
+    from .backends import QPProblem, make_workspace
+    from .estimation.mru import MotionReferenceUnit
+    from .resolvers import make_resolver, resolve_batch
+
+    start = time.perf_counter()
+    arm = thesis_arm()
+    q, xdot = np.array([0.3, -0.5, 0.2]), np.array([0.1, 0.05])
+    make_resolver("qp-dls", arm).step(q, xdot, 0.01)
+    resolve_batch("qp-dls", arm, q[None], xdot[None], 0.01)
+    make_workspace("exact").solve_problem(QPProblem(np.eye(2), np.zeros(2)))
+    samples = np.zeros((4, 3))
+    samples[:, 2] = 9.81
+    MotionReferenceUnit(0.01).run(np.zeros((4, 3)), samples)
+    _DONE = True
+    return time.perf_counter() - start
+
+
+def main() -> None:
+    """Command-line entry: compile and say how long it took."""
+    print(f"redundancy: kernels ready in {precompile():.1f} s")
+
+
+if __name__ == "__main__":
+    main()

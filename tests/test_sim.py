@@ -274,14 +274,21 @@ def test_unknown_method_lists_the_choices():
 
 @needs_estimation
 def test_estimation_errors_are_those_of_the_pose_the_controller_was_given():
-    sc = Scenario(method="pinv", trajectory="hold", sea_state="moderate", duration=4.0, settle=1.0)
+    sc = Scenario(
+        method="pinv",
+        trajectory="hold",
+        sea_state="moderate",
+        sensing="imu-baseline",
+        duration=4.0,
+        settle=1.0,
+    )
     res = run_episode(sc, controller=ConstantRate([0, 0, 0]))
     settled = res.time >= 1.0 - 1e-12
     error = (res.platform_pose_estimate - res.platform_pose)[settled]
     m = res.metrics
     assert m["heave_error_rms_m"] == pytest.approx(np.sqrt(np.mean(error[:, 2] ** 2)), rel=1e-12)
     assert m["pitch_error_rms_rad"] == pytest.approx(np.sqrt(np.mean(error[:, 4] ** 2)), rel=1e-12)
-    # surge is not estimated: its error is the surge itself
+    # the baseline IMU chain does not estimate surge: its error is the surge itself
     surge = res.platform_pose[settled, 0]
     assert m["surge_error_rms_m"] == pytest.approx(np.sqrt(np.mean(surge**2)), rel=1e-12)
     np.testing.assert_allclose(

@@ -3,9 +3,10 @@
 The data flow is DESIGN.md's (one closed-loop episode):
 
 1. the sea state and seed give the true platform motion ``b(t)`` (:mod:`.base_motion`);
-2. a sensing source tells the controller what it knows of it (:mod:`.sensing`; today the IMU
-   and the estimators of :mod:`redundancy.estimation`, warmed up on ``warmup`` seconds of
-   motion before the episode starts);
+2. a sensing source tells the controller what it knows of it (:mod:`.sensing`, named by
+   ``Scenario.sensing``: an IMU of a grade through the motion reference unit, warmed up on
+   ``warmup`` seconds of motion before the episode starts; the platform's leg encoders; or the
+   true motion);
 3. the world-frame reference ``p*_world(t)`` (the trajectory mapped into the world through the
    arm mount at the neutral pose) is expressed in the arm frame through the *sensed* pose, with
    its rate; MPC controllers also get a preview over their horizon (:mod:`.preview`);
@@ -38,8 +39,15 @@ from .controllers import (
 from .loop import MOUNT_OFFSET, run_episode
 from .metrics import METRIC_NAMES, episode_metrics
 from .result import EpisodeResult
-from .scenario import CONTROLLERS, PLANTS, Scenario
-from .sensing import DEFAULT_SENSING, SENSING_SOURCES, SensedBase, sense_base
+from .scenario import CONTROLLERS, PLANTS, SCENARIO_COLUMNS, Scenario
+from .sensing import (
+    DEFAULT_SENSING,
+    SENSING_SOURCES,
+    SensedBase,
+    parse_sensing,
+    sense_base,
+    sensing_names,
+)
 
 __all__ = [
     "BaseTruth",
@@ -49,6 +57,7 @@ __all__ = [
     "METRIC_NAMES",
     "MOUNT_OFFSET",
     "PLANTS",
+    "SCENARIO_COLUMNS",
     "SENSING_SOURCES",
     "Scenario",
     "SensedBase",
@@ -56,10 +65,12 @@ __all__ = [
     "build_controller",
     "episode_metrics",
     "method_plants",
+    "parse_sensing",
     "register_method",
     "registered_methods",
     "run_episode",
     "sense_base",
+    "sensing_names",
     "true_base_motion",
     "unregister_method",
 ]

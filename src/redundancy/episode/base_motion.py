@@ -3,11 +3,20 @@
 Episode time ``t`` is motion time ``t + warmup``: the estimators run on the motion before the
 episode starts (:mod:`.sensing`), so the episode sees the sea from ``warmup`` seconds on. For
 the ``still`` sea state the platform stands at its neutral pose and there is no motion object.
+
+An irregular sea is one continuous-spectrum record per (sea, seed) *and record length* (the
+same seed with another length is another sea, see :mod:`redundancy.motion.spectral_sea`), so
+every episode takes its motion from a record of a fixed length, :data:`RECORD_DURATION` (one
+hour), whatever its own warm-up and length: episodes of one seed that differ in length, warm-up,
+controller or sensing see the same sea. Only an episode that does not fit in an hour (warm-up +
+length + :data:`RECORD_MARGIN`) takes a record of the next whole number of hours. Records are
+cached per (sea, seed, length) in each process (building one costs about 0.3-1 s).
 """
 
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,7 +24,21 @@ import numpy as np
 from ..motion import MotionSamples, PlatformMotion, SeaState, TabulatedMotion, platform_motion
 from ..motion import sea_state as _sea_state
 
-__all__ = ["BaseTruth", "ShiftedMotion", "true_base_motion"]
+__all__ = [
+    "BaseTruth",
+    "RECORD_DURATION",
+    "RECORD_MARGIN",
+    "ShiftedMotion",
+    "motion_record",
+    "record_duration",
+    "true_base_motion",
+]
+
+RECORD_DURATION = 3600.0
+"""Length of the motion record episodes take their sea from [s] (one hour)."""
+
+RECORD_MARGIN = 60.0
+"""Motion kept in the record after an episode's end [s]: previews and forecasts look ahead."""
 
 
 class ShiftedMotion:
@@ -93,6 +116,25 @@ class BaseTruth:
         return TabulatedMotion(self.motion, 0.0, step, count)
 
 
+def record_duration(needed: float) -> float:
+    """Length [s] of the record an episode needing ``needed`` seconds of motion uses.
+
+    :data:`RECORD_DURATION`, or the next whole multiple of it when ``needed`` (warm-up +
+    episode + :data:`RECORD_MARGIN`) is longer.
+    """
+    return RECORD_DURATION * max(1, math.ceil(float(needed) / RECORD_DURATION - 1e-12))
+
+
+@functools.lru_cache(maxsize=4)
+def motion_record(sea: str, seed: int, duration: float = RECORD_DURATION) -> PlatformMotion:
+    """The platform motion of ``sea`` and ``seed`` over a record of ``duration`` [s] (cached).
+
+    Raises:
+        UnknownChoiceError: Unknown sea state (the valid ones are listed).
+    """
+    return platform_motion(_sea_state(sea), seed=int(seed), duration=float(duration))
+
+
 def true_base_motion(sea: str, seed: int, dt: float, n: int, warmup: float) -> BaseTruth:
     """The true base motion of ``n`` control steps of ``dt`` after ``warmup`` seconds.
 
@@ -112,7 +154,7 @@ def true_base_motion(sea: str, seed: int, dt: float, n: int, warmup: float) -> B
 @functools.lru_cache(maxsize=8)
 def _cached_truth(sea: str, seed: int, dt: float, n: int, warmup: float) -> BaseTruth:
     state = _sea_state(sea)
-    motion = platform_motion(state, seed=seed)
+    motion = motion_record(state.name, seed, record_duration(warmup + n * dt + RECORD_MARGIN))
     neutral = np.array([0.0, 0.0, float(motion.neutral_height), 0.0, 0.0, 0.0])
     neutral.flags.writeable = False
     if state.kind == "still":

@@ -146,7 +146,8 @@ def episode_metrics(
 def _estimation_errors(result: EpisodeResult, settled: np.ndarray) -> dict[str, float]:
     """RMS errors of the pose the controller was given, after settling (``nan`` if unknown).
 
-    Surge is not estimated by the IMU chain (held at neutral), so its error is the surge.
+    A source that does not estimate surge (the ``imu-baseline`` chain) holds it at neutral, so
+    its error is the surge; the ``oracle`` source's errors are zero.
     """
     names = ("heave_error_rms_m", "surge_error_rms_m", "pitch_error_rms_rad")
     if result.platform_pose is None or result.platform_pose_estimate is None:

@@ -5,10 +5,12 @@ neutral pose); the controller gets it in the arm frame through the pose it belie
 rate (:meth:`redundancy.motion.ArmMount.world_to_arm_velocity`). An MPC also gets the targets
 at ``t + dt .. t + H dt``, through one of three base previews:
 
-* ``"mpc"``: the sensing source's forecasts of heave, roll and pitch (the other axes held at
-  their estimates), with rates from the forecast path;
-* ``"mpc-nopred"``: the estimated pose held over the horizon, at rest;
-* ``"mpc-oracle"``: the true future motion.
+* ``"mpc"``: the sensing source's forecast (:attr:`SensedBase.forecast`: for an IMU, the
+  motion reference unit's heave, surge and pitch forecasts with the other axes held; for the
+  platform encoders, AR predictions of the same axes; for the oracle, the true future);
+* ``"mpc-nopred"``: the sensed pose held over the horizon, at rest;
+* ``"mpc-oracle"``: the true future motion, whatever the sensing (the current target still
+  goes through the sensed pose).
 
 All previews of an episode are computed at once, as ``(N, H, 2)`` tables, before the loop.
 """
@@ -19,10 +21,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InvalidInputError
 from ..motion import ArmMount
 from ..trajectories import Trajectory
 from .base_motion import BaseTruth
 from .sensing import SensedBase
+from .sensing.oracle import true_future
+from .sensing.sensed import held_forecast
 
 __all__ = ["PREVIEW_SOURCES", "Targets", "episode_targets"]
 
@@ -67,22 +72,18 @@ def _preview_poses(
     source: str, truth: BaseTruth, sensed: SensedBase, horizon: int
 ) -> tuple[np.ndarray, np.ndarray]:
     """Base poses and rates ``(N, H, 6)`` the preview of ``source`` assumes."""
-    n, dt = truth.pose.shape[0], truth.dt
+    n = truth.pose.shape[0]
     if truth.still:
         return np.broadcast_to(truth.neutral, (n, horizon, 6)), np.zeros((n, horizon, 6))
     if source == "mpc-oracle":
-        pose, rate = truth.future(horizon)
-        rows = np.arange(n)[:, None] + np.arange(1, horizon + 1)[None, :]
-        return pose[rows], rate[rows]
-    poses = np.repeat(sensed.pose[:, None, :], horizon, axis=1)
-    rates = np.zeros((n, horizon, 6))
+        return true_future(truth, horizon)
     if source == "mpc":
-        poses[:, :, 2] = truth.neutral[2] + sensed.forecast[:, :, 0]
-        poses[:, :, 3:5] = sensed.forecast[:, :, 1:]
-        for axis in (2, 3, 4):
-            ahead = np.concatenate([sensed.pose[:, None, axis], poses[:, :, axis]], axis=1)
-            rates[:, :, axis] = np.gradient(ahead, dt, axis=1)[:, 1:]
-    return poses, rates
+        if sensed.horizon < horizon:
+            raise InvalidInputError(
+                "horizon", f"the sensing forecast has {sensed.horizon} steps, {horizon} wanted"
+            )
+        return sensed.forecast[:, :horizon], sensed.forecast_rate[:, :horizon]
+    return held_forecast(sensed.pose, horizon)
 
 
 def episode_targets(

@@ -13,8 +13,9 @@ import numpy as np
 from .._validation import as_scalar, check_choice
 from ..errors import InvalidInputError
 from ..trajectories import SIZES, available_trajectories
+from .sensing.names import DEFAULT_SENSING, parse_sensing
 
-__all__ = ["CONTROLLERS", "PLANTS", "Scenario"]
+__all__ = ["CONTROLLERS", "PLANTS", "SCENARIO_COLUMNS", "Scenario"]
 
 PLANTS: tuple[str, ...] = ("kinematic", "hydraulic")
 """Plant models an episode can run on."""
@@ -28,8 +29,8 @@ class Scenario:
     """Everything that defines one episode.
 
     Names are checked here where the list of choices is fixed (controller, plant, trajectory,
-    size); the method and the sea state are checked when the episode is built, against what is
-    installed.
+    size, sensing); the method and the sea state are checked when the episode is built, against
+    what is installed.
 
     Attributes:
         method: Resolver method (``controller == "reactive"``), a registered extra method such
@@ -40,7 +41,12 @@ class Scenario:
         trajectory: A name from :func:`redundancy.trajectories.available_trajectories`.
         size: ``"nominal"`` or ``"stretched"``.
         sea_state: A name from :data:`redundancy.motion.SEA_STATES`.
-        seed: Seed of the wave phases and the IMU noise.
+        sensing: What the controller knows of the base motion: ``"imu:<grade>"`` (``thesis``,
+            ``legacy``, ``modern``, ``tactical``: that IMU through the motion reference unit),
+            ``"imu-baseline"`` (the earlier IMU chain), ``"platform"`` (the platform's leg
+            encoders) or ``"oracle"`` (the true motion); see
+            :mod:`redundancy.episode.sensing`. Default ``"imu:legacy"``, the lab's sensor.
+        seed: Seed of the wave phases and of the sensors' noise.
         duration: Episode length [s].
         settle: Settling time [s]; errors are measured after it.
         dt: Control period [s] (100 Hz).
@@ -56,6 +62,7 @@ class Scenario:
     trajectory: str = "circle"
     size: str = "nominal"
     sea_state: str = "moderate"
+    sensing: str = DEFAULT_SENSING
     seed: int = 0
     duration: float = 20.0
     settle: float = 5.0
@@ -68,6 +75,7 @@ class Scenario:
         check_choice("plant", self.plant, PLANTS)
         check_choice("trajectory", self.trajectory, available_trajectories())
         check_choice("trajectory size", self.size, SIZES)
+        parse_sensing(self.sensing)
         if self.controller != "reactive" and self.method != self.controller:
             object.__setattr__(self, "method", self.controller)
         if (
@@ -92,14 +100,30 @@ class Scenario:
         """Number of control periods of the episode."""
         return int(round(self.duration / self.dt))
 
+    @property
+    def imu(self) -> str:
+        """The IMU of the sensing (the ``imu`` column of ``results.csv``).
+
+        Its grade (``"legacy"``, ...), ``"adis16350"`` for the baseline chain, ``""`` for the
+        platform encoders and the oracle.
+        """
+        return parse_sensing(self.sensing).imu
+
     def as_dict(self) -> dict[str, Any]:
-        """The fields as a plain dict (column order of ``results.csv``)."""
-        return dataclasses.asdict(self)
+        """The fields and the derived ``imu`` column, as a plain dict.
+
+        In :data:`SCENARIO_COLUMNS` order, that of ``results.csv``.
+        """
+        fields = dataclasses.asdict(self)
+        return {name: (self.imu if name == "imu" else fields[name]) for name in SCENARIO_COLUMNS}
 
     @property
     def key(self) -> str:
-        """A stable identifier of the scenario (hash of its fields)."""
-        text = json.dumps(self.as_dict(), sort_keys=True)
+        """A stable identifier of the scenario: a hash of all its fields (sensing included).
+
+        The name of its file in a results store and of its task on a Dask cluster.
+        """
+        text = json.dumps(dataclasses.asdict(self), sort_keys=True)
         return hashlib.sha1(text.encode()).hexdigest()[:16]
 
     @property
@@ -107,5 +131,15 @@ class Scenario:
         """A readable one-line label."""
         return (
             f"{self.method}/{self.controller} {self.plant} {self.trajectory}({self.size}) "
-            f"{self.sea_state} seed {self.seed}"
+            f"{self.sea_state} {self.sensing} seed {self.seed}"
         )
+
+
+def _columns() -> tuple[str, ...]:
+    names = list(Scenario.__dataclass_fields__)
+    names.insert(names.index("sensing") + 1, "imu")
+    return tuple(names)
+
+
+SCENARIO_COLUMNS: tuple[str, ...] = _columns()
+"""Scenario columns of ``results.csv``: the fields, with ``imu`` after ``sensing``."""

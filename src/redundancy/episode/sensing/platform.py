@@ -1,0 +1,123 @@
+r"""The ``platform`` sensing source: the motion platform's own leg encoders.
+
+* The pose and its rate are the readings of :class:`redundancy.motion.PlatformSensor` (its
+  defaults: 1 kHz controller, 2-tick latency, 2 um encoder resolution and noise, the
+  Savitzky-Golay velocity over 20 ticks) at the control instants, seeded from the scenario's
+  seed plus :data:`PLATFORM_SEED_OFFSET`: the leg lengths, noisy and quantised, through the
+  Stewart platform's forward kinematics. The reading at ``t`` is the pose of 2 ms earlier.
+* The predictor MPC's forecast: an on-line autoregressive predictor
+  (:class:`~redundancy.estimation.HeavePredictor`, its defaults: order 64 on a 10 Hz grid,
+  recursive least squares with forgetting) per in-plane coordinate (heave above the neutral
+  height, surge, pitch), fed the readings from :data:`PREDICTOR_WARMUP` seconds before the
+  episode on; roll, sway and yaw are held at their readings. It knows nothing of the sea: it
+  fits the past the sensor saw. (Its forecast error on the moderate sea is about 8 / 17 / 19 /
+  39 % of the heave RMS at 0.1 / 0.25 / 0.5 / 1 s, against a linear prediction bound of 0.4 /
+  6 / 12 / 29 % from the same noise-free past, see
+  :func:`~redundancy.estimation.bounds.prediction_bound`.)
+* In the ``still`` sea the reading is the neutral pose, exactly (the encoders are not
+  simulated at rest).
+
+The warm-up readings feed only the predictor, which uses the poses, not the velocities, so they
+come from the same sensor with the shortest velocity window (the poses of a tick do not depend
+on the window). Results are cached per process per (sea, seed, period, warm-up, length,
+horizon).
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ...estimation import HeavePredictor
+from ...motion import PlatformSensor
+from ..base_motion import BaseTruth, true_base_motion
+from .mru import still_sensing
+from .sensed import SensedBase, forecast_rates, freeze, held_forecast
+
+if TYPE_CHECKING:
+    from ..scenario import Scenario
+
+__all__ = [
+    "FORECAST_AXES",
+    "NAME",
+    "PLATFORM_SEED_OFFSET",
+    "PREDICTOR_WARMUP",
+    "platform_readings",
+    "platform_sensing",
+]
+
+NAME = "platform"
+"""The sensing name of this source."""
+
+PLATFORM_SEED_OFFSET = 104729
+"""The encoders' noise seed is the scenario's seed plus this."""
+
+PREDICTOR_WARMUP = 60.0
+"""Readings the forecast's predictors see before the episode starts [s] (at most the warm-up)."""
+
+FORECAST_AXES: tuple[int, ...] = (0, 2, 4)
+"""Pose coordinates the predictor MPC's forecast predicts: surge, heave, pitch."""
+
+
+def platform_readings(
+    sea: str, seed: int, dt: float, n: int, warmup: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The platform sensor's pose and rate ``(N, 6)`` at an episode's control instants.
+
+    Args:
+        sea: Sea-state name (a moving sea).
+        seed: The scenario's seed.
+        dt: Control period [s].
+        n: Control steps.
+        warmup: Warm-up [s] (episode time 0 is motion time ``warmup``).
+    """
+    return _readings(sea, int(seed), float(dt), int(n), float(warmup))
+
+
+def platform_sensing(truth: BaseTruth, scenario: Scenario, horizon: int) -> SensedBase:
+    """The leg encoders through forward kinematics (module docstring)."""
+    if truth.still:
+        return still_sensing(truth, scenario.sensing, horizon)
+    return _sensed(
+        truth.state.name,
+        scenario.seed,
+        truth.dt,
+        truth.pose.shape[0],
+        float(scenario.warmup),
+        int(horizon),
+    )
+
+
+@functools.lru_cache(maxsize=4)
+def _readings(
+    sea: str, seed: int, dt: float, n: int, warmup: float
+) -> tuple[np.ndarray, np.ndarray]:
+    truth = true_base_motion(sea, seed, dt, n, warmup)
+    sensor = PlatformSensor(truth.motion_source.platform, seed=seed + PLATFORM_SEED_OFFSET)
+    data = sensor.measure(truth.motion_source, truth.offset + np.arange(n) * dt)
+    for array in (data.pose, data.velocity):
+        array.flags.writeable = False
+    return data.pose, data.velocity
+
+
+@functools.lru_cache(maxsize=4)
+def _sensed(sea: str, seed: int, dt: float, n: int, warmup: float, horizon: int) -> SensedBase:
+    truth = true_base_motion(sea, seed, dt, n, warmup)
+    pose, rate = _readings(sea, seed, dt, n, warmup)
+    ahead, _ = held_forecast(pose, horizon)
+    if horizon:
+        motion = truth.motion_source
+        n_warm = int(round(min(PREDICTOR_WARMUP, truth.offset) / dt))
+        start = truth.offset - n_warm * dt
+        # the poses of each tick are the full sensor's (same noise stream), whatever the window
+        early = PlatformSensor(motion.platform, window=3, seed=seed + PLATFORM_SEED_OFFSET)
+        past = early.measure(motion, start + np.arange(n_warm) * dt).pose
+        neutral = truth.neutral
+        for axis in FORECAST_AXES:
+            predictor = HeavePredictor(dt, horizon)
+            for value in (past[:, axis] - neutral[axis]).tolist():
+                predictor.update(value)
+            ahead[:, :, axis] = neutral[axis] + predictor.run(pose[:, axis] - neutral[axis])
+    return freeze(NAME, pose, rate, ahead, forecast_rates(pose, ahead, dt))

@@ -4,17 +4,19 @@ r"""The ``redundancy`` command: list methods, run one episode, run a benchmark s
 
     redundancy methods
     redundancy simulate --trajectory circle --sea-state moderate --plant hydraulic \
-        --controller mpc --plot out.png --json
+        --controller mpc --sensing platform --plot out.png --json
     redundancy bench [--quick] [--methods ...] [--controllers reactive,mpc] [--trajectories ...]
         [--sizes nominal,stretched] [--sea-states ...] [--plant kinematic,hydraulic] [--seeds N]
+        [--sensing imu:legacy,imu:modern,platform,oracle]
         [--out DIR] [--executor local|dask] [--scheduler ADDR] [--workers N]
     redundancy --version          # also: python -m redundancy ...
 
 ``bench`` with no options runs the embedded default grid (:func:`redundancy.bench.default_grid`);
-``--quick`` a small one that finishes in well under a minute. Every option lists its choices in
-``--help``. Output paths are checked before any work starts. Exit status: 0 on success, 2 for
-bad arguments or unusable output paths (one line naming the problem, and for names the valid
-choices), 1 for other errors, 130 when interrupted.
+``--quick`` a small one that finishes in well under a minute. A grid of more than one sensing
+source also gets the sensing study figure (:mod:`redundancy.bench.sensing_plot`). Every option
+lists its choices in ``--help``. Output paths are checked before any work starts. Exit status:
+0 on success, 2 for bad arguments or unusable output paths (one line naming the problem, and for
+names the valid choices), 1 for other errors, 130 when interrupted.
 """
 
 from __future__ import annotations
@@ -108,10 +110,16 @@ class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
 def _parser() -> argparse.ArgumentParser:
     from .bench import available_methods, available_sea_states
     from .bench.runner import EXECUTORS
-    from .episode import CONTROLLERS, PLANTS
+    from .episode import CONTROLLERS, DEFAULT_SENSING, PLANTS, sensing_names
     from .trajectories import SIZES, available_trajectories
 
     methods = available_methods()
+    sensings = sensing_names()
+    sensing_help = (
+        "what the controller knows of the base motion: imu:GRADE an IMU of that grade through "
+        "the motion reference unit, imu-baseline the earlier IMU chain, platform the "
+        "platform's leg encoders, oracle the true motion"
+    )
     seas = available_sea_states()
     paths = available_trajectories()
     parser = argparse.ArgumentParser(
@@ -147,7 +155,10 @@ def _parser() -> argparse.ArgumentParser:
         "--method", default="qp-dls", choices=methods, help="resolver of the reactive controller"
     )
     sim.add_argument(
-        "--seed", type=_number(int, nonnegative=True), default=0, help="wave and IMU seed"
+        "--sensing", default=DEFAULT_SENSING, choices=sensings, help=sensing_help
+    )
+    sim.add_argument(
+        "--seed", type=_number(int, nonnegative=True), default=0, help="wave and sensor seed"
     )
     sim.add_argument(
         "--duration", type=_number(float, positive=True), default=20.0, help="episode length [s]"
@@ -212,6 +223,11 @@ def _parser() -> argparse.ArgumentParser:
         help=f"from: {_listing(PLANTS)}",
     )
     bench.add_argument(
+        "--sensing",
+        type=_names("sensing", sensings),
+        help=f"{sensing_help} (default {DEFAULT_SENSING}); from: {_listing(sensings)}",
+    )
+    bench.add_argument(
         "--seeds", type=_number(int, positive=True), help="number of seeds (0, 1, ..., N - 1)"
     )
     bench.add_argument("--duration", type=_number(float, positive=True), help="episode length [s]")
@@ -243,7 +259,7 @@ def _parser() -> argparse.ArgumentParser:
 # ---------------------------------------------------------------------------- commands
 def _methods() -> int:
     from .bench import available_peers
-    from .episode import CONTROLLERS, PLANTS
+    from .episode import CONTROLLERS, PLANTS, sensing_names
     from .motion import SEA_STATES
     from .resolvers import available_backends, available_methods
     from .trajectories import SIZES, available_trajectories
@@ -257,6 +273,7 @@ def _methods() -> int:
         "trajectories: " + ", ".join(available_trajectories()),
         "sizes:        " + ", ".join(SIZES),
         "sea states:   " + ", ".join(SEA_STATES),
+        "sensing:      " + ", ".join(sensing_names()),
     ]
     print("\n".join(lines))
     return 0
@@ -293,6 +310,7 @@ def _simulate(args: argparse.Namespace) -> int:
         trajectory=args.trajectory,
         size=args.size,
         sea_state=args.sea_state,
+        sensing=args.sensing,
         seed=args.seed,
         duration=args.duration,
         settle=args.settle,
@@ -350,6 +368,7 @@ def _bench(args: argparse.Namespace) -> int:
         summarise,
     )
     from .bench.outputs import check_output_dir
+    from .bench.sensing_plot import plot_sensing_study
     from .bench.store import atomic_write_text, write_csv
     from .bench.summary import SUMMARY_COLUMNS
     from .episode import run_episode
@@ -363,6 +382,7 @@ def _bench(args: argparse.Namespace) -> int:
         "trajectories": args.trajectories,
         "sizes": args.sizes,
         "sea_states": args.sea_states,
+        "sensings": args.sensing,
         "plants": args.plants,
         "seeds": args.seeds,
         "duration": args.duration,
@@ -400,6 +420,9 @@ def _bench(args: argparse.Namespace) -> int:
             f"plots: {plots}/error_vs_violations.png (headline), latency.png, "
             f"episode.png ({example.label})"
         )
+        if len(grid.sensings) > 1:
+            plot_sensing_study(report.rows, plots / "sensing.png")
+            print(f"sensing study: {plots}/sensing.png ({', '.join(grid.sensings)})")
     failed = sum(1 for r in report.rows if r.get("error"))
     print(f"results: {report.csv_path} ({len(report.rows)} rows, {failed} failed episodes)")
     print(f"store: {_store_line(report)}")
@@ -423,6 +446,11 @@ def _store_line(report: SweepReport) -> str:
     if report.other_stored:
         parts.append(
             f"{report.other_stored} from other grids kept (in episodes/, not in results.csv)"
+        )
+    if report.before_sensing:
+        parts.append(
+            f"{report.before_sensing} of those stored before the sensing axis (no sensing "
+            "column; their IMU chain is today's imu-baseline), never reused"
         )
     return "; ".join(parts)
 

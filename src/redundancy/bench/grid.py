@@ -1,4 +1,4 @@
-"""Scenario grids: the cross product of methods, controllers, plants, paths, seas and seeds.
+"""Scenario grids: the product of methods, controllers, plants, paths, seas, sensing, seeds.
 
 Names are checked against what is installed before anything runs, and a bad name is rejected
 with the valid choices listed (:class:`redundancy.errors.UnknownChoiceError`).
@@ -6,7 +6,8 @@ with the valid choices listed (:class:`redundancy.errors.UnknownChoiceError`).
 Expansion rules: reactive controllers run once per method; each MPC variant runs once (its
 ``method`` is its own name); a registered method runs only on the plants it registered for
 (the peer pink: kinematic episodes only); in the ``still`` sea the MPC variants see the same
-preview, so only ``"mpc"`` is run there.
+preview, so only ``"mpc"`` is run there; and there every sensing source reports the neutral
+pose exactly, so only the first sensing name of the grid is run.
 """
 
 from __future__ import annotations
@@ -17,7 +18,14 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from .._validation import as_scalar, check_choice
-from ..episode import CONTROLLERS, PLANTS, Scenario, method_plants
+from ..episode import (
+    CONTROLLERS,
+    DEFAULT_SENSING,
+    PLANTS,
+    Scenario,
+    method_plants,
+    sensing_names,
+)
 from ..episode import available_methods as _episode_methods
 from ..errors import InvalidInputError
 from ..motion import SEA_STATES
@@ -69,6 +77,8 @@ class Grid:
         trajectories: Trajectory names.
         sizes: ``"nominal"`` and/or ``"stretched"``.
         sea_states: Sea-state names.
+        sensings: Sensing names (:func:`redundancy.episode.sensing_names`: ``imu:<grade>``,
+            ``imu-baseline``, ``platform``, ``oracle``).
         seeds: Number of seeds (0, 1, ..., seeds - 1).
         duration: Episode length [s].
         settle: Settling time [s].
@@ -80,6 +90,7 @@ class Grid:
     trajectories: tuple[str, ...] = ("circle",)
     sizes: tuple[str, ...] = SIZES
     sea_states: tuple[str, ...] = ("moderate",)
+    sensings: tuple[str, ...] = (DEFAULT_SENSING,)
     seeds: int = 1
     duration: float = 20.0
     settle: float = 5.0
@@ -98,6 +109,7 @@ class Grid:
         else:
             set_(self, "methods", tuple(self.methods))
         set_(self, "sea_states", _names("sea state", self.sea_states, available_sea_states()))
+        set_(self, "sensings", _names("sensing", self.sensings, sensing_names()))
         if not isinstance(self.seeds, int) or self.seeds < 1:
             raise InvalidInputError("seeds", f"expected a positive integer, got {self.seeds!r}")
         as_scalar("duration", self.duration, positive=True)
@@ -109,9 +121,16 @@ class Grid:
         plants_of = {m: method_plants(m) for m in self.methods} if reactive else {}
         out: list[Scenario] = []
         loops = itertools.product(
-            self.plants, self.sea_states, self.trajectories, self.sizes, range(self.seeds)
+            self.plants,
+            self.sea_states,
+            self.sensings,
+            self.trajectories,
+            self.sizes,
+            range(self.seeds),
         )
-        for plant, sea, trajectory, size, seed in loops:
+        for plant, sea, sensing, trajectory, size, seed in loops:
+            if sea == "still" and sensing != self.sensings[0]:
+                continue
             for controller in self.controllers:
                 if controller != "reactive" and sea == "still" and controller != "mpc":
                     continue
@@ -127,6 +146,7 @@ class Grid:
                             trajectory=trajectory,
                             size=size,
                             sea_state=sea,
+                            sensing=sensing,
                             seed=seed,
                             duration=self.duration,
                             settle=self.settle,
@@ -154,7 +174,8 @@ def default_grid(**overrides: Any) -> Grid:
     Every installed reactive method and the three MPC variants, kinematic and hydraulic, on
     the held point,
     the circle, the square and both lines, in both sizes, in the calm and moderate lab seas and
-    at rest, one seed, 20 s episodes with 5 s settling: 530 episodes with pink installed (500
+    at rest, with the default sensing (the legacy IMU through the motion reference unit), one
+    seed, 20 s episodes with 5 s settling: 530 episodes with pink installed (500
     without), about 5 minutes on two free cores, sized to stay under 10 minutes.
 
     Args:
@@ -167,6 +188,7 @@ def default_grid(**overrides: Any) -> Grid:
         trajectories=DEFAULT_TRAJECTORIES,
         sizes=SIZES,
         sea_states=DEFAULT_SEA_STATES,
+        sensings=(DEFAULT_SENSING,),
         seeds=1,
         duration=20.0,
         settle=5.0,
@@ -193,6 +215,7 @@ def quick_grid(**overrides: Any) -> Grid:
         trajectories=QUICK_TRAJECTORIES,
         sizes=("stretched",),
         sea_states=("moderate",),
+        sensings=(DEFAULT_SENSING,),
         seeds=1,
         duration=10.0,
         settle=3.0,

@@ -5,6 +5,14 @@ it completes; a rerun over the same directory skips the stored ones, so a sweep 
 moment loses no finished episode and a rerun completes it with no duplicate or missing row.
 Both executors call the same episode function on the same scenarios, and an episode is
 deterministic, so they produce the same table (timing columns aside).
+
+The resume key of an episode is :attr:`Scenario.key <redundancy.episode.Scenario.key>`, a hash
+of every scenario field, the sensing included; on Dask it is also the task's key
+(:func:`task_key`). Episodes stored before the sensing axis existed have no ``sensing`` in their
+row and a key made without it: no scenario of today matches them, so they are never reused
+(their IMU chain was today's ``imu-baseline``, but the default sensing is now ``imu:legacy``).
+They stay in the store, out of ``results.csv``, and the report counts them
+(:attr:`SweepReport.before_sensing`).
 """
 
 from __future__ import annotations
@@ -18,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from .._validation import check_choice
-from ..episode import METRIC_NAMES, Scenario, run_episode
+from ..episode import METRIC_NAMES, SCENARIO_COLUMNS, Scenario, run_episode
 from ..errors import InvalidInputError, RedundancyError
 from .store import ResultsStore
 
@@ -28,12 +36,12 @@ __all__ = [
     "SweepReport",
     "episode_row",
     "run_sweep",
+    "task_key",
 ]
 
 EXECUTORS: tuple[str, ...] = ("local", "dask")
 """Where a sweep can run."""
 
-SCENARIO_COLUMNS: tuple[str, ...] = tuple(Scenario.__dataclass_fields__)
 COLUMNS: tuple[str, ...] = (*SCENARIO_COLUMNS, *METRIC_NAMES, "wall_time_s", "error")
 """Columns of ``results.csv``: the scenario, the metrics, the episode's wall time, any error."""
 
@@ -78,6 +86,8 @@ class SweepReport:
         csv_path: Path of ``results.csv``.
         other_stored: Episodes in the store that are not part of this sweep (kept there,
             left out of ``results.csv``).
+        before_sensing: Those of ``other_stored`` written before the sensing axis (no
+            ``sensing`` column: never reused, see the module docstring).
     """
 
     rows: list[dict[str, Any]]
@@ -87,6 +97,12 @@ class SweepReport:
     workers: int
     csv_path: Path
     other_stored: int = 0
+    before_sensing: int = 0
+
+
+def task_key(scenario: Scenario) -> str:
+    """The Dask task key of an episode: its resume key, so every scenario field is in it."""
+    return f"episode-{scenario.key}"
 
 
 def _progress(total: int, resumed: int, enabled: bool) -> Any:
@@ -153,7 +169,8 @@ def run_sweep(
     store = ResultsStore(out)
     done = store.done_keys()
     todo = [s for s in scenarios if s.key not in done]
-    other_stored = len(done - set(keys))
+    others = done - set(keys)
+    before_sensing = len(store.keys_without("sensing", others))
     start = _time.perf_counter()
     bar = _progress(len(scenarios), len(scenarios) - len(todo), progress)
 
@@ -190,7 +207,8 @@ def run_sweep(
         elapsed=_time.perf_counter() - start,
         workers=workers,
         csv_path=store.csv_path,
-        other_stored=other_stored,
+        other_stored=len(others),
+        before_sensing=before_sensing,
     )
 
 
@@ -218,7 +236,7 @@ def _run_dask(
         client = Client(scheduler)
     try:
         n_workers = len(client.scheduler_info().get("workers", {})) or workers
-        futures = client.map(episode, list(todo), pure=False)
+        futures = client.map(episode, list(todo), key=[task_key(s) for s in todo])
         by_key = {f.key: s for f, s in zip(futures, todo, strict=True)}
         try:
             for future in dask_completed(futures):

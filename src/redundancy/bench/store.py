@@ -91,6 +91,11 @@ class ResultsStore:
         with open(self.episodes / f"{key}.json", encoding="utf-8") as handle:
             return json.load(handle)
 
+    def keys_without(self, column: str, keys: Iterable[str]) -> set[str]:
+        """Those of the stored ``keys`` whose row has no ``column`` (written before it existed)."""
+        done = self.done_keys()
+        return {k for k in keys if k in done and column not in self.load(k)}
+
     def rows(self, keys: Iterable[str] | None = None) -> list[dict[str, Any]]:
         """Stored rows: those of ``keys`` in that order (missing ones skipped), or all by key."""
         done = self.done_keys()

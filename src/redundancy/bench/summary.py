@@ -1,4 +1,4 @@
-"""Summary table of a sweep: one line per (controller, method, plant), averaged over episodes.
+"""Summary table of a sweep: one line per (controller, method, plant, sensing), episode means.
 
 The table's keys (:data:`SUMMARY_COLUMNS`, the header of ``summary.csv``) stay short for code;
 the printed table heads each column with its unit and explains every column below it
@@ -21,6 +21,7 @@ SUMMARY_COLUMNS: tuple[str, ...] = (
     "controller",
     "method",
     "plant",
+    "sensing",
     "episodes",
     "failed",
     "rms_error_mm",
@@ -38,6 +39,7 @@ COLUMN_MEANINGS: dict[str, tuple[str, str]] = {
     "controller": ("controller", "reactive resolver or MPC variant"),
     "method": ("method", "resolution method (reactive) or the MPC variant"),
     "plant": ("plant", "kinematic (exact integration) or hydraulic"),
+    "sensing": ("sensing", "what the controller knows of the base motion (IMU, platform, oracle)"),
     "episodes": ("episodes", "episodes in the group"),
     "failed": ("failed", "episodes that ended with an error (left out of the means)"),
     "rms_error_mm": ("rms err [mm]", "mean over episodes of the RMS tool error after settling"),
@@ -79,18 +81,19 @@ def _nanmean(values: list[float]) -> float:
 
 
 def summarise(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Aggregate rows of ``results.csv`` per (controller, method, plant).
+    """Aggregate rows of ``results.csv`` per (controller, method, plant, sensing).
 
     Errors and residual heave are means over the episodes (residual heave over the moving-base
     episodes only), ``violation_pct`` is the mean percentage of steps over a limit,
     ``violation_max`` the worst excess, solve times the median of the per-episode medians and
     the worst per-episode p99, ``failed`` the episodes that ended with an error.
     """
-    groups: dict[tuple[str, str, str], list[dict[str, Any]]] = defaultdict(list)
+    groups: dict[tuple[str, str, str, str], list[dict[str, Any]]] = defaultdict(list)
     for row in rows:
-        groups[(str(row["controller"]), str(row["method"]), str(row["plant"]))].append(row)
+        key = (str(row["controller"]), str(row["method"]), str(row["plant"]))
+        groups[(*key, str(row.get("sensing", "")))].append(row)
     table = []
-    for (controller, method, plant), members in sorted(groups.items()):
+    for (controller, method, plant, sensing), members in sorted(groups.items()):
         ok = [r for r in members if not r.get("error")]
 
         def col(name: str, rows_: list[dict[str, Any]] = ok) -> list[float]:
@@ -105,6 +108,7 @@ def summarise(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
                 "controller": controller,
                 "method": method,
                 "plant": plant,
+                "sensing": sensing,
                 "episodes": len(members),
                 "failed": len(members) - len(ok),
                 "rms_error_mm": 1e3 * _nanmean(col("rms_error_m")),

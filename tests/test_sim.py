@@ -113,7 +113,9 @@ def test_rigid_arm_on_a_moving_base_moves_with_it():
         pytest.skip("redundancy.estimation not available")
     from redundancy.motion import ArmMount, platform_motion, sea_state
 
-    sc = Scenario(trajectory="hold", sea_state="thesis-regular", duration=20.0, settle=0.0)
+    # a sensing source whose pose is not the truth (the baseline IMU chain, the cheapest)
+    sc = Scenario(trajectory="hold", sea_state="thesis-regular", sensing="imu-baseline",
+                  duration=20.0, settle=0.0)
     res = run_episode(sc, controller=ConstantRate([0, 0, 0]))
     motion = platform_motion(sea_state("thesis-regular"), seed=0)
     pose = motion.sample(res.time + sc.warmup).pose  # episode time 0 is motion time warmup

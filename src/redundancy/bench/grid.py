@@ -120,15 +120,17 @@ class Grid:
         reactive = "reactive" in self.controllers
         plants_of = {m: method_plants(m) for m in self.methods} if reactive else {}
         out: list[Scenario] = []
+        # episodes of one sea, seed and sensing are neighbours: they share the motion record
+        # and the sensing source's (costly, per-process cached) estimator run
         loops = itertools.product(
             self.plants,
             self.sea_states,
+            range(self.seeds),
             self.sensings,
             self.trajectories,
             self.sizes,
-            range(self.seeds),
         )
-        for plant, sea, sensing, trajectory, size, seed in loops:
+        for plant, sea, seed, sensing, trajectory, size in loops:
             if sea == "still" and sensing != self.sensings[0]:
                 continue
             for controller in self.controllers:

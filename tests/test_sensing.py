@@ -42,7 +42,7 @@ def _scenario(sensing, **fields):
 def test_sensing_names_are_parsed_and_bad_ones_rejected_listing_all():
     assert sensing_names() == ["imu:thesis", "imu:legacy", "imu:modern", "imu:tactical",
                                "imu-baseline", "platform", "oracle"]
-    assert DEFAULT_SENSING == "imu:legacy"
+    assert DEFAULT_SENSING == "imu-baseline"
     modern = parse_sensing("imu:modern")
     assert (modern.kind, modern.grade, modern.imu) == ("imu", "modern", "modern")
     assert parse_sensing("platform").imu == parse_sensing("oracle").imu == ""

@@ -10,7 +10,8 @@ The resume key of an episode is :attr:`Scenario.key <redundancy.episode.Scenario
 of every scenario field, the sensing included; on Dask it is also the task's key
 (:func:`task_key`). Episodes stored before the sensing axis existed have no ``sensing`` in their
 row and a key made without it: no scenario of today matches them, so they are never reused
-(their IMU chain was today's ``imu-baseline``, but the default sensing is now ``imu:legacy``).
+(their IMU chain was today's ``imu-baseline``, but the chain's settings were not part of the
+key then).
 They stay in the store, out of ``results.csv``, and the report counts them
 (:attr:`SweepReport.before_sensing`).
 """

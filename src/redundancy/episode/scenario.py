@@ -45,7 +45,8 @@ class Scenario:
             ``legacy``, ``modern``, ``tactical``: that IMU through the motion reference unit),
             ``"imu-baseline"`` (the earlier IMU chain), ``"platform"`` (the platform's leg
             encoders) or ``"oracle"`` (the true motion); see
-            :mod:`redundancy.episode.sensing`. Default ``"imu:legacy"``, the lab's sensor.
+            :mod:`redundancy.episode.sensing`. Default ``"imu-baseline"``, the lab's sensor
+            through the earlier chain (:mod:`redundancy.episode.sensing.names` says why).
         seed: Seed of the wave phases and of the sensors' noise.
         duration: Episode length [s].
         settle: Settling time [s]; errors are measured after it.

@@ -10,9 +10,10 @@ sensing          what the controller knows
 ================ ============================================================================
 ``imu:<grade>``  an IMU of the grade (thesis, legacy, modern, tactical) read by the motion
                  reference unit: the 6-DOF pose, rates, and heave/surge/pitch forecasts
-                 (:mod:`.mru`); ``imu:legacy`` is the default
-``imu-baseline`` the earlier chain (complementary filter + heave Kalman filter on an
-                 ADIS16350-like IMU; surge, sway, yaw at neutral), a baseline (:mod:`.baseline`)
+                 (:mod:`.mru`)
+``imu-baseline`` the default: the earlier chain (complementary filter + heave Kalman
+                 filter on an ADIS16350-like IMU; surge, sway, yaw at neutral),
+                 :mod:`.baseline`
 ``platform``     the motion platform's leg encoders through its forward kinematics, with an
                  AR predictor's forecast (:mod:`.platform`)
 ``oracle``       the true motion and its true future (:mod:`.oracle`)

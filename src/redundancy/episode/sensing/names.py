@@ -5,9 +5,14 @@ A sensing name is a source, and for the IMU source a grade after a colon
 :func:`parse_sensing` checks a name and splits it; an unknown name raises
 :class:`~redundancy.errors.UnknownChoiceError` listing every valid one.
 
-The default, :data:`DEFAULT_SENSING` = ``"imu:legacy"``, is the sensor the thesis's lab has
-(an ADIS16350-class MEMS IMU, DESIGN.md's legacy grade) read by the motion reference unit: what
-a controller on that rig can know in real time. ``platform`` (the motion platform's own leg
+The default, :data:`DEFAULT_SENSING` = ``"imu-baseline"``, is the sensor the thesis's lab has
+(an ADIS16350-class MEMS IMU) read by the earlier chain (complementary filter and heave Kalman
+filter): what a controller on that rig can know in real time. It is the default rather than
+``imu:legacy`` (the same grade through the motion reference unit) because the unit's reported
+real-time heave is still far from its own forecast (14 % of the heave off on ``imu:modern``
+against a causal bound of 2 %, while its one-step forecast is ~1 mm off), which the MPC,
+combining the two, pays for: hydraulic, moderate sea, 20 s, residual heave 333-354 % with
+``imu:legacy`` against 12 % for ``qp-dls``. ``platform`` (the motion platform's own leg
 encoders) and ``oracle`` (the true motion) are references that separate the sensing from the
 control; ``imu:modern`` and ``imu:tactical`` show what a better sensor buys.
 """
@@ -32,7 +37,7 @@ SENSING_KINDS: tuple[str, ...] = ("imu", "imu-baseline", "platform", "oracle")
 """Source kinds: the motion reference unit on an IMU of a grade, the earlier IMU chain (a
 baseline), the platform's leg encoders, the true motion."""
 
-DEFAULT_SENSING = "imu:legacy"
+DEFAULT_SENSING = "imu-baseline"
 """The sensing episodes use unless told otherwise (module docstring: why)."""
 
 BASELINE_IMU = "adis16350"

@@ -20,15 +20,15 @@ Structure (an error-state filter with wave-model states per axis):
   shaping filter of :mod:`redundancy.estimation.wave_model` scaled to a peak frequency ``f_p``
   and a standard deviation ``sigma``:
 
-  ============ ===================================== ==========================================
+  ============ ====================================== ==========================================
   channel      measurement                            extra states
-  ============ ===================================== ==========================================
+  ============ ====================================== ==========================================
   heave        ``a_Mz = f_p^2 C A^2 x + b_z + n``     accelerometer bias ``b_z`` (random walk)
   surge        ``a_Mx = f_p^2 C A^2 x - g dth_y + n`` tilt error ``dth_y``, gyro-bias error
   sway         ``a_My = f_p^2 C A^2 x + g dth_x + n`` tilt error ``dth_x``, gyro-bias error
   yaw          Euler yaw rate ``f_p C A x + b_r + n`` yaw-rate bias ``b_r``
   pitch        the estimated pitch ``C x + o + n``    offset ``o`` (for the forecast only)
-  ============ ===================================== ==========================================
+  ============ ====================================== ==========================================
 
   The wave model has no power at zero frequency, so the slow parts of the measurements (bias,
   gyro drift, the unobservable heading) go to the extra states: the estimated motion is the

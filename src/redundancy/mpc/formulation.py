@@ -25,8 +25,7 @@ Cost
     centre and span of the joint box (intersected with the stroke box). The tracking term is
     soft: when the hard limits forbid the target the task is relaxed, never the limits.
 
-Hard constraints (the limit modules of :mod:`redundancy.limits`, at every interval ``k``,
-evaluated for the interval length ``d_k``)
+Hard constraints (the limits of :mod:`redundancy.limits` at every interval ``k``, for its ``d_k``)
     * Position-level box limits (their velocity bounds depend on the step length: joint
       position, cylinder stroke) bound ``u_k`` by ``lo(q_k), hi(q_k)``, linearised about
       ``\bar q_k``: ``u_k \le hi(\bar q_k) + \partial hi/\partial q\,(q_k - \bar q_k)`` with

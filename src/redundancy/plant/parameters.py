@@ -12,7 +12,7 @@ amplifier (sec. 5.1) and the sensors (sec. 5.1). Chosen here (the thesis does no
 * end stops 2e7 N/m and 2e4 N s/m, with the switches of sec. 5.1 closing 1 mm before each end;
 * spool 80 Hz, damping 0.7 (see :mod:`.valve`); link masses in :class:`.dynamics.ArmInertia`.
 
-Integration (see :mod:`.model`): 1 kHz by default.
+Integration (see :mod:`redundancy.plant.model`): 1 kHz by default.
 """
 
 from __future__ import annotations

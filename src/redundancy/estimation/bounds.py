@@ -192,9 +192,9 @@ def causal_bound(
     attitude-coupling term is included. (A constant gyro bias costs nothing in the steady
     state, like a constant accelerometer bias.)
 
-    .. math:: y_k = \ddot z_k + b_k + g\,\delta	heta_k + n_k, \qquad
+    .. math:: y_k = \ddot z_k + b_k + g\,\delta\theta_k + n_k, \qquad
               b_{k+1} - b_k \sim N(0, q_b^2 dt), \quad
-              \delta	heta_{k+1} - \delta	heta_k \sim N(0, \sigma_g^2 dt^2)
+              \delta\theta_{k+1} - \delta\theta_k \sim N(0, \sigma_g^2 dt^2)
 
     Args:
         sea: Sea-state name, SeaState or callable ``S(f)`` [m^2/Hz] (e.g. a pose coordinate's

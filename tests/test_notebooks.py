@@ -39,5 +39,6 @@ def test_notebook_executes(path, tmp_path, monkeypatch):
         for out in cell.get("outputs", [])
         if "image/png" in out.get("data", {})
     ]
-    assert len(images) >= 2  # the headline figure and the episode
-    assert os.path.exists(tmp_path / "study" / "results.csv")
+    assert len(images) >= 2  # every study tells its story with figures
+    if "REDUNDANCY_STUDY_OUT" in path.read_text(encoding="utf-8"):  # a study that runs a sweep
+        assert os.path.exists(tmp_path / "study" / "results.csv")

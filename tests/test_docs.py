@@ -54,3 +54,19 @@ def test_own_controller_example_keeps_limits_only_with_a_qp():
     assert margin >= -1e-9 and rms < 1e-3 and "LIMITED" in statuses
     _, _, margin, _ = example.run("pinv", duration=4.0)
     assert margin < -0.05  # rad: the pseudo-inverse alone leaves the box
+
+
+def test_getting_started_blocks_run():
+    """Its resolver block runs here; its episode block is the README's, which test_readme runs."""
+    blocks = _python_blocks(DOCS / "getting-started.md")
+    episode = [b for b in blocks if "run_episode(" in b]
+    assert len(episode) == 1
+    readme = (DOCS.parent / "README.md").read_text(encoding="utf-8")
+    call = episode[0][episode[0].index("result = run_episode(") :].split("\n\n")[0]
+    call = call[: call.index("result.plot")].strip()
+    assert call in readme  # the same scenario the README's tested tour runs
+    namespace: dict = {}
+    for block in blocks:
+        if block not in episode:
+            exec(compile(block, "getting-started.md", "exec"), namespace)  # noqa: S102
+    assert namespace["res"].qdot.shape == (3,)

@@ -1,6 +1,8 @@
 """Episode metrics, with the one set of definitions used by the runner, the CLI and the bench.
 
-Definitions (DESIGN.md, "Metrics"), all evaluated on the samples after the settling time:
+Definitions (the documentation's design page, ``docs/design.md``, "Metrics"); errors are
+evaluated on the samples after the settling time, limit violations over the whole episode
+(:func:`redundancy.episode.episode_metrics`):
 
 * tool error ``e(t) = p_tool,world(t) - p*_world(t)``; its in-plane part (the part the planar
   arm can act on, in the arm's working plane) gives ``rms_error_m`` and ``max_error_m``; the

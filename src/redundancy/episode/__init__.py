@@ -1,6 +1,7 @@
 """Closed-loop episodes: one trajectory, one sea state, one plant, one controller, one seed.
 
-The data flow is DESIGN.md's (one closed-loop episode):
+The data flow of one closed-loop episode (drawn on the documentation's design page,
+``docs/design.md``):
 
 1. the sea state and seed give the true platform motion ``b(t)`` (:mod:`.base_motion`);
 2. a sensing source tells the controller what it knows of it (:mod:`.sensing`; today the IMU

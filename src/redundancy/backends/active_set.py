@@ -73,21 +73,8 @@ def cholesky_inverse(H: np.ndarray, out: np.ndarray) -> bool:
                 out[i, j] = 1.0 / H[i, i] if i == j else 0.0
         return True
     L = np.zeros((n, n))
-    scale = 0.0
-    for i in range(n):
-        scale = max(scale, abs(H[i, i]))
-    for j in range(n):
-        s = H[j, j]
-        for k in range(j):
-            s -= L[j, k] * L[j, k]
-        if not s > _SINGULAR * scale:
-            return False
-        L[j, j] = math.sqrt(s)
-        for i in range(j + 1, n):
-            s = H[i, j]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            L[i, j] = s / L[j, j]
+    if not _cholesky(H, n, L):
+        return False
     # inv(L) by forward substitution, then H^-1 = inv(L)^T inv(L).
     Li = np.zeros((n, n))
     for i in range(n):
@@ -108,10 +95,11 @@ def cholesky_inverse(H: np.ndarray, out: np.ndarray) -> bool:
 
 
 @njit
-def _solve_spd(M: np.ndarray, k: int, V: np.ndarray, L: np.ndarray) -> bool:
-    """Solve the leading ``k x k`` SPD system ``M V[1] = V[2]`` by Cholesky (into ``V[1]``).
+def _cholesky(M: np.ndarray, k: int, L: np.ndarray) -> bool:
+    """Lower Cholesky factor of the leading ``k x k`` block of SPD ``M`` into ``L``.
 
-    ``L`` is scratch of at least ``k x k``; returns False if ``M`` is singular.
+    Returns False when a pivot is below :data:`_SINGULAR` times the largest diagonal entry
+    (``M`` singular to working precision, or not positive definite).
     """
     scale = 0.0
     for i in range(k):
@@ -128,6 +116,17 @@ def _solve_spd(M: np.ndarray, k: int, V: np.ndarray, L: np.ndarray) -> bool:
             for t in range(j):
                 s -= L[i, t] * L[j, t]
             L[i, j] = s / L[j, j]
+    return True
+
+
+@njit
+def _solve_spd(M: np.ndarray, k: int, V: np.ndarray, L: np.ndarray) -> bool:
+    """Solve the leading ``k x k`` SPD system ``M V[1] = V[2]`` by Cholesky (into ``V[1]``).
+
+    ``L`` is scratch of at least ``k x k``; returns False if ``M`` is singular.
+    """
+    if not _cholesky(M, k, L):
+        return False
     for i in range(k):  # forward: L y = V[2] (y kept in V[1])
         s = V[2, i]
         for t in range(i):

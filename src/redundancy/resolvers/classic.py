@@ -22,27 +22,12 @@ import math
 import numpy as np
 
 from .._jit import njit
-from .._linalg import rmatvec
+from .._linalg import rmatvec, transpose_product
 
 __all__ = ["adaptive_damping", "damped_least_squares", "pseudo_inverse"]
 
 FIXED, MANIPULABILITY, SINGULAR_VALUE = 0, 1, 2
 """Damping modes of :func:`adaptive_damping`."""
-
-
-@njit
-def _gram(Jw: np.ndarray) -> np.ndarray:
-    """``Jw Jw^T`` (m x m)."""
-    m, n = Jw.shape
-    M = np.empty((m, m))
-    for i in range(m):
-        for j in range(i, m):
-            s = 0.0
-            for k in range(n):
-                s += Jw[i, k] * Jw[j, k]
-            M[i, j] = s
-            M[j, i] = s
-    return M
 
 
 @njit
@@ -101,7 +86,7 @@ def pseudo_inverse(J: np.ndarray, xdot: np.ndarray, scale: np.ndarray, rcond: fl
         rcond: Relative singular-value cut-off.
     """
     Jw = J * scale
-    M = _gram(Jw)
+    M = transpose_product(Jw.T)  # Jw Jw^T (m x m)
     low, high = _extreme_eigenvalues(M)
     if high > 0.0 and low > rcond * rcond * high:
         y = _solve_symmetric(M, xdot)
@@ -131,7 +116,7 @@ def adaptive_damping(Jw: np.ndarray, damping: float, mode: int, threshold: float
     """
     if mode == FIXED:
         return damping
-    M = _gram(Jw)
+    M = transpose_product(Jw.T)  # Jw Jw^T (m x m)
     if mode == MANIPULABILITY:
         w = math.sqrt(max(np.linalg.det(M), 0.0))
         return damping * (1.0 - w / threshold) if w < threshold else 0.0
@@ -146,7 +131,7 @@ def damped_least_squares(
 ) -> np.ndarray:
     """Damped least squares velocity (module docstring), ``damping = lambda >= 0``."""
     Jw = J * scale
-    M = _gram(Jw)
+    M = transpose_product(Jw.T)  # Jw Jw^T (m x m)
     for i in range(M.shape[0]):
         M[i, i] += damping * damping
     low, high = _extreme_eigenvalues(M)

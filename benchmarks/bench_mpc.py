@@ -16,6 +16,11 @@ workspace and a linearisation about the measured joints on every call).
 
 Targets: median <= 1 ms and p99 <= 3 ms at the default horizon with the default backend.
 
+A second table (``--problems``) solves random problems per backend: a configuration anywhere in
+the joint box, a target anywhere around the arm (often unreachable), four ticks each; it counts
+the plans with a node outside the joint box or a velocity over its limit (tolerance 1e-9), the
+commanded intervals that break any limit's rows, and FAILED statuses. All must be zero.
+
 Usage::
 
     python benchmarks/bench_mpc.py            # quick: 1000 steps per case (~60 s)
@@ -32,7 +37,9 @@ import numpy as np
 
 import redundancy as rd
 from redundancy.controller import Observation
+from redundancy.limits import default_limits
 from redundancy.mpc import make_mpc
+from redundancy.resolvers import Status
 
 ARM = rd.thesis_arm()
 CYL = rd.thesis_cylinders()
@@ -88,10 +95,45 @@ def run(backend: str, path, steps: int, warm: bool) -> dict[str, float]:
     }
 
 
+def plan_violations(backend: str, problems: int, seed: int = 0) -> dict[str, int]:
+    """Random problems (module docstring); counts of plans that leave a hard limit."""
+    rng = np.random.default_rng(seed)
+    lower = np.maximum(ARM.lower, CYL.joint_lower)
+    upper = np.minimum(ARM.upper, CYL.joint_upper)
+    limits = default_limits(ARM, CYL)
+    mpc = make_mpc(ARM, CYL, backend=backend)
+    counts = {"plans": 0, "box": 0, "speed": 0, "rows": 0, "failed": 0}
+    tol = 1e-9
+    for _ in range(problems // 4):
+        q = lower + rng.uniform(size=3) * (upper - lower)
+        target = rng.uniform([-1.5, -0.5], [2.5, 2.5])
+        mpc.reset(q)
+        for k in range(4):
+            cmd = mpc.command(Observation(k * DT, DT, q, target, np.zeros(2), None, None))
+            plan = mpc.plan
+            counts["plans"] += 1
+            counts["failed"] += cmd.status is Status.FAILED
+            counts["box"] += bool(
+                np.any(plan.q[1:] < lower - tol) or np.any(plan.q[1:] > upper + tol)
+            )
+            counts["speed"] += bool(np.any(np.abs(plan.qdot) > ARM.velocity_limit * (1 + tol)))
+            broken = False
+            for limit in limits:
+                rows = limit.rows(q, DT)
+                h = rows.h[0]
+                broken |= bool(np.any(rows.G[0] @ plan.qdot[0] > h + tol * (1 + np.abs(h))))
+            counts["rows"] += broken
+            q = cmd.q_ref
+    return counts
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=1000)
     parser.add_argument("--backends", default="daqp,proxsuite")  # osqp: --backends osqp
+    parser.add_argument(
+        "--problems", type=int, default=2000, help="random problems per backend (plan check)"
+    )
     args = parser.parse_args()
     backends = [b for b in args.backends.split(",") if b]
     mpc = make_mpc(ARM, CYL)
@@ -132,6 +174,16 @@ def main() -> None:
             print(
                 f"warm start ({name}): {w['iters']:.2f} vs {c['iters']:.2f} QP iterations "
                 f"per step cold ({c['iters'] / max(w['iters'], 1e-9):.1f}x)"
+            )
+
+    if args.problems:
+        print(f"\nplan check: {args.problems} random problems per backend (all must be 0)")
+        print(f"{'backend':<10}{'plans':>8}{'box':>6}{'speed':>7}{'rows':>6}{'failed':>8}")
+        for backend in backends:
+            c = plan_violations(backend, args.problems)
+            print(
+                f"{backend:<10}{c['plans']:>8}{c['box']:>6}{c['speed']:>7}{c['rows']:>6}"
+                f"{c['failed']:>8}"
             )
 
 

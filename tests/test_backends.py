@@ -262,3 +262,28 @@ def test_unknown_backend_lists_installed_and_how_to_add():
 def test_registry_contents():
     assert BACKENDS[0] == "exact"
     assert len(set(BACKENDS)) == len(BACKENDS)
+
+
+def test_no_backend_prints_even_into_a_pipe():
+    # Into a pipe, C's printf is fully buffered: OSQP's "Polishing not needed" line would leave
+    # the solve in the buffer and appear later unless the buffers are flushed while silenced.
+    code = (
+        "import numpy as np, redundancy as rd\n"
+        "from redundancy.backends import available_backends\n"
+        "from redundancy.resolvers import make_resolver\n"
+        "arm = rd.thesis_arm()\n"
+        "w = 2 * np.pi / 1.2\n"
+        "t = np.arange(60) * 0.02\n"
+        "path = np.c_[0.9 + 0.3 * np.cos(w * t), 1.2 + 0.3 * np.sin(w * t)]\n"
+        "speed = np.gradient(path, 0.02, axis=0)\n"
+        "for backend in available_backends():\n"
+        "    for method in ('qp-pinv', 'qp-dls'):\n"
+        "        r = make_resolver(method, arm, backend=backend)\n"
+        "        q = arm.inverse(path[0], delta=0.2)\n"
+        "        for p, v in zip(path, speed):\n"
+        "            xdot = v + 5.0 * (p - arm.forward(q))\n"
+        "            q = q + r.step(q, xdot, 0.02).qdot * 0.02\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout == "" and run.stderr == ""

@@ -29,6 +29,7 @@ class OsqpWorkspace(Workspace):
     """OSQP with persistent workspace (module docstring)."""
 
     name = "osqp"
+    prints = True  # OSQP 1.x prints its polish outcome even with verbose=False
 
     def __init__(self, limits=None) -> None:  # noqa: ANN001
         super().__init__(limits)

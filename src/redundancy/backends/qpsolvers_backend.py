@@ -37,6 +37,7 @@ class QpsolversWorkspace(Workspace):
     """
 
     warm_starts = False
+    prints = True  # the solvers behind qpsolvers may print from C (OSQP's polish line)
 
     def __init__(self, solver: str, limits: SolveLimits | None = None) -> None:
         super().__init__(limits)

@@ -171,6 +171,13 @@ def _parser() -> argparse.ArgumentParser:
         help="platform motion the estimators see before the episode [s]",
     )
     sim.add_argument(
+        "--limits",
+        choices=("auto", "plant", "standard"),
+        default="auto",
+        help="limit set: plant-aware limits and command guard (auto: on the hydraulic plant) "
+        "or the kinematic loop's alone",
+    )
+    sim.add_argument(
         "--plot",
         metavar="FILE",
         help="save the episode's time series (format from the extension; none: .png)",
@@ -300,7 +307,7 @@ def _simulate(args: argparse.Namespace) -> int:
         warmup=args.warmup,
     )
     arm, cylinders = thesis_arm(), thesis_cylinders()
-    result = run_episode(scenario, arm=arm, cylinders=cylinders)
+    result = run_episode(scenario, arm=arm, cylinders=cylinders, limits=args.limits)
     m = result.metrics
     print(f"episode: {result.scenario.label}")
     print(
@@ -316,6 +323,14 @@ def _simulate(args: argparse.Namespace) -> int:
         "commands", excursions(result.q_command, arm, cylinders, scenario.dt)
     )
     print("\n".join(lines))
+    if scenario.plant == "hydraulic":
+        print(
+            f"  plant: {m['joint_excursion_time_s']:.2f} s past a joint limit, "
+            f"{m['stroke_excursion_time_s']:.2f} s past a stroke end "
+            f"(end-stop force up to {m['end_stop_force_max_n']:.0f} N), valves saturated "
+            f"{m['valve_saturation_time_s']:.2f} s, pump over capacity "
+            f"{m['pump_overload_time_s']:.2f} s (peak {m['pump_peak_ratio']:.2f}x)"
+        )
     print(
         f"  controller call {m['solve_us_median']:.0f} us median, {m['solve_us_p99']:.0f} us p99;"
         f" real-time factor {m['realtime_factor']:.1f}"

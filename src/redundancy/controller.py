@@ -13,6 +13,12 @@ alike.
 
     \dot x = \dot x^*(t) + K\,(x^*(t) - f(q)), \qquad
     \dot q = \mathrm{resolve}(q, \dot x, \Delta t), \qquad q_{ref} = q + \dot q\,\Delta t .
+
+:class:`CommandGuard` makes any command safe to send: the position reference inside the hard
+position box (joint limits and strokes) and the velocity reference inside the speed limits,
+whatever the measured state; from a state outside the box, the fastest admissible way back
+(status :attr:`~redundancy.resolvers.Status.RECOVERING`). :class:`ResolverController` applies
+one when given a box, and :class:`GuardedController` wraps any other controller with one.
 """
 
 from __future__ import annotations
@@ -24,11 +30,18 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import as_scalar, as_vector
+from ._validation import as_scalar, as_vector, check_bounds
 from .arm import PlanarArm
 from .errors import InvalidInputError
 
-__all__ = ["Command", "Controller", "Observation", "ResolverController"]
+__all__ = [
+    "Command",
+    "CommandGuard",
+    "Controller",
+    "GuardedController",
+    "Observation",
+    "ResolverController",
+]
 
 
 @dataclass(frozen=True)
@@ -43,6 +56,9 @@ class Observation:
         target_velocity: Its time derivative ``(2,)`` [m/s].
         preview: Arm-frame targets at ``t + dt, ..., t + H dt``, ``(H, 2)`` [m], or ``None``.
         preview_velocity: Their velocities ``(H, 2)`` [m/s], or ``None``.
+        signals: What the machine reported at the end of the last period (load pressures,
+            servo errors: :class:`redundancy.limits.PlantSignals`), or ``None`` (kinematic
+            plant, first period).
     """
 
     t: float
@@ -52,6 +68,7 @@ class Observation:
     target_velocity: np.ndarray
     preview: np.ndarray | None = None
     preview_velocity: np.ndarray | None = None
+    signals: Any = None
 
 
 @dataclass(frozen=True)
@@ -91,6 +108,109 @@ class Controller(ABC):
         """Compute the joint references for the period starting at ``obs.t``."""
 
 
+class CommandGuard:
+    r"""Keep commands inside the hard limits for any measured state.
+
+    With the hard box ``[lower, upper]`` (joint limits and strokes) and speed limits ``v``,
+    for each joint ``i`` with measured position ``q_i``:
+
+    * inside the box: ``qdot_i`` is clipped to ``[-v_i, v_i]`` and the reference
+      ``q_ref,i = clip(q_i + qdot_i dt, lower_i, upper_i)``, its speed then
+      ``(q_ref,i - q_i) / dt``;
+    * outside (after an overshoot or a disturbance): the fastest admissible way back, the
+      reference on the nearest bound and the velocity ``v_back,i`` toward it, where
+      ``v_back`` is the smallest of ``v`` and the return-direction bounds of the
+      velocity-level box limits given (valve flow), so the return never asks for more than
+      the machine may deliver.
+
+    Args:
+        lower: ``(n,)`` hard lower bounds [rad or m].
+        upper: ``(n,)`` hard upper bounds.
+        speed: ``(n,)`` speed limits [rad/s or m/s].
+        limits: Velocity-level :class:`redundancy.limits.BoxLimit` objects whose bounds also
+            cap the return speed (e.g. valve flow), or ``None``.
+
+    Raises:
+        InvalidInputError: Mis-shaped or inverted bounds, non-positive speeds.
+    """
+
+    def __init__(
+        self, lower: object, upper: object, speed: object, limits: list | None = None
+    ) -> None:
+        from .limits import VELOCITY, BoxLimit  # limits import nothing of this module
+
+        self.lower = as_vector("lower", lower, np.size(lower)).copy()
+        n = self.lower.shape[0]
+        self.upper = as_vector("upper", upper, n).copy()
+        check_bounds("lower", self.lower, self.upper)
+        self.speed = as_vector("speed", np.broadcast_to(np.asarray(speed, float), (n,)), n).copy()
+        if np.any(self.speed <= 0.0):
+            raise InvalidInputError("speed", f"speed limits must be > 0, got {self.speed}")
+        self.limits = [
+            lim for lim in (limits or []) if isinstance(lim, BoxLimit) and lim.level == VELOCITY
+        ]
+
+    def _return_speed(self, q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Largest admissible speeds down and up ``(n,)`` at ``q`` (both >= 0)."""
+        down, up = self.speed.copy(), self.speed.copy()
+        for lim in self.limits:
+            lo, hi = lim.bounds(q, dt)
+            down = np.minimum(down, np.maximum(-lo[0], 0.0))
+            up = np.minimum(up, np.maximum(hi[0], 0.0))
+        return down, up
+
+    def apply(
+        self, q: np.ndarray, qdot: np.ndarray, dt: float
+    ) -> tuple[np.ndarray, np.ndarray, bool]:
+        """``(qdot, q_ref, recovering)``: the guarded command for measured ``q``.
+
+        ``recovering`` is True when some joint was outside the box.
+        """
+        below = q < self.lower
+        above = q > self.upper
+        v = np.clip(qdot, -self.speed, self.speed)
+        q_ref = np.clip(q + v * dt, self.lower, self.upper)
+        v = (q_ref - q) / dt
+        outside = below | above
+        if not outside.any():
+            return v, q_ref, False
+        down, up = self._return_speed(q, dt)
+        v = np.where(below, up, np.where(above, -down, v))
+        q_ref = np.where(below, self.lower, np.where(above, self.upper, q_ref))
+        return v, q_ref, True
+
+
+class GuardedController(Controller):
+    """Any controller whose commands pass through a :class:`CommandGuard`.
+
+    Args:
+        inner: The controller to wrap (its ``name`` and ``horizon`` are kept).
+        guard: The guard.
+    """
+
+    def __init__(self, inner: Controller, guard: CommandGuard) -> None:
+        self.inner = inner
+        self.guard = guard
+        self.name = inner.name
+        self.horizon = inner.horizon
+
+    def reset(self, q0: np.ndarray) -> None:  # noqa: D102
+        self.inner.reset(q0)
+
+    def command(self, obs: Observation) -> Command:
+        """The inner command, guarded; status ``RECOVERING`` when the state was outside."""
+        from .resolvers import Status
+
+        cmd = self.inner.command(obs)
+        start = _time.perf_counter()
+        qdot, q_ref, recovering = self.guard.apply(
+            np.asarray(obs.q, dtype=float), np.asarray(cmd.qdot, dtype=float), obs.dt
+        )
+        elapsed = cmd.solve_time + _time.perf_counter() - start
+        status = Status.RECOVERING if recovering else cmd.status
+        return Command(qdot=qdot, q_ref=q_ref, status=status, solve_time=elapsed)
+
+
 class ResolverController(Controller):
     """Closed-loop task-space control through a redundancy resolver.
 
@@ -99,6 +219,7 @@ class ResolverController(Controller):
         arm: The arm; its :meth:`~redundancy.arm.PlanarArm.forward` closes the loop.
         gain: Task-space proportional gain ``K`` [1/s]; ``K dt`` must stay below 1.
         backend: QP backend for the QP methods (``None``: the resolver's default).
+        guard: A :class:`CommandGuard` every command passes through, or ``None``.
         **options: Passed to :func:`redundancy.resolvers.make_resolver`.
 
     Raises:
@@ -112,9 +233,14 @@ class ResolverController(Controller):
         arm: PlanarArm,
         gain: float = 5.0,
         backend: str | None = None,
+        guard: CommandGuard | None = None,
         **options: object,
     ) -> None:
         from .resolvers import make_resolver  # the resolver registry (redundancy.resolvers)
+
+        if guard is not None and not isinstance(guard, CommandGuard):
+            raise InvalidInputError("guard", f"expected a CommandGuard or None, got {guard!r}")
+        self.guard = guard
 
         self.name = method
         self.arm = arm
@@ -135,11 +261,23 @@ class ResolverController(Controller):
         if obs.dt * self.gain >= 1.0:
             raise InvalidInputError("gain", f"gain * dt = {obs.dt * self.gain} must be < 1")
         start = _time.perf_counter()
+        if obs.signals is not None:
+            for limit in self.resolver.limits:
+                limit.observe(obs.signals)
         xdot = obs.target_velocity + self.gain * (obs.target - self.arm.forward(q))
         res = self.resolver.step(q, xdot, obs.dt)
         qdot = np.asarray(res.qdot, dtype=float)
+        status = res.status
+        if self.guard is None:
+            q_ref = q + qdot * obs.dt
+        else:
+            from .resolvers import Status
+
+            qdot, q_ref, recovering = self.guard.apply(q, qdot, obs.dt)
+            if recovering:
+                status = Status.RECOVERING
         elapsed = _time.perf_counter() - start
-        return Command(qdot=qdot, q_ref=q + qdot * obs.dt, status=res.status, solve_time=elapsed)
+        return Command(qdot=qdot, q_ref=q_ref, status=status, solve_time=elapsed)
 
 
 def check_observation(obs: Observation, n: int = 3) -> None:

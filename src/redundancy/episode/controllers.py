@@ -5,23 +5,33 @@ resolver registry's methods (:func:`redundancy.resolvers.available_methods`); MP
 variant of :func:`redundancy.mpc.make_mpc`. Methods from elsewhere (another library's IK, a
 user's controller) join with :func:`register_method`: the benchmark harness registers its peer
 methods (pink) this way, so this package needs nothing from the harness.
+
+On the hydraulic plant the default limit set is the plant-aware one (``limits="auto"``):
+:func:`redundancy.limits.plant_limits` from the servo model identified on the thesis plant
+(:func:`thesis_servo_model`), and every command, reactive or MPC, passes through a
+:class:`~redundancy.controller.CommandGuard` on the hard box. ``limits="standard"`` gives the
+limits of the kinematic loop alone (commands unguarded), ``limits="plant"`` the plant-aware set
+on either plant.
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
 from .._validation import check_choice, check_options
 from ..actuators import CylinderSet
 from ..arm import PlanarArm
-from ..controller import Controller, ResolverController
+from ..controller import CommandGuard, Controller, GuardedController, ResolverController
 from ..errors import InvalidInputError
+from ..limits import LoadValveFlowLimit, ValveFlowLimit, plant_limits, working_box
 from ..mpc import make_mpc
 from ..resolvers import available_methods as _resolver_methods
 from .scenario import PLANTS, Scenario
 
 __all__ = [
+    "LIMIT_SETS",
     "MethodFactory",
     "RegisteredMethod",
     "available_methods",
@@ -29,8 +39,36 @@ __all__ = [
     "method_plants",
     "register_method",
     "registered_methods",
+    "thesis_servo_model",
     "unregister_method",
 ]
+
+LIMIT_SETS: tuple[str, ...] = ("auto", "plant", "standard")
+"""Limit sets of an episode: ``"auto"`` is ``"plant"`` on the hydraulic plant, else standard."""
+
+PUMP_HEADROOM = 0.75
+"""Share of the pump capacity the episodes' plant-aware pump rows give the feed-forward.
+
+Measured on the thesis plant: while the joints change speed, the servo transients draw up to a
+third more than the feed-forward's demand for a few periods, so a quarter of the capacity is
+kept for them (with 0.85, stretched square paths reached 1.06 times the capacity).
+"""
+
+
+@functools.lru_cache(maxsize=1)
+def thesis_servo_model():
+    """The servo model of the thesis plant (:func:`redundancy.plant.identify_servo`), once."""
+    from ..plant import HydraulicPlant, identify_servo
+
+    return identify_servo(HydraulicPlant.thesis())
+
+
+def command_guard(arm: PlanarArm, cylinders: CylinderSet) -> CommandGuard:
+    """The guard on the hard box (joint limits and strokes), speed and valve-flow limits."""
+    lower, upper = working_box(arm, cylinders)
+    return CommandGuard(
+        lower, upper, arm.velocity_limit, [ValveFlowLimit(cylinders), LoadValveFlowLimit(cylinders)]
+    )
 
 MethodFactory = Callable[[Scenario, PlanarArm, CylinderSet], Controller]
 """``factory(scenario, arm, cylinders) -> Controller`` for one registered method."""
@@ -121,15 +159,20 @@ def build_controller(
         scenario: The scenario.
         arm: The arm.
         cylinders: Its cylinders (for the MPC's stroke and flow limits).
-        **options: ``backend`` for the reactive QP resolvers.
+        **options: ``backend`` for the reactive QP resolvers; ``limits``, one of
+            :data:`LIMIT_SETS` (module docstring; default ``"auto"``).
 
     Raises:
         UnknownChoiceError: Unknown method (the valid ones are listed).
         InvalidInputError: A registered method asked for on a plant it does not run on.
     """
-    check_options("build_controller", options, ["backend"])
+    check_options("build_controller", options, ["backend", "limits"])
+    limit_set = options.pop("limits", "auto")
+    check_choice("limit set", limit_set, LIMIT_SETS)
+    plant_aware = limit_set == "plant" or (limit_set == "auto" and scenario.plant == "hydraulic")
     if scenario.controller != "reactive":
-        return make_mpc(scenario.controller, arm, cylinders=cylinders, dt=scenario.dt)
+        mpc = make_mpc(scenario.controller, arm, cylinders=cylinders, dt=scenario.dt)
+        return GuardedController(mpc, command_guard(arm, cylinders)) if plant_aware else mpc
     plants = method_plants(scenario.method)
     if scenario.plant not in plants:
         raise InvalidInputError(
@@ -140,4 +183,12 @@ def build_controller(
     entry = _REGISTRY.get(scenario.method)
     if entry is not None:
         return entry.factory(scenario, arm, cylinders)
+    if plant_aware:
+        limits = plant_limits(
+            arm, cylinders, thesis_servo_model(), scenario.dt, pump_headroom=PUMP_HEADROOM
+        )
+        return ResolverController(
+            scenario.method, arm, gain=scenario.gain, guard=command_guard(arm, cylinders),
+            limits=limits, **options,
+        )
     return ResolverController(scenario.method, arm, gain=scenario.gain, **options)

@@ -13,6 +13,7 @@ from ..actuators import CylinderSet, thesis_cylinders
 from ..arm import PlanarArm, thesis_arm
 from ..controller import Command, Controller, Observation
 from ..errors import IntegrationError, UnreachableError
+from ..limits import PlantSignals
 from ..motion import ArmMount
 from ..plant import HydraulicPlant
 from ..trajectories import Trajectory, make_trajectory
@@ -24,7 +25,7 @@ from .result import EpisodeResult
 from .scenario import Scenario
 from .sensing import sense_base
 
-__all__ = ["MOUNT_OFFSET", "initial_configuration", "run_episode"]
+__all__ = ["MOUNT_OFFSET", "end_stop_forces", "initial_configuration", "run_episode"]
 
 MOUNT_OFFSET: tuple[float, float, float] = (0.0, 0.0, 0.0)
 """Arm base in the top-platform frame [m]: at the platform centre."""
@@ -46,6 +47,25 @@ def initial_configuration(
         except UnreachableError:
             continue
     raise UnreachableError(point, "no configuration inside the limits reaches the start point")
+
+
+def end_stop_forces(plant: HydraulicPlant, sample: object) -> np.ndarray:
+    r"""End-stop contact force magnitudes ``(3,)`` [N] at the end of a plant interval.
+
+    The plant's stops are spring-dampers beyond either end of the stroke (see
+    :func:`redundancy.plant.cylinder.end_stop_force`): with penetration ``p`` and piston
+    speed into the stop ``\dot p``, ``F = max(k p + c \dot p, 0)``, ``k``, ``c`` the plant's
+    ``stop_stiffness`` and ``stop_damping``; zero off the stops.
+    """
+    params = plant.parameters
+    x = np.asarray(sample.cylinder_extension, dtype=float)
+    stroke = plant.cylinders.stroke
+    rate = plant.cylinders.length_rates_batch(np.asarray(sample.q, dtype=float)[None])[0]
+    xdot = rate * np.asarray(sample.qdot, dtype=float)
+    below, above = np.maximum(-x, 0.0), np.maximum(x - stroke, 0.0)
+    speed_in = np.where(below > 0.0, -xdot, np.where(above > 0.0, xdot, 0.0))
+    force = params.stop_stiffness * (below + above) + params.stop_damping * speed_in
+    return np.where(below + above > 0.0, np.maximum(force, 0.0), 0.0)
 
 
 def _status_name(status: object) -> str:
@@ -70,7 +90,9 @@ def run_episode(
         controller: Use this controller instead of the one the scenario names (its ``name``
             is reported as the method).
         trajectory: Use this path instead of the named one.
-        **options: ``backend``: QP backend of the reactive resolvers.
+        **options: ``backend``: QP backend of the reactive resolvers; ``limits``: the limit
+            set, one of :data:`redundancy.episode.controllers.LIMIT_SETS` (default
+            ``"auto"``: the plant-aware limits and command guard on the hydraulic plant).
 
     Returns:
         The episode's time series and metrics.
@@ -79,7 +101,7 @@ def run_episode(
         RedundancyError: Bad scenario or unknown names (the valid ones are listed).
         IntegrationError: The plant's state left the finite range.
     """
-    check_options("run_episode", options, ["backend"])
+    check_options("run_episode", options, ["backend", "limits"])
     arm = arm if arm is not None else thesis_arm()
     cylinders = cylinders if cylinders is not None else thesis_cylinders()
     path = (
@@ -119,6 +141,10 @@ def run_episode(
     status: list[str] = []
     valve = np.zeros((n, 3))
     pump = np.zeros(n)
+    saturation = np.zeros((n, 3))
+    pump_peak = np.zeros(n)
+    stop_force = np.zeros((n, 3))
+    signals = None
     q = q0.copy()
     q_meas = q0.copy()
     target, target_velocity = targets.target, targets.target_velocity
@@ -135,6 +161,7 @@ def run_episode(
             target_velocity[k],
             None if preview_target is None else preview_target[k],
             None if preview_velocity is None else preview_velocity[k],
+            signals,
         )
         cmd: Command = controller.command(obs)
         q_cmd[k] = cmd.q_ref
@@ -150,6 +177,12 @@ def run_episode(
             q_meas = np.asarray(sample.q_measured, dtype=float)
             valve[k] = sample.valve_command
             pump[k] = float(sample.pump_flow)
+            saturation[k] = sample.saturation_fraction
+            pump_peak[k] = float(sample.peak_pump_flow)
+            stop_force[k] = end_stop_forces(plant, sample)
+            signals = PlantSignals(
+                np.asarray(sample.p_piston, dtype=float), cmd.q_ref - q_meas, cmd.qdot
+            )
         if not math.isfinite(sum(q.tolist())):  # a NaN or an infinity makes the sum so
             raise IntegrationError(t, q, "non-finite joint positions")
     wall = _time.perf_counter() - start_wall
@@ -182,6 +215,9 @@ def run_episode(
         wall_time=wall,
         platform_pose=truth.pose.copy(),
         platform_pose_estimate=sensed.pose.copy(),
+        saturation=saturation if plant is not None else None,
+        pump_peak=pump_peak if plant is not None else None,
+        end_stop_force=stop_force if plant is not None else None,
     )
     result.metrics = episode_metrics(
         result, arm, cylinders, pump_flow=pump, out_of_plane=out_of_plane

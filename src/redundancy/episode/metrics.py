@@ -14,9 +14,12 @@ from .result import EpisodeResult
 __all__ = [
     "METRIC_NAMES",
     "Excursion",
+    "ExcursionEvent",
     "cylinder_extensions",
     "episode_metrics",
+    "excursion_events",
     "excursions",
+    "plant_report",
     "pump_demand",
 ]
 
@@ -42,8 +45,24 @@ METRIC_NAMES: tuple[str, ...] = (
     "heave_error_rms_m",
     "surge_error_rms_m",
     "pitch_error_rms_rad",
+    "joint_excursion_time_s",
+    "joint_excursion_depth",
+    "stroke_excursion_time_s",
+    "stroke_excursion_depth_m",
+    "end_stop_force_max_n",
+    "valve_saturation_time_s",
+    "pump_overload_time_s",
+    "pump_peak_ratio",
 )
-"""Metric names of an episode, in the column order of ``results.csv``."""
+"""Metric names of an episode, in the column order of ``results.csv``.
+
+The plant report (the last eight): time [s] with a true joint past its limit and the deepest
+excursion as a fraction of that joint's range; time with a piston past a stroke end and the
+deepest penetration [m]; the largest end-stop force [N] (control instants); time with any valve
+amplifier saturated (plant steps); time in control periods whose supply flow exceeded the
+pump's capacity at some plant step; the largest supply flow over the capacity (plant steps;
+on the kinematic plant the commanded demand).
+"""
 
 
 def cylinder_extensions(cylinders: CylinderSet, q: np.ndarray) -> np.ndarray:
@@ -120,6 +139,8 @@ def episode_metrics(
     )
     status = result.status
     estimation = _estimation_errors(result, settled)
+    result.excursions = excursion_events(result, arm, cylinders)
+    report = plant_report(result, arm, cylinders, pump_flow)
     return {
         "rms_error_m": rms_error,
         "max_error_m": max_error,
@@ -140,6 +161,113 @@ def episode_metrics(
         "solve_us_p99": p99,
         "realtime_factor": float(sc.duration / max(result.wall_time, 1e-9)),
         **estimation,
+        **report,
+    }
+
+
+@dataclass(frozen=True)
+class ExcursionEvent:
+    """One contiguous run of control instants with a true position past a limit.
+
+    Attributes:
+        limit: ``"theta2 upper"``, ``"stroke of cylinder 3 lower"``, ...
+        start_s: Time of the first instant past the limit [s].
+        duration_s: Length of the run [s] (instants times the control period).
+        depth: Largest excess past the limit [rad or m].
+        unit: ``"rad"`` or ``"m"``.
+        end_stop_force_n: Largest end-stop force during the run [N] (stroke ends on the
+            hydraulic plant; 0 otherwise).
+    """
+
+    limit: str
+    start_s: float
+    duration_s: float
+    depth: float
+    unit: str
+    end_stop_force_n: float = 0.0
+
+    def as_dict(self) -> dict[str, object]:
+        """The fields as a plain dict (for JSON)."""
+        return dict(self.__dict__)
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """``(start, stop)`` index pairs of the runs of True in a boolean series."""
+    padded = np.concatenate([[False], mask, [False]]).astype(np.int8)
+    edges = np.flatnonzero(np.diff(padded))
+    return list(zip(edges[0::2].tolist(), edges[1::2].tolist(), strict=True))
+
+
+def excursion_events(
+    result: EpisodeResult, arm: PlanarArm, cylinders: CylinderSet
+) -> list[ExcursionEvent]:
+    """Every excursion of ``result.q`` past a joint limit or a stroke end, in time order.
+
+    A sample is past a limit when its excess exceeds
+    :data:`redundancy.metrics.VIOLATION_TOLERANCE`.
+    """
+    dt = result.scenario.dt
+    time = result.time
+    events: list[ExcursionEvent] = []
+    lower, upper = np.asarray(arm.lower, dtype=float), np.asarray(arm.upper, dtype=float)
+    ext = cylinder_extensions(cylinders, result.q)
+    force = result.end_stop_force
+    series = []
+    for i, joint in enumerate(arm.joints):
+        unit = "rad" if joint.kind == "revolute" else "m"
+        series.append((f"{joint.name} lower", lower[i] - result.q[:, i], unit, None))
+        series.append((f"{joint.name} upper", result.q[:, i] - upper[i], unit, None))
+    for i, cyl in enumerate(cylinders.cylinders):
+        f = None if force is None else force[:, i]
+        series.append((f"stroke of {cyl.name} lower", -ext[:, i], "m", f))
+        series.append((f"stroke of {cyl.name} upper", ext[:, i] - cylinders.stroke[i], "m", f))
+    for name, excess, unit, f in series:
+        for a, b in _runs(excess > _m.VIOLATION_TOLERANCE):
+            events.append(
+                ExcursionEvent(
+                    name, float(time[a]), float((b - a) * dt), float(excess[a:b].max()), unit,
+                    0.0 if f is None else float(f[a:b].max()),
+                )
+            )
+    return sorted(events, key=lambda e: (e.start_s, e.limit))
+
+
+def plant_report(
+    result: EpisodeResult, arm: PlanarArm, cylinders: CylinderSet, pump_flow: np.ndarray
+) -> dict[str, float]:
+    """The plant-report metrics (the last eight of :data:`METRIC_NAMES`).
+
+    Args:
+        result: The episode's time series.
+        arm: The arm (joint limits).
+        cylinders: Its cylinders (strokes, pump capacity).
+        pump_flow: Supply flow per control step ``(N,)`` [m^3/s] (used where the plant did
+            not report its per-period peak).
+    """
+    dt = result.scenario.dt
+    lower, upper = np.asarray(arm.lower, dtype=float), np.asarray(arm.upper, dtype=float)
+    joint_excess = np.maximum(np.maximum(lower - result.q, result.q - upper), 0.0)
+    joint_over = (joint_excess > _m.VIOLATION_TOLERANCE).any(axis=1)
+    ext = cylinder_extensions(cylinders, result.q)
+    stroke_excess = np.maximum(np.maximum(-ext, ext - cylinders.stroke), 0.0)
+    stroke_over = (stroke_excess > _m.VIOLATION_TOLERANCE).any(axis=1)
+    capacity = float(cylinders.supply.pump_flow)
+    peak = np.abs(pump_flow) if result.pump_peak is None else np.abs(result.pump_peak)
+    nan = float("nan")
+    return {
+        "joint_excursion_time_s": float(np.count_nonzero(joint_over) * dt),
+        "joint_excursion_depth": float(np.max(joint_excess / (upper - lower))),
+        "stroke_excursion_time_s": float(np.count_nonzero(stroke_over) * dt),
+        "stroke_excursion_depth_m": float(np.max(stroke_excess)),
+        "end_stop_force_max_n": (
+            nan if result.end_stop_force is None else float(np.max(result.end_stop_force))
+        ),
+        "valve_saturation_time_s": (
+            nan if result.saturation is None
+            else float(np.sum(np.max(result.saturation, axis=1)) * dt)
+        ),
+        "pump_overload_time_s": float(np.count_nonzero(peak > capacity * (1.0 + 1e-9)) * dt),
+        "pump_peak_ratio": float(np.max(peak) / capacity),
     }
 
 

@@ -42,6 +42,14 @@ class EpisodeResult:
         wall_time: Wall time of the closed loop [s].
         platform_pose: True platform pose ``(N, 6)`` [m, rad], or ``None``.
         platform_pose_estimate: The pose the controller was given ``(N, 6)``, or ``None``.
+        saturation: Fraction of each control period's plant steps with each valve amplifier
+            saturated ``(N, 3)`` (hydraulic plant only).
+        pump_peak: Largest supply flow within each control period ``(N,)`` [m^3/s]
+            (hydraulic plant only).
+        end_stop_force: End-stop contact force at the end of each period ``(N, 3)`` [N]
+            (hydraulic plant only).
+        excursions: Every excursion of the true state past a joint limit or a stroke end
+            (:class:`redundancy.episode.metrics.ExcursionEvent`), filled with the metrics.
     """
 
     scenario: Scenario
@@ -65,17 +73,27 @@ class EpisodeResult:
     wall_time: float = 0.0
     platform_pose: np.ndarray | None = None
     platform_pose_estimate: np.ndarray | None = None
+    saturation: np.ndarray | None = None
+    pump_peak: np.ndarray | None = None
+    end_stop_force: np.ndarray | None = None
+    excursions: list = field(default_factory=list)
 
     def row(self) -> dict[str, Any]:
         """Scenario fields followed by the metrics: one row of ``results.csv``."""
         return {**self.scenario.as_dict(), **self.metrics}
 
     def metrics_json(self) -> str:
-        """The scenario and metrics as one line of JSON (``nan`` written as ``null``)."""
+        """The scenario and metrics as one line of JSON (``nan`` written as ``null``).
+
+        After the metrics, ``"excursions"`` lists every excursion of the true state past a
+        joint limit or stroke end: limit, start [s], duration [s], depth [rad or m] and, for
+        a stroke end, the largest end-stop force [N].
+        """
         clean = {
             k: (None if isinstance(v, float) and not math.isfinite(v) else v)
             for k, v in self.row().items()
         }
+        clean["excursions"] = [event.as_dict() for event in self.excursions]
         return json.dumps(clean, sort_keys=False)
 
     def plot(self, path: str | os.PathLike[str] | None = None) -> Figure:

@@ -48,6 +48,7 @@ __all__ = [
     "Configuration",
     "Constraint",
     "Limit",
+    "PlantSignals",
     "as_configuration",
     "as_steps",
     "frozen",
@@ -136,6 +137,22 @@ class Constraint(NamedTuple):
         return not bool(np.any(np.isfinite(self.h)))
 
 
+class PlantSignals(NamedTuple):
+    """What the machine reports each control period, for limits that depend on it.
+
+    Attributes:
+        p_piston: ``(n,)`` piston-side pressures the plant reports [Pa].
+        tracking_error: ``(n,)`` last position reference minus the measured position
+            [rad or m]: what the joint servos are still correcting.
+        velocity_command: ``(n,)`` the joint velocity commanded for the last period
+            [rad/s or m/s].
+    """
+
+    p_piston: np.ndarray
+    tracking_error: np.ndarray
+    velocity_command: np.ndarray
+
+
 class Limit(ABC):
     """A limit on the motion of an ``n``-joint arm that becomes QP rows each control period.
 
@@ -159,6 +176,13 @@ class Limit(ABC):
     def parameters(self) -> np.ndarray:
         """The flat float array the compiled formula reads (empty for a Python limit)."""
         return np.zeros(0)
+
+    def observe(self, signals: PlantSignals) -> None:  # noqa: B027 - optional hook
+        """Take the machine's latest :class:`PlantSignals` (a no-op unless the limit uses them).
+
+        Limits whose rows depend on measured plant signals (load pressure, servo error) keep
+        the last ones here and use them in :meth:`rows` until the next call.
+        """
 
     def configuration(self, state: object) -> Configuration:
         """``state`` checked, with the levers this limit needs filled in."""

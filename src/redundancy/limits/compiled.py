@@ -2,11 +2,12 @@
 
 Each built-in limit's formula lives in its own module (:func:`.joint_position.position_box`,
 :func:`.joint_velocity.speed_box`, :func:`.valve_flow.valve_box`, :func:`.pump_flow.pump_rows`,
-:func:`.joint_damper.damper_box`) and reads its parameters from one flat array
-(:meth:`Limit.parameters`). This module calls them by kind code, for one configuration or a
-batch, and stacks a resolver's whole list of limits into merged bounds and rows in one pass
-(:func:`evaluate`). The limits' public :meth:`~.base.BoxLimit.bounds` and
-:meth:`~.base.Limit.rows` and the resolvers' compiled step run these same functions.
+:func:`.joint_damper.damper_box`, :func:`.braking_distance.braking_box`) and reads its
+parameters from one flat array (:meth:`Limit.parameters`). This module calls them by kind code,
+for one configuration or a batch, and stacks a resolver's whole list of limits into merged
+bounds and rows in one pass (:func:`evaluate`). The limits' public
+:meth:`~.base.BoxLimit.bounds` and :meth:`~.base.Limit.rows` and the resolvers' compiled step
+run these same functions.
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ import math
 import numpy as np
 
 from .._jit import njit
+from .braking_distance import KIND as BRAKING
+from .braking_distance import braking_box
 from .joint_damper import KIND as DAMPER
 from .joint_damper import damper_box
 from .joint_position import KIND as POSITION_BOX
@@ -58,6 +61,8 @@ def box_bounds(
         valve_box(p, lever, lo, hi)
     elif kind == DAMPER:
         damper_box(p, q, lo, hi)
+    elif kind == BRAKING:
+        braking_box(p, q, dt, lo, hi)
     else:
         for i in range(q.shape[0]):
             lo[i] = -math.inf

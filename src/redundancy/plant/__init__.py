@@ -8,6 +8,7 @@ of :class:`HydraulicPlant` and :class:`BatchHydraulicPlant` (:mod:`.plant`).
 """
 
 from .dynamics import ArmInertia
+from .identify import ServoModel, identify_servo
 from .parameters import PlantParameters
 from .plant import BatchHydraulicPlant, HydraulicPlant, PlantSample
 from .sensors import Sensors
@@ -24,7 +25,9 @@ __all__ = [
     "PlantSample",
     "SERVO_MODES",
     "Sensors",
+    "ServoModel",
     "SpoolDynamics",
+    "identify_servo",
     "orifice_flow",
     "valve_gain",
 ]

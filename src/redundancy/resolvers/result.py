@@ -19,12 +19,16 @@ class Status(enum.Enum):
         TASK_RELAXED: The limits (or damping, or a singularity) prevent meeting the task; the
             task was relaxed, never the limits.
         FAILED: No solution was found; ``qdot`` is the safe answer, zero velocity.
+        RECOVERING: The measured state was outside a hard position limit; the command is
+            the fastest admissible way back (set by the command guard of
+            :mod:`redundancy.controller`, never by a resolver step).
     """
 
     MET = "met"
     LIMITED = "limited"
     TASK_RELAXED = "task_relaxed"
     FAILED = "failed"
+    RECOVERING = "recovering"
 
 
 class ActiveLimit(NamedTuple):

@@ -1,0 +1,75 @@
+r"""Command acceleration limit: change the velocity command no faster than the servo follows.
+
+A joint servo follows a change of its velocity command with a transient: the oil columns are
+re-pressurised and the loop corrects the lag, drawing flow from the valve and the pump on top
+of the feed-forward. Limiting the change of command over one period ``dt`` to the servo's
+acceleration ``a`` [rad/s^2 or m/s^2] keeps that transient small. With ``\dot q^-`` the last
+period's command, the bound is the window
+
+.. math::
+
+    \min(\dot q^- - a\,\Delta t,\; -r) \;\le\; \dot q \;\le\; \max(\dot q^- + a\,\Delta t,\; r),
+
+which always contains ``[-r, r]``, ``r`` the recovery speeds of the position-type limits
+(:data:`redundancy.limits.RECOVERY_FRACTION` of the speed limits): slowing down to rest, and
+the motion back those limits ask for inside a margin or outside a box, are never limited, so
+the window never contradicts them (their bounds are capped at ``r``). Until the
+plant has reported (:meth:`observe`) the last command is taken as zero (the arm starts at
+rest). The last command comes from the plant each period, so this limit is evaluated in Python.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._validation import as_vector
+from ..errors import InvalidInputError
+from .base import BoxLimit, PlantSignals, as_steps, frozen
+
+__all__ = ["CommandAccelLimit"]
+
+
+class CommandAccelLimit(BoxLimit):
+    """The acceleration window of the module docstring.
+
+    Args:
+        accel: ``a`` per joint, scalar or ``(n,)`` [rad/s^2 or m/s^2].
+        recovery: ``r``, speeds always allowed, scalar or ``(n,)`` [rad/s or m/s] (default 0).
+        n: Number of joints (when ``accel`` is a scalar; default its size).
+        name: Label in the resolvers' active-limit report.
+
+    Raises:
+        InvalidInputError: A non-positive acceleration or a negative recovery speed.
+    """
+
+    def __init__(
+        self,
+        accel: object,
+        recovery: object = 0.0,
+        n: int | None = None,
+        name: str = "command_accel",
+    ) -> None:
+        size = int(np.asarray(accel, dtype=float).size) if n is None else int(n)
+        self.n = size
+        self.accel = frozen(accel, "accel", size)
+        if np.any(self.accel <= 0.0):
+            raise InvalidInputError("accel", f"accelerations must be > 0, got {self.accel}")
+        self.recovery = frozen(recovery, "recovery", size)
+        if np.any(self.recovery < 0.0):
+            raise InvalidInputError("recovery", f"must be >= 0, got {self.recovery}")
+        self.name = name
+        self.last_command = np.zeros(size)
+        """The last period's velocity command [rad/s or m/s]."""
+
+    def observe(self, signals: PlantSignals) -> None:
+        """Use the reported last command from now on."""
+        self.last_command = as_vector("velocity_command", signals.velocity_command, self.n).copy()
+
+    def bounds(self, state: object, dt: object) -> tuple[np.ndarray, np.ndarray]:  # noqa: D102
+        config = self.configuration(state)
+        steps = as_steps(dt, config.batch)[:, None]
+        change = self.accel[None, :] * steps
+        last = self.last_command[None, :]
+        lower = np.minimum(last - change, -self.recovery[None, :])
+        upper = np.maximum(last + change, self.recovery[None, :])
+        return lower, upper

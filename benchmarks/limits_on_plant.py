@@ -88,21 +88,22 @@ def main() -> None:
                             f"rms {1000 * result.metrics['rms_error_m']:6.1f} mm",
                             flush=True,
                         )
-    header = " ".join(f"{c:>6s}" for c in COLUMNS)
+    header = f"{'over':>6s} {'cmd':>5s} {'sat%':>6s} {'pump':>6s} {'rms mm':>7s}"
     print()
     print(f"hydraulic plant, {args.duration:g} s episodes, seas {','.join(seas)}, "
           f"{args.seeds} seed(s)")
-    print(f"{'method':13s} {'path':18s} | before: {header} | after: {header}")
+    print(f"{'':13s} {'':18s} | {'before (standard limits)':33s} | after (plant-aware limits)")
+    print(f"{'method':13s} {'path':18s} | {header} | {header}")
     totals = {"standard": [], "plant": []}
     for (method, trajectory, size), cell in table.items():
         before = _figures(cell["standard"], args.duration)
         after = _figures(cell["plant"], args.duration)
         totals["standard"] += cell["standard"]
         totals["plant"] += cell["plant"]
-        print(f"{method:13s} {trajectory + ' ' + size:18s} | {_format(before):>47s} | "
-              f"{_format(after):>46s}")
-    print(f"{'all':13s} {'':18s} | {_format(_figures(totals['standard'], args.duration)):>47s} | "
-          f"{_format(_figures(totals['plant'], args.duration)):>46s}")
+        print(f"{method:13s} {trajectory + ' ' + size:18s} | {_format(before)} | "
+              f"{_format(after)}")
+    every = {key: _figures(values, args.duration) for key, values in totals.items()}
+    print(f"{'all':13s} {'':18s} | {_format(every['standard'])} | {_format(every['plant'])}")
     print()
     for limits, values in walls.items():
         print(f"wall time per episode ({limits}): median {np.median(values):.1f} s")

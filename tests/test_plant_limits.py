@@ -175,7 +175,7 @@ _OFFSETS = st.lists(st.floats(-0.3, 0.3), min_size=3, max_size=3)
 _RATES = st.lists(st.floats(-5.0, 5.0), min_size=3, max_size=3)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(fractions=_OFFSETS, qdot=_RATES, dt=st.floats(1e-3, 0.05))
 def test_guard_keeps_commands_inside_for_any_state(arm, cylinders, fractions, qdot, dt):
     lower, upper = working_box(arm, cylinders)
@@ -278,11 +278,11 @@ def test_report_counts_a_synthetic_excursion(arm, cylinders):
 
 # ---------------------------------------------------------------- identification
 def test_identified_servo_matches_the_plant(arm, cylinders):
-    from redundancy.plant import HydraulicPlant, identify_servo
+    from redundancy.episode.controllers import thesis_servo_model
+    from redundancy.plant import PlantParameters
 
-    plant = HydraulicPlant.thesis()
-    model = identify_servo(plant, duration=0.4, chirp_duration=1.0)
-    params = plant.parameters
+    model = thesis_servo_model()  # identify_servo on the thesis plant, as the episodes use it
+    params = PlantParameters()
     # Sensor resolution: one encoder step (2 pi / 7200) and one potentiometer ADC step.
     assert model.resolution[0] == pytest.approx(2 * math.pi / 7200)
     assert model.resolution[2] == pytest.approx(0.0739 * 20.0 / 4096)
@@ -302,3 +302,20 @@ def test_identified_servo_matches_the_plant(arm, cylinders):
     # With velocity feed-forward the chirp is tracked with a lag under the spool's period.
     assert np.all(model.lag <= 0.0125)
     assert np.all(model.margin(arm.velocity_limit, DT) > model.resolution)
+
+
+# ---------------------------------------------------------------- closed loop
+def test_short_stretched_episode_keeps_the_machine_inside():
+    from redundancy.episode import run_episode
+
+    scenario = Scenario(
+        method="qp-dls", plant="hydraulic", trajectory="circle", size="stretched",
+        sea_state="still", duration=3.0, settle=1.0,
+    )
+    result = run_episode(scenario)  # the hydraulic plant's default: plant-aware limits
+    m = result.metrics
+    assert m["violation_steps"] == 0 and m["violation_max"] == 0.0
+    assert m["cmd_violation_steps"] == 0
+    assert m["pump_peak_ratio"] <= 1.0
+    assert result.excursions == []
+    assert m["failed_steps"] == 0

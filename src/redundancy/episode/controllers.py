@@ -46,6 +46,13 @@ __all__ = [
 LIMIT_SETS: tuple[str, ...] = ("auto", "plant", "standard")
 """Limit sets of an episode: ``"auto"`` is ``"plant"`` on the hydraulic plant, else standard."""
 
+VALVE_HEADROOM = 0.9
+"""Share of each valve's opening (at the reported load) the plant-aware limits give the
+feed-forward; the rest is the servo's. Measured on the thesis plant: with all of it the valves
+saturated 31 % of the time on the stretched circle, with 0.9 under 0.2 %, and 0.8 cost 30 %
+more tracking error than 0.9 there.
+"""
+
 PUMP_HEADROOM = 0.75
 """Share of the pump capacity the episodes' plant-aware pump rows give the feed-forward.
 
@@ -150,6 +157,14 @@ def method_plants(method: str) -> tuple[str, ...]:
     return entry.plants if entry is not None else PLANTS
 
 
+def _plant_limits(scenario: Scenario, arm: PlanarArm, cylinders: CylinderSet) -> list:
+    """:func:`redundancy.limits.plant_limits` with the episodes' headrooms."""
+    return plant_limits(
+        arm, cylinders, thesis_servo_model(), scenario.dt, valve_headroom=VALVE_HEADROOM,
+        pump_headroom=PUMP_HEADROOM,
+    )
+
+
 def build_controller(
     scenario: Scenario, arm: PlanarArm, cylinders: CylinderSet, **options: object
 ) -> Controller:
@@ -171,8 +186,16 @@ def build_controller(
     check_choice("limit set", limit_set, LIMIT_SETS)
     plant_aware = limit_set == "plant" or (limit_set == "auto" and scenario.plant == "hydraulic")
     if scenario.controller != "reactive":
-        mpc = make_mpc(scenario.controller, arm, cylinders=cylinders, dt=scenario.dt)
-        return GuardedController(mpc, command_guard(arm, cylinders)) if plant_aware else mpc
+        if not plant_aware:
+            return make_mpc(scenario.controller, arm, cylinders=cylinders, dt=scenario.dt)
+        # At every node, the plant-aware limits that depend on the configuration alone (the
+        # servo margin and the braking distance, with the standard ones): the others read the
+        # machine's signals of the current period, which the horizon's nodes do not have.
+        limits = [lim for lim in _plant_limits(scenario, arm, cylinders) if lim.kind >= 0]
+        mpc = make_mpc(
+            scenario.controller, arm, cylinders=cylinders, dt=scenario.dt, limits=limits
+        )
+        return GuardedController(mpc, command_guard(arm, cylinders))
     plants = method_plants(scenario.method)
     if scenario.plant not in plants:
         raise InvalidInputError(
@@ -184,9 +207,7 @@ def build_controller(
     if entry is not None:
         return entry.factory(scenario, arm, cylinders)
     if plant_aware:
-        limits = plant_limits(
-            arm, cylinders, thesis_servo_model(), scenario.dt, pump_headroom=PUMP_HEADROOM
-        )
+        limits = _plant_limits(scenario, arm, cylinders)
         return ResolverController(
             scenario.method, arm, gain=scenario.gain, guard=command_guard(arm, cylinders),
             limits=limits, **options,

@@ -13,12 +13,14 @@ r"""Identify the joint servos of a plant: step and chirp tests, a second-order m
   ``T_d`` [s]; the measured overshoot ``OS`` (largest excess over the step, as a fraction of
   it) and the steady error at the end of the test are kept as measured;
 * a **large step** of ``large_step`` of the range, which saturates the valve: the largest
-  joint speed is the rate limit, the largest acceleration (averaged over ``5`` plant steps,
+  joint speed is the rate limit, the largest acceleration (averaged over ``3`` samples,
   reached as the valve opens fully) the acceleration limit of valve and load;
 * a **chirp** ``q_0 + A \sin(2\pi (f_0 t + (f_1 - f_0) t^2 / (2 T)))`` tracked with its
   velocity feed-forward: the tracking lag [s] is the time shift of the reference that best
-  matches the response (least squares over shifts of one plant step), and the RMS tracking
+  matches the response (least squares over shifts of one sample), and the RMS tracking
   error over the amplitude is kept.
+
+The responses are recorded every second plant step (2 ms at the default 1 kHz).
 
 From these, :meth:`ServoModel.margin` gives the distance a reference must keep from a bound
 (:mod:`redundancy.limits.servo_margin`) and :meth:`ServoModel.braking_accel` the deceleration
@@ -38,8 +40,10 @@ from .plant import HydraulicPlant
 
 __all__ = ["ServoModel", "identify_servo", "second_order_step"]
 
-_SMOOTH = 5
-"""Plant steps the large-step acceleration is averaged over."""
+_SMOOTH = 3
+"""Samples the large-step acceleration is averaged over."""
+_EVERY = 2
+"""Plant steps per recorded sample (the tests are recorded at half the plant rate)."""
 
 
 @dataclass(frozen=True)
@@ -135,8 +139,8 @@ def second_order_step(t: np.ndarray, wn: float, zeta: float, delay: float) -> np
 
 
 def _record(plant: HydraulicPlant, q_ref: np.ndarray, qdot_ref: np.ndarray) -> tuple:
-    """Advance one plant step per reference row; true positions and speeds ``(K, 3)``."""
-    dt = plant.dt
+    """Advance :data:`_EVERY` plant steps per reference row; positions and speeds ``(K, 3)``."""
+    dt = plant.dt * _EVERY
     q = np.empty_like(q_ref)
     qd = np.empty_like(q_ref)
     t = plant.t
@@ -189,9 +193,9 @@ def identify_servo(
     q0: object = None,
     step: float = 0.02,
     large_step: float = 0.4,
-    duration: float = 0.6,
+    duration: float = 0.5,
     chirp: tuple[float, float] = (0.2, 3.0),
-    chirp_duration: float = 3.0,
+    chirp_duration: float = 2.0,
     chirp_amplitude: float = 0.02,
 ) -> ServoModel:
     """Step and chirp tests on ``plant``'s joint servos (module docstring).
@@ -230,7 +234,7 @@ def identify_servo(
     upper = np.minimum(np.asarray(arm.upper, dtype=float), cyl.joint_upper)
     span = upper - lower
     q0 = 0.5 * (lower + upper) if q0 is None else arm.check_configuration(q0, "q0")
-    dt = plant.dt
+    dt = plant.dt * _EVERY
     n_step = max(int(round(duration / dt)), 10)
     t_step = (np.arange(n_step) + 1) * dt
     zero = np.zeros((n_step, 3))

@@ -197,6 +197,20 @@ def test_guard_keeps_commands_inside_for_any_state(arm, cylinders, fractions, qd
         assert v[i] == pytest.approx(-min(arm.velocity_limit[i], -v_lo[0, i]))
 
 
+def test_guard_returns_at_the_valve_speed_the_load_allows(arm, cylinders):
+    lower, upper = working_box(arm, cylinders)
+    load = LoadValveFlowLimit(cylinders, headroom=1.0)
+    guard = CommandGuard(lower, upper, np.full(3, 10.0), [load])
+    ps = cylinders.supply.supply_pressure
+    guard.observe(PlantSignals(np.full(3, 0.95 * ps), np.zeros(3), np.zeros(3)))
+    q = upper + np.array([0.01, 0.01, 0.01])  # every joint past its upper bound
+    v, q_ref, recovering = guard.apply(q, np.zeros(3), DT)
+    lo, _ = load.bounds(q, DT)  # the loaded valves, not the 10 rad/s speed limit, set it
+    np.testing.assert_allclose(v, lo[0], rtol=1e-12)
+    np.testing.assert_array_equal(q_ref, upper)
+    assert recovering
+
+
 @pytest.fixture(scope="module")
 def plant_controller(arm, cylinders):
     from redundancy.episode.controllers import command_guard

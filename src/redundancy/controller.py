@@ -150,6 +150,11 @@ class CommandGuard:
             lim for lim in (limits or []) if isinstance(lim, BoxLimit) and lim.level == VELOCITY
         ]
 
+    def observe(self, signals: Any) -> None:
+        """Pass the machine's latest signals to the limits that cap the return speed."""
+        for lim in self.limits:
+            lim.observe(signals)
+
     def _return_speed(self, q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """Largest admissible speeds down and up ``(n,)`` at ``q`` (both >= 0)."""
         down, up = self.speed.copy(), self.speed.copy()
@@ -203,6 +208,8 @@ class GuardedController(Controller):
 
         cmd = self.inner.command(obs)
         start = _time.perf_counter()
+        if obs.signals is not None:
+            self.guard.observe(obs.signals)
         qdot, q_ref, recovering = self.guard.apply(
             np.asarray(obs.q, dtype=float), np.asarray(cmd.qdot, dtype=float), obs.dt
         )
@@ -264,6 +271,8 @@ class ResolverController(Controller):
         if obs.signals is not None:
             for limit in self.resolver.limits:
                 limit.observe(obs.signals)
+            if self.guard is not None:
+                self.guard.observe(obs.signals)
         xdot = obs.target_velocity + self.gain * (obs.target - self.arm.forward(q))
         res = self.resolver.step(q, xdot, obs.dt)
         qdot = np.asarray(res.qdot, dtype=float)

@@ -58,7 +58,9 @@ PUMP_HEADROOM = 0.75
 
 Measured on the thesis plant: while the joints change speed, the servo transients draw up to a
 third more than the feed-forward's demand for a few periods, so a quarter of the capacity is
-kept for them (with 0.85, stretched square paths reached 1.06 times the capacity).
+kept for them (with 0.85, stretched square paths reached 1.06 times the capacity). One
+stretched square in a moderate sea (seed 1) still peaks at 1.005 for one period, and at 1.007
+with 0.7: that transient does not scale with the headroom, so 0.75 is kept.
 """
 
 

@@ -5,23 +5,33 @@ resolver registry's methods (:func:`redundancy.resolvers.available_methods`); MP
 variant of :func:`redundancy.mpc.make_mpc`. Methods from elsewhere (another library's IK, a
 user's controller) join with :func:`register_method`: the benchmark harness registers its peer
 methods (pink) this way, so this package needs nothing from the harness.
+
+On the hydraulic plant the default limit set is the plant-aware one (``limits="auto"``):
+:func:`redundancy.limits.plant_limits` from the servo model identified on the thesis plant
+(:func:`thesis_servo_model`), and every command, reactive or MPC, passes through a
+:class:`~redundancy.controller.CommandGuard` on the hard box. ``limits="standard"`` gives the
+limits of the kinematic loop alone (commands unguarded), ``limits="plant"`` the plant-aware set
+on either plant.
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
 from .._validation import check_choice, check_options
 from ..actuators import CylinderSet
 from ..arm import PlanarArm
-from ..controller import Controller, ResolverController
+from ..controller import CommandGuard, Controller, GuardedController, ResolverController
 from ..errors import InvalidInputError
+from ..limits import LoadValveFlowLimit, ValveFlowLimit, plant_limits, working_box
 from ..mpc import make_mpc
 from ..resolvers import available_methods as _resolver_methods
 from .scenario import PLANTS, Scenario
 
 __all__ = [
+    "LIMIT_SETS",
     "MethodFactory",
     "RegisteredMethod",
     "available_methods",
@@ -29,8 +39,45 @@ __all__ = [
     "method_plants",
     "register_method",
     "registered_methods",
+    "thesis_servo_model",
     "unregister_method",
 ]
+
+LIMIT_SETS: tuple[str, ...] = ("auto", "plant", "standard")
+"""Limit sets of an episode: ``"auto"`` is ``"plant"`` on the hydraulic plant, else standard."""
+
+VALVE_HEADROOM = 0.9
+"""Share of each valve's opening (at the reported load) the plant-aware limits give the
+feed-forward; the rest is the servo's. Measured on the thesis plant: with all of it the valves
+saturated 31 % of the time on the stretched circle, with 0.9 under 0.2 %, and 0.8 cost 30 %
+more tracking error than 0.9 there.
+"""
+
+PUMP_HEADROOM = 0.75
+"""Share of the pump capacity the episodes' plant-aware pump rows give the feed-forward.
+
+Measured on the thesis plant: while the joints change speed, the servo transients draw up to a
+third more than the feed-forward's demand for a few periods, so a quarter of the capacity is
+kept for them (with 0.85, stretched square paths reached 1.06 times the capacity). One
+stretched square in a moderate sea (seed 1) still peaks at 1.005 for one period, and at 1.007
+with 0.7: that transient does not scale with the headroom, so 0.75 is kept.
+"""
+
+
+@functools.lru_cache(maxsize=1)
+def thesis_servo_model():
+    """The servo model of the thesis plant (:func:`redundancy.plant.identify_servo`), once."""
+    from ..plant import HydraulicPlant, identify_servo
+
+    return identify_servo(HydraulicPlant.thesis())
+
+
+def command_guard(arm: PlanarArm, cylinders: CylinderSet) -> CommandGuard:
+    """The guard on the hard box (joint limits and strokes), speed and valve-flow limits."""
+    lower, upper = working_box(arm, cylinders)
+    return CommandGuard(
+        lower, upper, arm.velocity_limit, [ValveFlowLimit(cylinders), LoadValveFlowLimit(cylinders)]
+    )
 
 MethodFactory = Callable[[Scenario, PlanarArm, CylinderSet], Controller]
 """``factory(scenario, arm, cylinders) -> Controller`` for one registered method."""
@@ -112,6 +159,14 @@ def method_plants(method: str) -> tuple[str, ...]:
     return entry.plants if entry is not None else PLANTS
 
 
+def _plant_limits(scenario: Scenario, arm: PlanarArm, cylinders: CylinderSet) -> list:
+    """:func:`redundancy.limits.plant_limits` with the episodes' headrooms."""
+    return plant_limits(
+        arm, cylinders, thesis_servo_model(), scenario.dt, valve_headroom=VALVE_HEADROOM,
+        pump_headroom=PUMP_HEADROOM,
+    )
+
+
 def build_controller(
     scenario: Scenario, arm: PlanarArm, cylinders: CylinderSet, **options: object
 ) -> Controller:
@@ -121,15 +176,28 @@ def build_controller(
         scenario: The scenario.
         arm: The arm.
         cylinders: Its cylinders (for the MPC's stroke and flow limits).
-        **options: ``backend`` for the reactive QP resolvers.
+        **options: ``backend`` for the reactive QP resolvers; ``limits``, one of
+            :data:`LIMIT_SETS` (module docstring; default ``"auto"``).
 
     Raises:
         UnknownChoiceError: Unknown method (the valid ones are listed).
         InvalidInputError: A registered method asked for on a plant it does not run on.
     """
-    check_options("build_controller", options, ["backend"])
+    check_options("build_controller", options, ["backend", "limits"])
+    limit_set = options.pop("limits", "auto")
+    check_choice("limit set", limit_set, LIMIT_SETS)
+    plant_aware = limit_set == "plant" or (limit_set == "auto" and scenario.plant == "hydraulic")
     if scenario.controller != "reactive":
-        return make_mpc(scenario.controller, arm, cylinders=cylinders, dt=scenario.dt)
+        if not plant_aware:
+            return make_mpc(scenario.controller, arm, cylinders=cylinders, dt=scenario.dt)
+        # At every node, the plant-aware limits that depend on the configuration alone (the
+        # servo margin and the braking distance, with the standard ones): the others read the
+        # machine's signals of the current period, which the horizon's nodes do not have.
+        limits = [lim for lim in _plant_limits(scenario, arm, cylinders) if lim.kind >= 0]
+        mpc = make_mpc(
+            scenario.controller, arm, cylinders=cylinders, dt=scenario.dt, limits=limits
+        )
+        return GuardedController(mpc, command_guard(arm, cylinders))
     plants = method_plants(scenario.method)
     if scenario.plant not in plants:
         raise InvalidInputError(
@@ -140,4 +208,10 @@ def build_controller(
     entry = _REGISTRY.get(scenario.method)
     if entry is not None:
         return entry.factory(scenario, arm, cylinders)
+    if plant_aware:
+        limits = _plant_limits(scenario, arm, cylinders)
+        return ResolverController(
+            scenario.method, arm, gain=scenario.gain, guard=command_guard(arm, cylinders),
+            limits=limits, **options,
+        )
     return ResolverController(scenario.method, arm, gain=scenario.gain, **options)

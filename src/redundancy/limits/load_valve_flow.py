@@ -88,6 +88,7 @@ class LoadValveFlowLimit(BoxLimit):
         config = self.configuration(state)
         as_steps(dt, config.batch)
         levers = config.levers
+        assert levers is not None  # uses_levers: configuration() computes them
         extend, retract = self.piston_speeds()
         size = np.abs(levers)
         with np.errstate(divide="ignore"):

@@ -103,6 +103,7 @@ class ServoPumpFlowLimit(PumpFlowLimit):
         config = self.configuration(state)
         as_steps(dt, config.batch)
         levers = config.levers
+        assert levers is not None  # uses_levers: configuration() computes them
         G = self.coefficients[None, :, :] * levers[:, None, :]
         os_ = self.overshoot
         base = self.headroom - self.reserve(levers) / self.budget

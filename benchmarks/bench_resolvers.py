@@ -25,6 +25,7 @@ import warnings
 import numpy as np
 
 import redundancy as rd
+from redundancy.precompile import precompile
 from redundancy.resolvers import available_backends, available_methods, make_resolver, resolve_batch
 
 ARM = rd.thesis_arm()
@@ -174,6 +175,7 @@ def main() -> None:
     )
     args = parser.parse_args()
     warnings.simplefilter("ignore")
+    precompile()  # compile (or load) the kernels first: no timed step may include it
     paths = args.paths.split(",")
     rows = []
     for method in available_methods():

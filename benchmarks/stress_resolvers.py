@@ -23,6 +23,7 @@ import time
 import numpy as np
 
 import redundancy as rd
+from redundancy.precompile import precompile
 from redundancy.resolvers import Status, available_backends, make_resolver, resolve_batch
 
 ARM = rd.thesis_arm()
@@ -76,6 +77,7 @@ def main() -> None:
     parser.add_argument("--backends", default=",".join(available_backends()))
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
+    precompile()  # compile (or load) the kernels first: no step's time may include it
     Q, X, dt = cases(args.cases, args.seed)
     print(f"{args.cases} cases per method; violations (must be 0 for qp-* methods)")
     print(

@@ -113,6 +113,9 @@ def plan_violations(backend: str, problems: int, seed: int = 0) -> dict[str, int
             plan = mpc.plan
             counts["plans"] += 1
             counts["failed"] += cmd.status is Status.FAILED
+            if plan is None:  # no plan this tick (a failed solve holds the last command)
+                q = cmd.q_ref
+                continue
             counts["box"] += bool(
                 np.any(plan.q[1:] < lower - tol) or np.any(plan.q[1:] > upper + tol)
             )

@@ -22,8 +22,9 @@ PROXQP_INF = 1e20
 OUTER_ITERATIONS = 100
 INNER_ITERATIONS = 10
 """Caps on ProxQP's outer iterations (also at most ``SolveLimits.max_iter``) and on its inner
-(proximal) iterations per outer one. Proxsuite takes no wall-time limit, so the caps are what
-bounds a solve: with both at ``max_iter`` (1000), warm-started solves near the joint limits ran
+(proximal) iterations per outer one, for small problems (``n <= TOLERANCES.small``: the
+resolvers'; larger ones, the MPC's, need more inner iterations and keep ``max_iter`` for both).
+Proxsuite takes no wall-time limit, so the caps are what bounds a solve: with both at ``max_iter`` (1000), warm-started solves near the joint limits ran
 up to 10^6 inner iterations, 1-26 s for one ``qp-dls`` step in
 ``benchmarks/stress_resolvers.py``; with 50 inner ones still 1-2 s. At most 1000 inner
 iterations stay within tens of milliseconds; a solve that needs more returns FAILED with the
@@ -75,8 +76,9 @@ class ProxsuiteWorkspace(Workspace):
             qp.settings.eps_abs = TOLERANCES.solver if small else TOLERANCES.proximal
             qp.settings.eps_rel = 0.0
             qp.settings.verbose = False
-            qp.settings.max_iter = min(int(self.limits.max_iter), OUTER_ITERATIONS)
-            qp.settings.max_iter_in = INNER_ITERATIONS
+            cap = int(self.limits.max_iter)
+            qp.settings.max_iter = min(cap, OUTER_ITERATIONS) if small else cap
+            qp.settings.max_iter_in = INNER_ITERATIONS if small else cap
             qp.init(p.H, p.f, A, b, C, lower, upper)
             self._qp = qp
         else:

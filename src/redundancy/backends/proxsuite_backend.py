@@ -24,11 +24,12 @@ INNER_ITERATIONS = 10
 """Caps on ProxQP's outer iterations (also at most ``SolveLimits.max_iter``) and on its inner
 (proximal) iterations per outer one, for small problems (``n <= TOLERANCES.small``: the
 resolvers'; larger ones, the MPC's, need more inner iterations and keep ``max_iter`` for both).
-Proxsuite takes no wall-time limit, so the caps are what bounds a solve: with both at ``max_iter`` (1000), warm-started solves near the joint limits ran
-up to 10^6 inner iterations, 1-26 s for one ``qp-dls`` step in
-``benchmarks/stress_resolvers.py``; with 50 inner ones still 1-2 s. At most 1000 inner
-iterations stay within tens of milliseconds; a solve that needs more returns FAILED with the
-safe zero velocity, like any over-budget solve."""
+Proxsuite takes no wall-time limit, so the caps are what bounds a solve: with both at
+``max_iter`` (1000), warm-started solves near the joint limits ran up to 10^6 inner
+iterations, 1-26 s for one ``qp-dls`` step in ``benchmarks/stress_resolvers.py``; with 50
+inner ones still 1-2 s. At most 1000 inner iterations stay within tens of milliseconds; a
+solve that needs more returns FAILED with the safe zero velocity, like any over-budget
+solve."""
 
 
 class ProxsuiteWorkspace(Workspace):

@@ -31,6 +31,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
+import pytest
 from hypothesis import HealthCheck, settings
 from hypothesis.configuration import set_hypothesis_home_dir
 from hypothesis.database import DirectoryBasedExampleDatabase
@@ -68,6 +69,22 @@ settings.register_profile(
 )
 PROFILE = os.environ.get("HYPOTHESIS_PROFILE") or ("ci" if os.environ.get("CI") else "dev")
 settings.load_profile(PROFILE)
+
+
+@pytest.fixture(scope="module")
+def arm():
+    """The thesis arm (shared by the modules that test against it)."""
+    import redundancy as rd
+
+    return rd.thesis_arm()
+
+
+@pytest.fixture(scope="module")
+def cylinders():
+    """The thesis arm's cylinders."""
+    import redundancy as rd
+
+    return rd.thesis_cylinders()
 
 
 def pytest_report_header(config: object) -> str:

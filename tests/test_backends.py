@@ -265,8 +265,8 @@ def test_registry_contents():
 
 
 def test_no_backend_prints_even_into_a_pipe():
-    # Into a pipe, C's printf is fully buffered: OSQP's "Polishing not needed" line would leave
-    # the solve in the buffer and appear later unless the buffers are flushed while silenced.
+    # OSQP prints "Polishing not needed ..." on some solves even with verbose=False; on a
+    # closed-loop path with qp-dls it did, into the pipe, until osqp and qpsolvers were silenced.
     code = (
         "import numpy as np, redundancy as rd\n"
         "from redundancy.backends import available_backends\n"

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import redundancy as rd
 from redundancy.errors import InvalidInputError
 from redundancy.limits import (
     BoxLimit,
@@ -21,16 +20,6 @@ from redundancy.limits import (
 )
 
 DT = 0.01
-
-
-@pytest.fixture(scope="module")
-def arm():
-    return rd.thesis_arm()
-
-
-@pytest.fixture(scope="module")
-def cylinders():
-    return rd.thesis_cylinders()
 
 
 def _inside(constraint: Constraint, qdot: np.ndarray, tol: float = 1e-12) -> bool:

@@ -39,16 +39,6 @@ from redundancy.resolvers import Status
 DT = 0.01
 
 
-@pytest.fixture(scope="module")
-def arm():
-    return rd.thesis_arm()
-
-
-@pytest.fixture(scope="module")
-def cylinders():
-    return rd.thesis_cylinders()
-
-
 def _servo(**changes: object) -> ServoModel:
     """A servo model with round numbers (what identify_servo returns on the thesis plant)."""
     values = dict(

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import redundancy as rd
 from redundancy.errors import InvalidInputError, UnknownChoiceError, UnknownOptionError
 from redundancy.resolvers import (
     Resolution,
@@ -19,16 +18,6 @@ from redundancy.resolvers import (
 
 DT = 0.01
 QP_METHODS = ["qp-pinv", "qp-dls", "qp-condition"]
-
-
-@pytest.fixture(scope="module")
-def arm():
-    return rd.thesis_arm()
-
-
-@pytest.fixture(scope="module")
-def cylinders():
-    return rd.thesis_cylinders()
 
 
 def box(arm, cylinders):

@@ -58,10 +58,11 @@ def _compiled_sources(package: Path) -> list[Path]:
     files are all that compiled code depends on; editing any other module (the episode, the
     MPC, the command line) leaves the compiled cache valid.
     """
-    compiled = {p for p in package.rglob("*.py") if "_jit import" in p.read_text("utf-8")}
+    texts = {p: p.read_text("utf-8") for p in package.rglob("*.py")}
+    compiled = {p for p, text in texts.items() if "_jit import" in text}
     imported = set()
     for path in compiled:
-        for dots, name in _IMPORT.findall(path.read_text("utf-8")):
+        for dots, name in _IMPORT.findall(texts[path]):
             base = path.parent
             for _ in range(len(dots) - 1):
                 base = base.parent

@@ -25,7 +25,6 @@ Around every solve the base class adds what the solvers do not all do:
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import io
 import os
 import sys
@@ -242,9 +241,7 @@ def quiet_output(active: bool = True) -> Iterator[None]:
 
     C solvers print from native code (caught only by redirecting the descriptors to
     ``/dev/null``) or through Python's ``sys.stdout`` (CasADi routes qpOASES's messages there;
-    caught by redirecting the streams); both are done for the duration. The C library's own
-    buffers are flushed before the descriptors come back: when stdout is a file or a pipe,
-    C's ``printf`` output (OSQP's polish messages) otherwise waits there and escapes later.
+    caught by redirecting the streams); both are done for the duration.
     """
     if not active:
         yield
@@ -260,24 +257,8 @@ def quiet_output(active: bool = True) -> Iterator[None]:
         with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
             yield
     finally:
-        _flush_c_streams()
         os.dup2(saved[0], 1)
         os.dup2(saved[1], 2)
         for fd in (*saved, null):
             os.close(fd)
 
-
-def _flush_c_streams() -> None:
-    """``fflush(NULL)``: write out every C stdio buffer (into ``/dev/null`` while redirected)."""
-    if _LIBC is not None:
-        _LIBC.fflush(None)
-
-
-def _load_libc() -> ctypes.CDLL | None:
-    try:
-        return ctypes.CDLL(None)
-    except OSError:  # pragma: no cover - a platform without a loadable C library handle
-        return None
-
-
-_LIBC = _load_libc()

@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, ClassVar, NamedTuple
 
 import numpy as np
 
-from .._validation import as_batch, as_scalar, as_vector
+from .._validation import as_batch, as_scalar, as_vector, check_bounds
 from ..errors import InvalidInputError
 
 if TYPE_CHECKING:
@@ -261,6 +261,30 @@ def frozen(values: object, name: str, n: int) -> np.ndarray:
     array = as_vector(name, np.broadcast_to(np.asarray(values, dtype=float), (n,)), n).copy()
     array.flags.writeable = False
     return array
+
+
+def frozen_box(lower: object, upper: object) -> tuple[np.ndarray, np.ndarray]:
+    """``(lower, upper)`` as :func:`frozen` ``(n,)`` arrays, ``n`` the size of ``lower``.
+
+    Raises:
+        InvalidInputError: A non-finite entry, a wrong size, or ``lower > upper`` somewhere.
+    """
+    n = int(np.asarray(lower, dtype=float).size)
+    lo, hi = frozen(lower, "lower", n), frozen(upper, "upper", n)
+    check_bounds("lower", lo, hi)
+    return lo, hi
+
+
+def frozen_margin(margin: object, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """A :func:`frozen` margin inside the box: ``0 <= margin < (upper - lower) / 2`` per joint.
+
+    Raises:
+        InvalidInputError: A margin outside that range.
+    """
+    m = frozen(margin, "margin", lower.shape[0])
+    if np.any(m < 0.0) or np.any(2.0 * m >= upper - lower):
+        raise InvalidInputError("margin", f"need 0 <= margin < half of each range, got {m}")
+    return m
 
 
 def recovery_speeds(recovery: object, n: int) -> np.ndarray:

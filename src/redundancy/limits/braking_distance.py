@@ -31,9 +31,8 @@ import math
 import numpy as np
 
 from .._jit import njit
-from .._validation import check_bounds
 from ..errors import InvalidInputError
-from .base import CompiledBoxLimit, frozen, recovery_speeds
+from .base import CompiledBoxLimit, frozen, frozen_box, frozen_margin, recovery_speeds
 
 __all__ = ["BrakingDistanceLimit", "braking_box", "braking_speed"]
 
@@ -94,19 +93,12 @@ class BrakingDistanceLimit(CompiledBoxLimit):
         recovery: object = None,
         name: str = "braking_distance",
     ) -> None:
-        n = int(np.asarray(lower, dtype=float).size)
-        self.n = n
-        self.lower = frozen(lower, "lower", n)
-        self.upper = frozen(upper, "upper", n)
-        check_bounds("lower", self.lower, self.upper)
+        self.lower, self.upper = frozen_box(lower, upper)
+        self.n = n = self.lower.shape[0]
         self.accel = frozen(accel, "accel", n)
         if np.any(self.accel <= 0.0):
             raise InvalidInputError("accel", f"decelerations must be > 0, got {self.accel}")
-        self.margin = frozen(margin, "margin", n)
-        if np.any(self.margin < 0.0) or np.any(2.0 * self.margin >= self.upper - self.lower):
-            raise InvalidInputError(
-                "margin", f"need 0 <= margin < half of each range, got {self.margin}"
-            )
+        self.margin = frozen_margin(margin, self.lower, self.upper)
         self.delay = frozen(delay, "delay", n)
         if np.any(self.delay < 0.0):
             raise InvalidInputError("delay", f"delays must be >= 0, got {self.delay}")

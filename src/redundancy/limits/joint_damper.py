@@ -19,9 +19,8 @@ import math
 import numpy as np
 
 from .._jit import njit
-from .._validation import check_bounds
 from ..errors import InvalidInputError
-from .base import CompiledBoxLimit, frozen, recovery_speeds
+from .base import CompiledBoxLimit, frozen, frozen_box, recovery_speeds
 
 __all__ = ["JointDamperLimit", "damper_box"]
 
@@ -68,11 +67,8 @@ class JointDamperLimit(CompiledBoxLimit):
         recovery: object = None,
         name: str = "joint_damper",
     ) -> None:
-        n = int(np.asarray(lower, dtype=float).size)
-        self.n = n
-        self.lower = frozen(lower, "lower", n)
-        self.upper = frozen(upper, "upper", n)
-        check_bounds("lower", self.lower, self.upper)
+        self.lower, self.upper = frozen_box(lower, upper)
+        self.n = n = self.lower.shape[0]
         span = self.upper - self.lower
         self.influence = frozen(0.1 * span if influence is None else influence, "influence", n)
         self.safety = frozen(0.01 * span if safety is None else safety, "safety", n)

@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import njit
-from .._validation import as_scalar, check_bounds
-from .base import POSITION, CompiledBoxLimit, frozen, recovery_speeds
+from .._validation import as_scalar
+from .base import POSITION, CompiledBoxLimit, frozen_box, recovery_speeds
 
 __all__ = ["JointPositionLimit", "PositionLimit", "position_box"]
 
@@ -61,11 +61,8 @@ class PositionLimit(CompiledBoxLimit):
         recovery: object = None,
         name: str = "position",
     ) -> None:
-        n = int(np.asarray(lower, dtype=float).size)
-        self.n = n
-        self.lower = frozen(lower, "lower", n)
-        self.upper = frozen(upper, "upper", n)
-        check_bounds("lower", self.lower, self.upper)
+        self.lower, self.upper = frozen_box(lower, upper)
+        self.n = n = self.lower.shape[0]
         self.gain = as_scalar("gain", gain, positive=True, high=1.0)
         self.recovery = recovery_speeds(recovery, n)
         self.name = name

@@ -15,11 +15,7 @@ the rows of a :class:`~.joint_position.PositionLimit` on that box.
 
 from __future__ import annotations
 
-import numpy as np
-
-from .._validation import check_bounds
-from ..errors import InvalidInputError
-from .base import frozen
+from .base import frozen_box, frozen_margin
 from .joint_position import PositionLimit
 
 __all__ = ["ServoMarginLimit"]
@@ -50,11 +46,6 @@ class ServoMarginLimit(PositionLimit):
         recovery: object = None,
         name: str = "servo_margin",
     ) -> None:
-        n = int(np.asarray(lower, dtype=float).size)
-        lo, hi = frozen(lower, "lower", n), frozen(upper, "upper", n)
-        check_bounds("lower", lo, hi)
-        m = frozen(margin, "margin", n)
-        if np.any(m < 0.0) or np.any(2.0 * m >= hi - lo):
-            raise InvalidInputError("margin", f"need 0 <= margin < half of each range, got {m}")
-        self.margin = m
+        lo, hi = frozen_box(lower, upper)
+        self.margin = m = frozen_margin(margin, lo, hi)
         super().__init__(lo + m, hi - m, gain=gain, recovery=recovery, name=name)

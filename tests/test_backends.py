@@ -19,7 +19,7 @@ from redundancy.backends import (
     available_backends,
     make_workspace,
 )
-from redundancy.backends.active_set import active_constraints, solve_dense
+from redundancy.backends.active_set import active_constraints, scratch_size, solve_dense
 from redundancy.errors import InvalidInputError, UnknownChoiceError
 
 BACKENDS = available_backends()
@@ -92,6 +92,35 @@ def test_backends_agree_with_exact_and_return_feasible_points(backend):
             assert problem.violation(b.x) <= TOLERANCES.verify  # verified, repaired if needed
 
 
+def _poisoned_scratch(n: int, me: int, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Scratch of exactly :func:`scratch_size`, full of NaN and garbage: nothing may read it
+    before writing it."""
+    floats, ints = scratch_size(n, me, k)
+    return np.full(floats, np.nan), np.full(ints, -(2**40), dtype=np.int64)
+
+
+def test_the_exact_solver_fits_in_its_scratch_and_reads_none_of_it_unwritten():
+    """Interpreted (numpy checks every index) on scratch of exactly the documented size and
+    full of NaN, the solver gives the compiled solver's answer."""
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        n, k, me = rng.integers(1, 5), rng.integers(0, 7), rng.integers(0, 2)
+        me = min(me, n - 1)
+        p = _random_problem(rng, n, k, me)
+        answers = []
+        for solve in (solve_dense, solve_dense.py_func):
+            x, z_box, z, y = np.zeros(n), np.zeros(n), np.zeros(k), np.zeros(me)
+            code, iterations = solve(p.H, p.f, p.lb, p.ub, p.G, p.h, p.A, p.b,
+                                     np.zeros(0, np.int64), 100, x, z_box, z, y,
+                                     *_poisoned_scratch(n, me, k))
+            answers.append((code, iterations, x, z_box, z, y))
+        (c1, i1, *a1), (c2, i2, *a2) = answers
+        assert (c1, i1) == (c2, i2)
+        for u, v in zip(a1, a2, strict=True):
+            np.testing.assert_allclose(u, v, rtol=1e-12, atol=1e-12)
+            assert np.all(np.isfinite(u))
+
+
 def test_exact_solver_meets_kkt_and_matches_daqp_multipliers():
     daqp = pytest.importorskip("daqp")
     rng = np.random.default_rng(0)
@@ -101,8 +130,9 @@ def test_exact_solver_meets_kkt_and_matches_daqp_multipliers():
         me = min(me, n - 1)
         p = _random_problem(rng, n, k, me)
         x, z_box, z, y = np.zeros(n), np.zeros(n), np.zeros(k), np.zeros(me)
+        work, iwork = _poisoned_scratch(n, me, k)
         code, _ = solve_dense(p.H, p.f, p.lb, p.ub, p.G, p.h, p.A, p.b, np.zeros(0, np.int64),
-                              100, x, z_box, z, y)
+                              100, x, z_box, z, y, work, iwork)
         sense = np.zeros(n + k + me, np.int32)
         sense[n + k:] = 5
         xd, _, flag, info = daqp.solve(p.H, p.f, np.vstack([p.G, p.A]),

@@ -129,26 +129,24 @@ def tool_jacobian(
     a prismatic one: one backward pass accumulates the tool offset from each joint.
     """
     n = q.shape[0]
-    c = np.empty(n)
-    s = np.empty(n)
-    angle = 0.0
-    for i in range(n):
-        if revolute[i] > 0.5:
-            angle += q[i]
-        c[i] = math.cos(angle)
-        s[i] = math.sin(angle)
     dx = 0.0
     dy = 0.0
     for i in range(n - 1, -1, -1):
+        angle = 0.0  # the absolute angle of link i, summed as tool_point sums it
+        for j in range(i + 1):
+            if revolute[j] > 0.5:
+                angle += q[j]
+        c = math.cos(angle)
+        s = math.sin(angle)
         reach = lengths[i] if revolute[i] > 0.5 else lengths[i] + q[i]
-        dx += reach * c[i]
-        dy += reach * s[i]
+        dx += reach * c
+        dy += reach * s
         if revolute[i] > 0.5:
             out[0, i] = -dy
             out[1, i] = dx
         else:
-            out[0, i] = c[i]
-            out[1, i] = s[i]
+            out[0, i] = c
+            out[1, i] = s
 
 
 @njit

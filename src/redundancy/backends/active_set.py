@@ -40,7 +40,10 @@ __all__ = [
     "ITERATION_LIMIT",
     "SOLVED",
     "active_constraints",
+    "active_into",
     "cholesky_inverse",
+    "scratch",
+    "scratch_size",
     "solve_dense",
 ]
 
@@ -57,8 +60,11 @@ _CURVATURE = 1e-14
 
 
 @njit
-def cholesky_inverse(H: np.ndarray, out: np.ndarray) -> bool:
-    """Write ``H^{-1}`` of a symmetric positive definite ``H`` into ``out``; False if not SPD."""
+def cholesky_inverse(H: np.ndarray, out: np.ndarray, work: np.ndarray) -> bool:
+    """Write ``H^{-1}`` of a symmetric positive definite ``H`` into ``out``; False if not SPD.
+
+    ``work`` is scratch of at least ``2 n^2`` floats.
+    """
     n = H.shape[0]
     diagonal = True
     for i in range(n):
@@ -72,11 +78,15 @@ def cholesky_inverse(H: np.ndarray, out: np.ndarray) -> bool:
             for j in range(n):
                 out[i, j] = 1.0 / H[i, i] if i == j else 0.0
         return True
-    L = np.zeros((n, n))
+    L = work[: n * n].reshape((n, n))
+    Li = work[n * n : 2 * n * n].reshape((n, n))
+    for i in range(n):
+        for j in range(n):
+            L[i, j] = 0.0
+            Li[i, j] = 0.0
     if not _cholesky(H, n, L):
         return False
     # inv(L) by forward substitution, then H^-1 = inv(L)^T inv(L).
-    Li = np.zeros((n, n))
     for i in range(n):
         Li[i, i] = 1.0 / L[i, i]
         for j in range(i):
@@ -213,6 +223,25 @@ def _fill(
 
 
 @njit
+def scratch_size(n: int, me: int, k: int) -> tuple[int, int]:
+    """Floats and integers of scratch :func:`solve_dense` needs.
+
+    For ``n`` variables, ``me`` equality rows and ``k`` inequality rows; a solve allocates
+    nothing else.
+    """
+    total = me + 2 * n + k
+    cap = n + me + 1
+    return 3 * n * n + total * n + 3 * n + 3 * cap + 2 * cap * cap, 3 * total
+
+
+@njit
+def scratch(n: int, me: int, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Fresh ``(work, iwork)`` scratch of :func:`scratch_size` for :func:`solve_dense`."""
+    floats, ints = scratch_size(n, me, k)
+    return np.empty(floats), np.empty(ints, dtype=np.int64)
+
+
+@njit
 def solve_dense(
     H: np.ndarray,
     f: np.ndarray,
@@ -228,6 +257,8 @@ def solve_dense(
     z_box: np.ndarray,
     z: np.ndarray,
     y: np.ndarray,
+    work: np.ndarray,
+    iwork: np.ndarray,
 ) -> tuple[int, int]:
     """Solve ``min 1/2 x'Hx + f'x  s.t.  A x = b, lb <= x <= ub, G x <= h``.
 
@@ -251,6 +282,10 @@ def solve_dense(
         z_box: ``(n,)`` output: bound multipliers, > 0 at an upper and < 0 at a lower bound.
         z: ``(k,)`` output: row multipliers (>= 0).
         y: ``(me,)`` output: equality multipliers.
+        work: Float scratch of at least :func:`scratch_size` floats (the solve allocates
+            nothing: at the resolvers' sizes an allocation costs more than an active-set
+            iteration).
+        iwork: Integer scratch of at least :func:`scratch_size` integers.
 
     Returns:
         ``(status, iterations)``: status :data:`SOLVED`, :data:`INFEASIBLE`,
@@ -267,17 +302,27 @@ def solve_dense(
         z[i] = 0.0
     for i in range(me):
         y[i] = 0.0
-    # Scratch (no views are made in the loops below: each costs reference counting).
-    Hinv = np.empty((n, n))
-    HR = np.empty((total, n))  # rows c^T H^-1, filled on first use
-    x0 = np.empty(n)  # the unconstrained minimum
-    step = np.empty(n)  # the primal step direction
-    xk = np.empty(n)  # the iterate
-    vectors = np.empty((3, cap))  # multipliers u, dual step r, right-hand sides
-    M = np.empty((cap, cap))
-    L = np.empty((cap, cap))
-    flags = np.zeros((3, total), dtype=np.int64)  # done (HR filled), on (active), act (list)
-    if not cholesky_inverse(H, Hinv):
+    # Scratch, carved from ``work`` (no views are made in the loops below: each costs
+    # reference counting).
+    o = 0
+    Hinv = work[o : o + n * n].reshape((n, n))
+    o += n * n
+    HR = work[o : o + total * n].reshape((total, n))  # rows c^T H^-1, filled on first use
+    o += total * n
+    x0 = work[o : o + n]  # the unconstrained minimum
+    step = work[o + n : o + 2 * n]  # the primal step direction
+    xk = work[o + 2 * n : o + 3 * n]  # the iterate
+    o += 3 * n
+    vectors = work[o : o + 3 * cap].reshape((3, cap))  # multipliers u, dual step r, rhs
+    o += 3 * cap
+    M = work[o : o + cap * cap].reshape((cap, cap))
+    o += cap * cap
+    L = work[o : o + cap * cap].reshape((cap, cap))
+    o += cap * cap
+    flags = iwork[: 3 * total].reshape((3, total))  # done (HR filled), on (active), act (list)
+    for i in range(3 * total):
+        iwork[i] = 0
+    if not cholesky_inverse(H, Hinv, work[o:]):
         x[:] = 0.0
         return FAILED, 0
     for i in range(n):
@@ -454,15 +499,14 @@ def active_constraints(z_box: np.ndarray, z: np.ndarray) -> np.ndarray:
 
     Numbered as :func:`solve_dense`'s ``warm``: upper bounds, lower bounds, rows.
     """
+    out = np.empty(z_box.shape[0] + z.shape[0], dtype=np.int64)
+    return out[: active_into(z_box, z, out)]
+
+
+@njit
+def active_into(z_box: np.ndarray, z: np.ndarray, out: np.ndarray) -> int:
+    """:func:`active_constraints` written into ``out`` (``n + k`` long); returns their count."""
     n = z_box.shape[0]
-    count = 0
-    for i in range(n):
-        if z_box[i] != 0.0:
-            count += 1
-    for j in range(z.shape[0]):
-        if z[j] > 0.0:
-            count += 1
-    out = np.empty(count, dtype=np.int64)
     c = 0
     for i in range(n):
         if z_box[i] > 0.0:
@@ -475,4 +519,4 @@ def active_constraints(z_box: np.ndarray, z: np.ndarray) -> np.ndarray:
         if z[j] > 0.0:
             out[c] = 2 * n + j
             c += 1
-    return out
+    return c

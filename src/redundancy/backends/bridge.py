@@ -14,12 +14,12 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import njit, overload
-from .active_set import active_constraints, solve_dense
+from .active_set import active_into, scratch_size, solve_dense
 from .exact import STATUS
 from .problem import QPProblem, QPStatus
 from .workspace import Workspace
 
-__all__ = ["CODES", "qp_solve"]
+__all__ = ["CODES", "qp_scratch_size", "qp_solve"]
 
 CODES = {status: code for code, status in STATUS.items()}
 """:class:`QPStatus` -> the integer codes kernels use (0 is solved)."""
@@ -30,15 +30,21 @@ CODES[QPStatus.TIME_LIMIT] = _TIME_LIMIT
 @njit
 def _exact(
     H: np.ndarray, f: np.ndarray, lb: np.ndarray, ub: np.ndarray, G: np.ndarray, h: np.ndarray,
-    A: np.ndarray, b: np.ndarray, warm: np.ndarray, max_iter: int,
-) -> tuple[np.ndarray, int, int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    n = f.shape[0]
-    x = np.zeros(n)
-    z_box = np.zeros(n)
-    z = np.zeros(h.shape[0])
-    y = np.zeros(b.shape[0])
-    code, iterations = solve_dense(H, f, lb, ub, G, h, A, b, warm, max_iter, x, z_box, z, y)
-    return x, code, iterations, z_box, z, y, active_constraints(z_box, z)
+    A: np.ndarray, b: np.ndarray, warm: np.ndarray, max_iter: int, x: np.ndarray,
+    z_box: np.ndarray, z: np.ndarray, work: np.ndarray, iwork: np.ndarray,
+) -> tuple[int, int, np.ndarray]:
+    n, k, me = f.shape[0], h.shape[0], b.shape[0]
+    active = iwork[: n + k]
+    code, iterations = solve_dense(H, f, lb, ub, G, h, A, b, warm, max_iter, x, z_box, z,
+                                   work[:me], work[me:], iwork[n + k :])
+    return code, iterations, active[: active_into(z_box, z, active)]
+
+
+@njit
+def qp_scratch_size(n: int, me: int, k: int) -> tuple[int, int]:
+    """Floats and integers of scratch one :func:`qp_solve` needs (its only memory)."""
+    floats, ints = scratch_size(n, me, k)
+    return floats + me, ints + n + k
 
 
 def qp_solve(
@@ -53,8 +59,13 @@ def qp_solve(
     b: np.ndarray,
     warm: np.ndarray,
     max_iter: int,
-) -> tuple[np.ndarray, int, int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Solve ``min 1/2 x'Hx + f'x  s.t.  lb <= x <= ub, G x <= h, A x = b``.
+    x: np.ndarray,
+    z_box: np.ndarray,
+    z: np.ndarray,
+    work: np.ndarray,
+    iwork: np.ndarray,
+) -> tuple[int, int, np.ndarray]:
+    """Solve ``min 1/2 x'Hx + f'x  s.t.  lb <= x <= ub, G x <= h, A x = b``, into ``x``.
 
     Args:
         workspace: A :class:`Workspace` to solve with, or anything else (compiled callers pass
@@ -69,29 +80,36 @@ def qp_solve(
         b: ``(me,)`` their right-hand sides.
         warm: Inequality constraints active at the previous solve, numbered as
             :func:`~.active_set.solve_dense` numbers them (the exact solver's warm start; other
-            workspaces keep their own).
+            workspaces keep their own). It may be a view of ``iwork``'s first ``n + k``
+            entries: it is read before the answer is written.
         max_iter: Iteration cap of the exact solver.
+        x: ``(n,)`` output: the solution (verified when solved).
+        z_box: ``(n,)`` output: bound multipliers, > 0 at upper and < 0 at lower bounds.
+        z: ``(k,)`` output: row multipliers.
+        work: Float scratch of at least :func:`qp_scratch_size` floats.
+        iwork: Integer scratch of at least :func:`qp_scratch_size` integers.
 
     Returns:
-        ``(x, code, iterations, z_box, z, y, active)``: code 0 when solved (then ``x`` is
-        verified), ``z_box`` > 0 at upper and < 0 at lower bounds, ``z`` and ``y`` the row and
-        equality multipliers, ``active`` the constraints active at the solution (the next warm
-        start).
+        ``(code, iterations, active)``: code 0 when solved, and the constraints active at the
+        solution (the next warm start), a view of ``iwork``.
     """
     if not isinstance(workspace, Workspace):
-        return _exact(H, f, lb, ub, G, h, A, b, warm, max_iter)
+        return _exact(H, f, lb, ub, G, h, A, b, warm, max_iter, x, z_box, z, work, iwork)
     solution = workspace.solve_problem(QPProblem(H, f, G, h, A, b, lb, ub))
-    code = CODES.get(solution.status, 3)
     n = f.shape[0]
-    z_box = solution.z_box if solution.z_box.shape[0] == n else np.zeros(n)
-    return (solution.x, code, solution.iterations, z_box, solution.z, solution.y,
-            np.zeros(0, dtype=np.int64))
+    x[:] = solution.x
+    z_box[:] = solution.z_box if solution.z_box.shape[0] == n else 0.0
+    z[:] = solution.z if solution.z.shape[0] == z.shape[0] else 0.0
+    return CODES.get(solution.status, 3), solution.iterations, iwork[:0]
 
 
 @overload(qp_solve)
-def _qp_solve_compiled(workspace, H, f, lb, ub, G, h, A, b, warm, max_iter):  # noqa: ANN001, ANN202
-    def implementation(workspace, H, f, lb, ub, G, h, A, b, warm, max_iter):  # noqa: ANN001, ANN202
-        return _exact(H, f, lb, ub, G, h, A, b, warm, max_iter)
+def _qp_solve_compiled(  # noqa: ANN202
+    workspace, H, f, lb, ub, G, h, A, b, warm, max_iter, x, z_box, z, work, iwork  # noqa: ANN001
+):
+    def implementation(  # noqa: ANN202
+        workspace, H, f, lb, ub, G, h, A, b, warm, max_iter, x, z_box, z, work, iwork  # noqa: ANN001
+    ):
+        return _exact(H, f, lb, ub, G, h, A, b, warm, max_iter, x, z_box, z, work, iwork)
 
     return implementation
-

@@ -10,7 +10,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from .active_set import FAILED, INFEASIBLE, ITERATION_LIMIT, active_constraints, solve_dense
+from .active_set import (
+    FAILED,
+    INFEASIBLE,
+    ITERATION_LIMIT,
+    active_constraints,
+    scratch,
+    solve_dense,
+)
 from .problem import TOLERANCES, QPProblem, QPStatus, SolveLimits
 from .workspace import RawSolution, Workspace
 
@@ -34,8 +41,10 @@ def _compile_once() -> None:
     global _COMPILED
     if not _COMPILED:
         one, empty = np.ones(1), np.zeros(0)
+        work, iwork = scratch(1, 0, 0)
         solve_dense(np.eye(1), one, -one, one, np.zeros((0, 1)), empty, np.zeros((0, 1)), empty,
-                    np.zeros(0, dtype=np.int64), 10, np.zeros(1), np.zeros(1), empty, empty)
+                    np.zeros(0, dtype=np.int64), 10, np.zeros(1), np.zeros(1), empty, empty, work,
+                    iwork)
         active_constraints(np.zeros(1), empty)
         _COMPILED = True
 
@@ -80,9 +89,10 @@ class ExactWorkspace(Workspace):
         n = p.n
         x, z_box = np.zeros(n), np.zeros(n)
         z, y = np.zeros(p.h.shape[0]), np.zeros(p.b.shape[0])
+        work, iwork = scratch(n, p.b.shape[0], p.h.shape[0])
         code, iterations = solve_dense(
             p.H, p.f, p.lb, p.ub, p.G, p.h, p.A, p.b, self._warm, int(self.limits.max_iter),
-            x, z_box, z, y,
+            x, z_box, z, y, work, iwork,
         )
         self._warm = active_constraints(z_box, z)
         return x, STATUS[int(code)], int(iterations), z, y, z_box

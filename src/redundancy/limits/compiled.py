@@ -139,6 +139,7 @@ def evaluate(
     G: np.ndarray,
     h: np.ndarray,
     row_owner: np.ndarray,
+    scratch: np.ndarray,
 ) -> int:
     """Stack limits ``l`` (kind ``kinds[l]``, parameters ``params[offsets[l]:offsets[l+1]]``).
 
@@ -146,14 +147,15 @@ def evaluate(
     ``-inf``/``+inf``), with the index of the limit that sets each side in ``lo_owner``,
     ``hi_owner`` (unchanged where none does); row limits append their rows to ``G``, ``h``
     (capacity: the sum of :func:`row_count`), with their limit index in ``row_owner``. Owner
-    arrays may be float (indices are stored exactly) or integer.
+    arrays may be float (indices are stored exactly) or integer. ``scratch`` holds ``2 n``
+    floats.
 
     Returns:
         The number of rows written.
     """
     n = q.shape[0]
-    a = np.empty(n)
-    b = np.empty(n)
+    a = scratch[:n]
+    b = scratch[n : 2 * n]
     k = 0
     for limit in range(kinds.shape[0]):
         kind = kinds[limit]

@@ -42,15 +42,15 @@ import math
 import numpy as np
 
 from .._jit import dual, njit
-from .._linalg import dot, rmatvec, transpose_product
+from .._linalg import dot
 from ..actuators import cylinder_levers
 from ..arm import tool_jacobian, tool_point
-from ..backends.bridge import qp_solve
+from ..backends.bridge import qp_scratch_size, qp_solve
 from ..backends.problem import TOLERANCES
 from ..limits.compiled import evaluate, row_count
 from .classic import adaptive_damping, damped_least_squares, pseudo_inverse
 from .condition import condition_faithful, condition_step
-from .lexicographic import lexicographic
+from .lexicographic import lexicographic, lexicographic_scratch_size
 
 __all__ = [
     "FAILED",
@@ -65,6 +65,7 @@ __all__ = [
     "out_buffer",
     "pack",
     "row_capacity",
+    "scratch_size",
     "solve_step",
     "status_of",
     "step",
@@ -122,6 +123,19 @@ def row_capacity(kinds: np.ndarray, offsets: np.ndarray, params: np.ndarray, n: 
 
 
 @njit
+def scratch_size(n: int, m: int, k: int) -> tuple[int, int]:
+    """Floats and integers of scratch one :func:`solve_step` needs with ``k`` rows.
+
+    A step allocates nothing else on the QP methods' path: at these sizes an allocation costs
+    about as much as an active-set iteration.
+    """
+    lex_floats, lex_ints = lexicographic_scratch_size(n, m, k)
+    qp_floats, qp_ints = qp_scratch_size(n, 0, k)
+    own = 4 * n + m + n * n + 2 * n
+    return own + max(lex_floats, qp_floats), max(lex_ints, qp_ints)
+
+
+@njit
 def _norm(v: np.ndarray) -> float:
     s = 0.0
     for i in range(v.shape[0]):
@@ -140,7 +154,7 @@ def _manipulability(revolute: np.ndarray, lengths: np.ndarray, q: np.ndarray) ->
 @njit
 def condition_weights(
     weights: np.ndarray, q: np.ndarray, box_lo: np.ndarray, box_hi: np.ndarray,
-    redundant: int, strength: float, influence: float,
+    redundant: int, strength: float, influence: float, out: np.ndarray,
 ) -> np.ndarray:
     r"""The weights ``D`` of qp-condition at ``q``: the intent of App. A.6 as a weighting.
 
@@ -148,10 +162,13 @@ def condition_weights(
     its nearer limit (``d_i`` the distance), each other joint's weight grows as
     ``W_i (1 + strength p_i^2)`` and the redundant joint's shrinks from
     ``W_r (1 + strength)`` to ``W_r`` as the worst proximity goes to one: the redundant joint
-    stays still until another joint nears a limit, then takes the motion over.
+    stays still until another joint nears a limit, then takes the motion over. Written into
+    ``out`` (and returned).
     """
     n = q.shape[0]
-    d = weights.copy()
+    d = out
+    for i in range(n):
+        d[i] = weights[i]
     worst = 0.0
     for i in range(n):
         if i == redundant:
@@ -180,6 +197,7 @@ def prepare(
     G: np.ndarray,
     h: np.ndarray,
     row_owner: np.ndarray,
+    work: np.ndarray,
 ) -> tuple:
     """Everything a step needs at ``q``, written into the given arrays; returns ``(u, xs, k)``.
 
@@ -188,8 +206,8 @@ def prepare(
     upper; ``-1`` where none), and the first ``k`` rows of ``G``, ``h`` with their limits in
     ``row_owner``. ``extra`` is the packed input of :func:`no_extra`: a given Jacobian and the
     bounds and rows of the limits written in Python (their owners numbered after the compiled
-    limits). Returns the task ``u`` after the reach scaling, the secondary velocity ``xs`` and
-    the number of rows.
+    limits). Returns the task ``u`` after the reach scaling, the secondary velocity ``xs`` (views
+    of ``work``, which needs ``4 n + m`` floats) and the number of rows.
     """
     revolute, lengths, geometry, kinds, offsets, params, weights, mid, box_lo, box_hi, vmax, o = (
         spec
@@ -210,11 +228,15 @@ def prepare(
         hi[i] = extra[e + n + i]
         owner[i] = extra[e + 2 * n + i]
         owner[n + i] = extra[e + 3 * n + i]
-    lever = np.ones(n)
+    lever = work[:n]
+    u = work[n : n + m]
+    xs = work[n + m : 2 * n + m]
     if geometry.shape[0] == n:
         cylinder_levers(geometry, q, lever)
+    else:
+        lever[:] = 1.0
     k = evaluate(kinds, offsets, params, q, lever, dt, lo, hi, owner[:n], owner[n:], G, h,
-                 row_owner)
+                 row_owner, work[2 * n + m : 4 * n + m])
     e += 4 * n
     for j in range(k_extra):
         for i in range(n):
@@ -223,7 +245,8 @@ def prepare(
         row_owner[k + j] = extra[e + k_extra * (n + 1) + j]
     k += k_extra
     # Task scaling: a task far beyond the joints' reach is scaled along its direction.
-    u = xdot.copy()
+    for r in range(m):
+        u[r] = xdot[r]
     finite = True
     for i in range(n):
         if not math.isfinite(vmax[i]):
@@ -240,7 +263,7 @@ def prepare(
         if speed > cap > 0.0:
             for r in range(m):
                 u[r] = xdot[r] * (cap / speed)
-    xs = np.zeros(n)
+    xs[:] = 0.0
     if o[O_AVOIDANCE] > 0.0:
         for i in range(n):
             xs[i] = -o[O_AVOIDANCE] * (q[i] - mid[i])
@@ -256,8 +279,10 @@ def prepare(
 
 
 @njit
-def qp_terms(spec: tuple, q: np.ndarray, J: np.ndarray, u: np.ndarray, xs: np.ndarray) -> tuple:
-    """The QP cost of a QP method: ``(H, f, D, exact)``.
+def qp_terms(
+    spec: tuple, q: np.ndarray, J: np.ndarray, u: np.ndarray, xs: np.ndarray, work: np.ndarray
+) -> tuple:
+    """The QP cost of a QP method: ``(H, f, D, exact)``, views of ``work`` (``n^2 + 2 n``).
 
     ``exact`` is True for the task-exact methods (then ``H = D``, ``f = -D x_s`` is level 2 of
     :mod:`.lexicographic`, whose equality rows are ``J x = u``); for qp-dls
@@ -266,29 +291,36 @@ def qp_terms(spec: tuple, q: np.ndarray, J: np.ndarray, u: np.ndarray, xs: np.nd
     weights, box_lo, box_hi, o = spec[6], spec[8], spec[9], spec[11]
     method = int(o[O_METHOD])
     n = q.shape[0]
+    H = work[: n * n].reshape((n, n))
+    f = work[n * n : n * n + n]
+    D = work[n * n + n : n * n + 2 * n]
     if method == QP_CONDITION:
-        D = condition_weights(
+        condition_weights(
             weights, q, box_lo, box_hi, int(o[O_REDUNDANT_JOINT]), o[O_REDUNDANT_WEIGHT],
-            o[O_INFLUENCE],
+            o[O_INFLUENCE], D,
         )
     elif method == QP_DLS:
-        D = weights * (o[O_DAMPING] * o[O_DAMPING])
-    else:
-        D = weights.copy()
-    H = np.zeros((n, n))
-    f = np.empty(n)
-    if method == QP_DLS:
-        rho = o[O_TASK_WEIGHT]
-        H[:, :] = rho * transpose_product(J)
-        g = rmatvec(J, u)
         for i in range(n):
-            H[i, i] += D[i]
-            f[i] = -rho * g[i] - D[i] * xs[i]
-        return H, f, D, False
+            D[i] = weights[i] * (o[O_DAMPING] * o[O_DAMPING])
+    else:
+        for i in range(n):
+            D[i] = weights[i]
+    exact = method != QP_DLS
+    rho = o[O_TASK_WEIGHT] if not exact else 0.0
     for i in range(n):
-        H[i, i] = D[i]
-        f[i] = -D[i] * xs[i]
-    return H, f, D, True
+        g = 0.0
+        for r in range(J.shape[0]):
+            g += J[r, i] * u[r]
+        for j in range(i, n):
+            s = 0.0
+            if not exact:
+                for r in range(J.shape[0]):
+                    s += J[r, i] * J[r, j]
+            H[i, j] = rho * s
+            H[j, i] = rho * s
+        H[i, i] += D[i]
+        f[i] = -rho * g - D[i] * xs[i]
+    return H, f, D, exact
 
 
 @njit
@@ -341,12 +373,14 @@ def solve_step(
     G: np.ndarray,
     h: np.ndarray,
     row_owner: np.ndarray,
+    work: np.ndarray,
+    iwork: np.ndarray,
 ) -> tuple:
     """One resolution step of the method in ``spec`` (module docstring), into the given arrays.
 
     ``J``, ``lo`` ... ``row_owner`` are filled as by :func:`prepare`; ``x`` gets the joint
     velocity (zero when FAILED), ``z_box`` and ``z`` the multipliers of the bounds (> 0 upper,
-    < 0 lower) and of the rows.
+    < 0 lower) and of the rows. ``work`` and ``iwork`` are scratch of :func:`scratch_size`.
 
     Returns:
         ``(status, residual, iterations, k, active)``: status code, task residual
@@ -356,13 +390,16 @@ def solve_step(
     o = spec[11]
     method = int(o[O_METHOD])
     n = q.shape[0]
-    u, xs, k = prepare(spec, q, xdot, dt, extra, J, lo, hi, owner, G, h, row_owner)
+    m = xdot.shape[0]
+    u, xs, k = prepare(spec, q, xdot, dt, extra, J, lo, hi, owner, G, h, row_owner, work)
+    terms = work[4 * n + m : 4 * n + m + n * n + 2 * n]
+    rest = work[4 * n + m + n * n + 2 * n :]
     for i in range(n):
         x[i] = 0.0
         z_box[i] = 0.0
     for j in range(k):
         z[j] = 0.0
-    none = np.zeros(0, dtype=np.int64)
+    none = iwork[:0]
     tolerance = o[O_TASK_TOLERANCE]
     if method == PINV or method == DLS:
         scale = 1.0 / np.sqrt(spec[6])
@@ -415,38 +452,43 @@ def solve_step(
     for i in range(n):
         if lo[i] > hi[i]:  # contradictory limits: no velocity satisfies them
             return FAILED, _norm(xdot), 0, k, none
-    H, f, D, exact = qp_terms(spec, q, J, u, xs)
+    H, f, D, exact = qp_terms(spec, q, J, u, xs, terms)
     max_iter = int(o[O_MAX_ITER])
     Gk = G[:k]
     hk = h[:k]
+    zk = z[:k]
     if exact:
-        v, met, code, iterations, zb, zr, active = lexicographic(
-            workspace, J, u, D, xs, lo, hi, Gk, hk, warm, max_iter
+        met, code, iterations, active = lexicographic(
+            workspace, J, u, D, xs, lo, hi, Gk, hk, warm, max_iter, x, z_box, zk, rest, iwork
         )
     else:
-        no_A = np.zeros((0, n))
-        no_b = np.zeros(0)
-        v, code, iterations, zb, zr, y, active = qp_solve(
-            workspace, H, f, lo, hi, Gk, hk, no_A, no_b, warm, max_iter
+        code, iterations, active = qp_solve(
+            workspace, H, f, lo, hi, Gk, hk, J[:0], u[:0], warm, max_iter, x, z_box, zk, rest,
+            iwork,
         )
         met = True
     if code != 0:
+        for i in range(n):
+            x[i] = 0.0
+            z_box[i] = 0.0
+        for j in range(k):
+            z[j] = 0.0
         return FAILED, _norm(xdot), iterations, k, none
     binding = False
     for i in range(n):  # remove round-off beyond a bound: q + x dt stays inside a position box
-        x[i] = hi[i] if v[i] > hi[i] else (lo[i] if v[i] < lo[i] else v[i])
-        z_box[i] = zb[i]
-        if abs(zb[i]) > _DUAL:
+        x[i] = hi[i] if x[i] > hi[i] else (lo[i] if x[i] < lo[i] else x[i])
+        if abs(z_box[i]) > _DUAL:
             binding = True
     for j in range(k):
-        z[j] = zr[j]
-        if zr[j] > _DUAL:
+        if z[j] > _DUAL:
             binding = True
     residual = _residual(J, x, xdot)
     if not exact:
         met = _met_by_residual(residual, xdot, tolerance)
-    elif _norm(u - xdot) > 0.0:  # a task beyond ten times the reach was scaled: not met
-        met = False
+    else:
+        for r in range(m):  # a task beyond ten times the reach was scaled: not met
+            if u[r] != xdot[r]:
+                met = False
     return status_of(met, binding, True), residual, iterations, k, active
 
 
@@ -606,11 +648,15 @@ def step(
     spec = unpack(data, ints)
     J, x, z_box, lo, hi, owner, z, h, row_owner, G, warm_o = out_views(out, n, m)
     count = int(out[OUT_WARM_COUNT])
-    warm = np.empty(count, dtype=np.int64)
+    floats, ints = scratch_size(n, m, int(out[OUT_CAPACITY]))
+    work = np.empty(floats)
+    iwork = np.empty(ints + count, dtype=np.int64)
+    warm = iwork[ints:]  # apart from the solver's scratch: read while that is written
     for i in range(count):
         warm[i] = int(warm_o[i])
     status, residual, iterations, k, active = solve_step(
-        workspace, spec, q, xdot, dt, extra, warm, J, x, z_box, z, lo, hi, owner, G, h, row_owner
+        workspace, spec, q, xdot, dt, extra, warm, J, x, z_box, z, lo, hi, owner, G, h, row_owner,
+        work, iwork[:ints],
     )
     out[OUT_STATUS] = status
     out[OUT_RESIDUAL] = residual
@@ -651,11 +697,14 @@ def step_batch(
     G = np.zeros((K, n))
     h = np.empty(K)
     row_owner = np.empty(K)
-    cold = np.zeros(0, dtype=np.int64)
+    floats, ints = scratch_size(n, m, K)
+    work = np.empty(floats)
+    iwork = np.empty(ints, dtype=np.int64)
+    cold = iwork[:0]
     exact = np.int64(0)
     for b in range(B):
         status[b], _, _, _, _ = solve_step(
             exact, spec, Q[b], XDOT[b], dt, extra, cold, J, X[b], z_box, z, lo, hi, owner, G, h,
-            row_owner,
+            row_owner, work, iwork,
         )
     return X, status

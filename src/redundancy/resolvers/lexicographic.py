@@ -27,13 +27,15 @@ project's solver, interpreted with any other backend, from this one source.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from .._jit import dual
-from .._linalg import matvec, norm, rmatvec, transpose_product
-from ..backends.bridge import qp_solve
+from .._jit import dual, njit
+from .._linalg import norm
+from ..backends.bridge import qp_scratch_size, qp_solve
 
-__all__ = ["PROX_ITERATIONS", "PROX_WEIGHT", "lexicographic"]
+__all__ = ["PROX_ITERATIONS", "PROX_WEIGHT", "lexicographic", "lexicographic_scratch_size"]
 
 PROX_ITERATIONS = 50
 """Largest number of proximal iterations of level 1."""
@@ -42,6 +44,25 @@ PROX_WEIGHT = 1e-4
 error converges by about that factor per iteration, large enough to keep ``H`` well conditioned."""
 EXACT = 1e-9
 """The task counts as met when ``||J x - xdot*|| <= EXACT (1 + ||xdot*||)``."""
+
+
+@njit
+def lexicographic_scratch_size(n: int, m: int, k: int) -> tuple[int, int]:
+    """Floats and integers of scratch :func:`lexicographic` needs (its only memory)."""
+    floats, ints = qp_scratch_size(n, m, k)
+    return 2 * n * n + 7 * n + k + m + floats, 2 * (n + k) + ints
+
+
+@njit
+def _task_error(J: np.ndarray, x: np.ndarray, xdot: np.ndarray) -> float:
+    """``||J x - xdot||`` (``||J x||`` for an empty ``xdot``)."""
+    total = 0.0
+    for r in range(J.shape[0]):
+        e = -xdot[r] if xdot.shape[0] > 0 else 0.0
+        for i in range(J.shape[1]):
+            e += J[r, i] * x[i]
+        total += e * e
+    return math.sqrt(total)
 
 
 @dual
@@ -57,8 +78,13 @@ def lexicographic(
     h: np.ndarray,
     warm: np.ndarray,
     max_iter: int,
-) -> tuple[np.ndarray, bool, int, int, np.ndarray, np.ndarray, np.ndarray]:
-    """The two-level step of the module docstring.
+    x: np.ndarray,
+    z_box: np.ndarray,
+    z: np.ndarray,
+    work: np.ndarray,
+    iwork: np.ndarray,
+) -> tuple[bool, int, int, np.ndarray]:
+    """The two-level step of the module docstring, into ``x``, ``z_box``, ``z``.
 
     Args:
         workspace: The backend (``0`` compiled: the exact solver).
@@ -72,67 +98,124 @@ def lexicographic(
         h: ``(k,)`` their right-hand sides.
         warm: The exact solver's warm start (stacked-row indices).
         max_iter: Iteration cap of each solve.
+        x: ``(n,)`` output: the joint velocity (zero unless a solution was found).
+        z_box: ``(n,)`` output: the final solve's bound multipliers.
+        z: ``(k,)`` output: its row multipliers.
+        work: Float scratch of at least :func:`lexicographic_scratch_size` floats.
+        iwork: Integer scratch of at least :func:`lexicographic_scratch_size` integers.
 
     Returns:
-        ``(x, met, code, iterations, z_box, z, active)``: ``code`` 0 when a solution was found
-        (else ``x`` is zero), ``met`` whether the task is met exactly, multipliers of the final
-        solve and its active rows (the next warm start).
+        ``(met, code, iterations, active)``: whether the task is met exactly, ``code`` 0 when
+        a solution was found, the solver iterations, and the final solve's active rows (the
+        next warm start, a view of ``iwork``).
     """
     n = d.shape[0]
-    H2 = np.zeros((n, n))
-    f2 = np.empty(n)
+    m = J.shape[0]
+    k = h.shape[0]
+    o = 0
+    H2 = work[o : o + n * n].reshape((n, n))
+    o += n * n
+    H1 = work[o : o + n * n].reshape((n, n))
+    o += n * n
+    f2, f1, Jt_xdot, xk = work[o : o + n], work[o + n : o + 2 * n], work[o + 2 * n : o + 3 * n], \
+        work[o + 3 * n : o + 4 * n]
+    x1, zb1 = work[o + 4 * n : o + 5 * n], work[o + 5 * n : o + 6 * n]
+    moved_by = work[o + 6 * n : o + 7 * n]
+    o += 7 * n
+    z1 = work[o : o + k]
+    target = work[o + k : o + k + m]
+    o += k + m
+    rest = work[o:]
+    kept = iwork[: n + k]  # the level-1 answer's active set
+    solver = iwork[n + k :]  # the next solve's: its first n + k entries hold its answer
     for i in range(n):
+        for j in range(n):
+            H2[i, j] = 0.0
         H2[i, i] = d[i]
         f2[i] = -d[i] * xs[i]
     tol = EXACT * (1.0 + norm(xdot))
-    x, code, iterations, z_box, z, y, active = qp_solve(
-        workspace, H2, f2, lb, ub, G, h, J, xdot, warm, max_iter
+    code, iterations, active = qp_solve(
+        workspace, H2, f2, lb, ub, G, h, J, xdot, warm, max_iter, x, z_box, z, rest, solver
     )
-    if code == 0 and norm(matvec(J, x) - xdot) <= tol:
-        return x, True, code, iterations, z_box, z, active
+    if code == 0 and _task_error(J, x, xdot) <= tol:
+        return True, code, iterations, active
     # Level 1: proximal point on ||J x - xdot||^2, each iteration strictly convex.
-    JtJ = transpose_product(J)
     trace = 0.0
     total = 0.0
     for i in range(n):
-        trace += JtJ[i, i]
+        for j in range(n):
+            s = 0.0
+            for r in range(m):
+                s += J[r, i] * J[r, j]
+            H1[i, j] = s
+        trace += H1[i, i]
         total += d[i]
+        s = 0.0
+        for r in range(m):
+            s += J[r, i] * xdot[r]
+        Jt_xdot[i] = s
     mu = PROX_WEIGHT * max(trace / total, 1e-12)
-    H1 = JtJ.copy()
     for i in range(n):
         H1[i, i] += mu * d[i]
-    Jt_xdot = rmatvec(J, xdot)
-    none_A = np.zeros((0, n))
-    none_b = np.zeros(0)
-    xk = np.minimum(np.maximum(np.zeros(n), lb), ub)
+        xk[i] = min(max(0.0, lb[i]), ub[i])
+    none_A = J[:0]
+    none_b = xdot[:0]
     found = False
+    count = 0
     start = active
     for _ in range(PROX_ITERATIONS):
-        f1 = -Jt_xdot - mu * d * xk
-        x1, code1, it1, zb1, z1, y1, start = qp_solve(
-            workspace, H1, f1, lb, ub, G, h, none_A, none_b, start, max_iter
+        for i in range(n):
+            f1[i] = -Jt_xdot[i] - mu * d[i] * xk[i]
+        code1, it1, start = qp_solve(
+            workspace, H1, f1, lb, ub, G, h, none_A, none_b, start, max_iter, x1, zb1, z1, rest,
+            solver,
         )
         iterations += it1
         if code1 != 0:
             code = code1
             break
-        moved = norm(matvec(J, x1 - xk))
-        xk = x1
-        z_box, z, active = zb1, z1, start
+        for i in range(n):
+            moved_by[i] = x1[i] - xk[i]
+            xk[i] = x1[i]
+        for i in range(n):
+            z_box[i] = zb1[i]
+        for j in range(k):
+            z[j] = z1[j]
+        count = start.shape[0]
+        for j in range(count):
+            kept[j] = start[j]
         found = True
-        if moved <= 1e-13 * (1.0 + norm(xdot)):
+        if _task_error(J, moved_by, xdot[:0]) <= 1e-13 * (1.0 + norm(xdot)):
             break
     if not found:
-        return np.zeros(n), False, code, iterations, np.zeros(n), np.zeros(h.shape[0]), active
-    target = matvec(J, xk)
-    if norm(target - xdot) <= tol:  # singular J, but the task is reachable: met
-        met = True
-    else:
-        met = False
-    x2, code2, it2, zb2, z2, y2, active2 = qp_solve(
-        workspace, H2, f2, lb, ub, G, h, J, target, active, max_iter
+        for i in range(n):
+            x[i] = 0.0
+            z_box[i] = 0.0
+        for j in range(k):
+            z[j] = 0.0
+        return False, code, iterations, kept[:0]
+    for r in range(m):
+        s = 0.0
+        for i in range(n):
+            s += J[r, i] * xk[i]
+        target[r] = s
+    reached = 0.0
+    for r in range(m):
+        reached += (target[r] - xdot[r]) ** 2
+    reached = math.sqrt(reached)
+    met = reached <= tol  # singular J, but the task is reachable: met
+    code2, it2, active2 = qp_solve(
+        workspace, H2, f2, lb, ub, G, h, J, target, kept[:count], max_iter, x1, zb1, z1, rest,
+        solver,
     )
     iterations += it2
-    if code2 == 0 and norm(matvec(J, x2) - xdot) <= norm(target - xdot) + tol:
-        return x2, met, 0, iterations, zb2, z2, active2
-    return xk, met, 0, iterations, z_box, z, active
+    if code2 == 0 and _task_error(J, x1, xdot) <= reached + tol:
+        for i in range(n):
+            x[i] = x1[i]
+            z_box[i] = zb1[i]
+        for j in range(k):
+            z[j] = z1[j]
+        return met, 0, iterations, active2
+    for i in range(n):
+        x[i] = xk[i]
+    return met, 0, iterations, kept[:count]

@@ -510,13 +510,17 @@ class Resolver:
         J, lo, hi, owner = np.empty((m, n)), np.empty(n), np.empty(n), np.empty(2 * n)
         G, h, row_owner = np.zeros((K, n)), np.empty(K), np.empty(K)
         extra = self._extra(q, dt, J_in)
-        u, xs, k = kernels.prepare(spec, q, xdot, dt, extra, J, lo, hi, owner, G, h, row_owner)
+        work = np.empty(kernels.scratch_size(n, m, K)[0])
+        u, xs, k = kernels.prepare(
+            spec, q, xdot, dt, extra, J, lo, hi, owner, G, h, row_owner, work
+        )
+        u, xs = u.copy(), xs.copy()
         G, h, row_owner = G[:k], h[:k], row_owner[:k].astype(np.int64)
         lo_owner, hi_owner = owner[:n].astype(np.int64), owner[n:].astype(np.int64)
         from ..backends import QPProblem
 
         if self.spec.kind == "qp":
-            H, f, _, exact = kernels.qp_terms(spec, q, J, u, xs)
+            H, f, _, exact = kernels.qp_terms(spec, q, J, u, xs, np.empty(n * n + 2 * n))
             if exact:
                 problem = QPProblem(H, f, G, h, J, u, lo, hi)
             else:

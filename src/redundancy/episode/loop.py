@@ -25,15 +25,19 @@ from .result import EpisodeResult
 from .scenario import Scenario
 from .sensing import sense_base
 
-__all__ = ["MOUNT_OFFSET", "end_stop_forces", "initial_configuration", "run_episode"]
+__all__ = [
+    "MOUNT_OFFSET",
+    "end_stop_forces",
+    "end_stop_forces_batch",
+    "initial_configuration",
+    "run_episode",
+]
 
 MOUNT_OFFSET: tuple[float, float, float] = (0.0, 0.0, 0.0)
 """Arm base in the top-platform frame [m]: at the platform centre."""
 
 
-def initial_configuration(
-    arm: PlanarArm, point: np.ndarray, cylinders: CylinderSet
-) -> np.ndarray:
+def initial_configuration(arm: PlanarArm, point: np.ndarray, cylinders: CylinderSet) -> np.ndarray:
     """IK of the start point, with delta at mid-stroke (or the nearest working value).
 
     Raises:
@@ -57,11 +61,28 @@ def end_stop_forces(plant: HydraulicPlant, sample: object) -> np.ndarray:
     speed into the stop ``\dot p``, ``F = max(k p + c \dot p, 0)``, ``k``, ``c`` the plant's
     ``stop_stiffness`` and ``stop_damping``; zero off the stops.
     """
+    x = np.asarray(sample.cylinder_extension, dtype=float)[None]
+    q = np.asarray(sample.q, dtype=float)[None]
+    qdot = np.asarray(sample.qdot, dtype=float)[None]
+    return end_stop_forces_batch(plant, x, q, qdot)[0]
+
+
+def end_stop_forces_batch(
+    plant: HydraulicPlant, extension: np.ndarray, q: np.ndarray, qdot: np.ndarray
+) -> np.ndarray:
+    """:func:`end_stop_forces` of ``N`` plant samples at once ``(N, 3)`` [N].
+
+    Args:
+        plant: The plant (stop stiffness and damping, strokes, cylinder levers).
+        extension: ``(N, 3)`` piston positions in their strokes [m].
+        q: ``(N, 3)`` joint positions [rad, rad, m].
+        qdot: ``(N, 3)`` joint velocities [rad/s, rad/s, m/s].
+    """
     params = plant.parameters
-    x = np.asarray(sample.cylinder_extension, dtype=float)
+    x = np.asarray(extension, dtype=float)
     stroke = plant.cylinders.stroke
-    rate = plant.cylinders.length_rates_batch(np.asarray(sample.q, dtype=float)[None])[0]
-    xdot = rate * np.asarray(sample.qdot, dtype=float)
+    rate = plant.cylinders.length_rates_batch(np.asarray(q, dtype=float))
+    xdot = rate * np.asarray(qdot, dtype=float)
     below, above = np.maximum(-x, 0.0), np.maximum(x - stroke, 0.0)
     speed_in = np.where(below > 0.0, -xdot, np.where(above > 0.0, xdot, 0.0))
     force = params.stop_stiffness * (below + above) + params.stop_damping * speed_in
@@ -143,7 +164,8 @@ def run_episode(
     pump = np.zeros(n)
     saturation = np.zeros((n, 3))
     pump_peak = np.zeros(n)
-    stop_force = np.zeros((n, 3))
+    # end-of-interval plant state, for the end-stop forces computed once after the loop
+    stop_x, stop_q, stop_qdot = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
     signals = None
     q = q0.copy()
     q_meas = q0.copy()
@@ -179,13 +201,20 @@ def run_episode(
             pump[k] = float(sample.pump_flow)
             saturation[k] = sample.saturation_fraction
             pump_peak[k] = float(sample.peak_pump_flow)
-            stop_force[k] = end_stop_forces(plant, sample)
+            stop_x[k] = sample.cylinder_extension
+            stop_q[k] = sample.q
+            stop_qdot[k] = sample.qdot
             signals = PlantSignals(
                 np.asarray(sample.p_piston, dtype=float), cmd.q_ref - q_meas, cmd.qdot
             )
         if not math.isfinite(sum(q.tolist())):  # a NaN or an infinity makes the sum so
             raise IntegrationError(t, q, "non-finite joint positions")
     wall = _time.perf_counter() - start_wall
+    stop_force = (
+        end_stop_forces_batch(plant, stop_x, stop_q, stop_qdot)
+        if plant is not None
+        else np.zeros((n, 3))
+    )
 
     ref_world = targets.reference_world
     tool_plane = arm.forward_batch(q_true)

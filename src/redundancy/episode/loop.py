@@ -68,6 +68,27 @@ def end_stop_forces(plant: HydraulicPlant, sample: object) -> np.ndarray:
     return np.where(below + above > 0.0, np.maximum(force, 0.0), 0.0)
 
 
+def _fault_session(
+    scenario: Scenario, arm: PlanarArm, cylinders: CylinderSet, plant: object, n: int
+) -> object:
+    """The faults, monitors and degraded modes of the episode (:mod:`redundancy.faults`)."""
+    from ..faults.session import FaultSession
+    from ..limits import working_box
+    from ..plant.sensors import Sensors
+    from .controllers import thesis_servo_model
+
+    lower, upper = working_box(arm, cylinders)
+    sensors = Sensors()
+    resolution = np.array(
+        [sensors.encoder_resolution] * 2 + [sensors.potentiometer_gain * sensors.adc_lsb]
+    )
+    lag = None if plant is None else np.asarray(thesis_servo_model().lag, dtype=float)
+    return FaultSession(
+        scenario.faults, scenario.seed, scenario.dt, n, lower, upper, arm.velocity_limit,
+        resolution, plant=plant, lag=lag,
+    )
+
+
 def _status_name(status: object) -> str:
     return str(getattr(status, "name", status))
 
@@ -92,7 +113,10 @@ def run_episode(
         trajectory: Use this path instead of the named one.
         **options: ``backend``: QP backend of the reactive resolvers; ``limits``: the limit
             set, one of :data:`redundancy.episode.controllers.LIMIT_SETS` (default
-            ``"auto"``: the plant-aware limits and command guard on the hydraulic plant).
+            ``"auto"``: the plant-aware limits and command guard on the hydraulic plant);
+            ``monitor``: run the fault monitors and degraded modes
+            (:mod:`redundancy.faults.session`) even without faults (default: only when the
+            scenario has faults).
 
     Returns:
         The episode's time series and metrics.
@@ -101,7 +125,8 @@ def run_episode(
         RedundancyError: Bad scenario or unknown names (the valid ones are listed).
         IntegrationError: The plant's state left the finite range.
     """
-    check_options("run_episode", options, ["backend", "limits"])
+    check_options("run_episode", options, ["backend", "limits", "monitor"])
+    monitor = bool(options.pop("monitor", False)) or bool(scenario.faults)
     arm = arm if arm is not None else thesis_arm()
     cylinders = cylinders if cylinders is not None else thesis_cylinders()
     path = (
@@ -122,15 +147,19 @@ def run_episode(
     preview = scenario.controller if scenario.controller in PREVIEW_SOURCES else "mpc-nopred"
     truth = true_base_motion(scenario.sea_state, scenario.seed, dt, n, scenario.warmup)
     sensed = sense_base(truth, scenario, horizon=horizon if preview == "mpc" else 0)
+    q0 = initial_configuration(arm, path.start(), cylinders)
+    plant = None
+    if scenario.plant == "hydraulic":
+        plant = HydraulicPlant.thesis(mount=tuple(MOUNT_OFFSET))
+    session = _fault_session(scenario, arm, cylinders, plant, n) if monitor else None
+    if session is not None:
+        sensed = session.sensing(sensed, truth.neutral)
     mount = ArmMount(offset=MOUNT_OFFSET)
     targets = episode_targets(path, time, truth, sensed, mount, horizon=horizon, preview=preview)
 
-    q0 = initial_configuration(arm, path.start(), cylinders)
     controller.reset(q0.copy())
-    plant = None
     base_table = None
-    if scenario.plant == "hydraulic":
-        plant = HydraulicPlant.thesis(mount=tuple(MOUNT_OFFSET))
+    if plant is not None:
         plant.reset(q0.copy())
         base_table = truth.plant_table(plant.dt, scenario.duration)
 
@@ -153,10 +182,11 @@ def run_episode(
     for k in range(n):
         t = float(time[k])
         q_true[k] = q
+        q_obs = q_meas if session is None else session.observe(k, t, q_meas)
         obs = Observation(
             t,
             dt,
-            q_meas,
+            q_obs,
             target[k],
             target_velocity[k],
             None if preview_target is None else preview_target[k],
@@ -164,15 +194,31 @@ def run_episode(
             signals,
         )
         cmd: Command = controller.command(obs)
+        segments = None
+        if session is not None:
+            cmd = session.shape(k, t, cmd, q_obs)
+            segments = session.deliver(k, t, cmd)
+            session.before_plant(t)
         q_cmd[k] = cmd.q_ref
         qdot_cmd[k] = cmd.qdot
         solve[k] = cmd.solve_time
-        status.append(_status_name(cmd.status))
+        name = _status_name(cmd.status)
+        status.append(name if session is None else session.status(k, t, name))
         if plant is None:
-            q = q + cmd.qdot * dt  # exact integral of a constant joint velocity over one period
+            if segments is None:
+                q = q + cmd.qdot * dt  # exact integral of a constant joint velocity over a period
+            else:
+                for span, _, rate in segments:
+                    q = q + rate * span
             q_meas = q
         else:
-            sample = plant.advance(t, dt, cmd.q_ref, cmd.qdot, base_table)
+            if segments is None:
+                sample = plant.advance(t, dt, cmd.q_ref, cmd.qdot, base_table)
+            else:
+                start = t
+                for span, ref, rate in segments:
+                    sample = plant.advance(start, span, ref, rate, base_table)
+                    start = plant.t
             q = np.asarray(sample.q, dtype=float)
             q_meas = np.asarray(sample.q_measured, dtype=float)
             valve[k] = sample.valve_command
@@ -183,6 +229,10 @@ def run_episode(
             signals = PlantSignals(
                 np.asarray(sample.p_piston, dtype=float), cmd.q_ref - q_meas, cmd.qdot
             )
+            if session is not None:
+                session.after_plant(k, float(sample.p_rod[0]))
+        if session is not None:
+            session.expect(q_obs)
         if not math.isfinite(sum(q.tolist())):  # a NaN or an infinity makes the sum so
             raise IntegrationError(t, q, "non-finite joint positions")
     wall = _time.perf_counter() - start_wall
@@ -218,6 +268,7 @@ def run_episode(
         saturation=saturation if plant is not None else None,
         pump_peak=pump_peak if plant is not None else None,
         end_stop_force=stop_force if plant is not None else None,
+        events=[] if session is None else session.events(time),
     )
     result.metrics = episode_metrics(
         result, arm, cylinders, pump_flow=pump, out_of_plane=out_of_plane

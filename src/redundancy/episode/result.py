@@ -50,6 +50,9 @@ class EpisodeResult:
             (hydraulic plant only).
         excursions: Every excursion of the true state past a joint limit or a stroke end
             (:class:`redundancy.episode.metrics.ExcursionEvent`), filled with the metrics.
+        events: Under faults (or with the monitors on), what each fault did and every false
+            alarm (:class:`redundancy.faults.FaultEvent`: onset, detected at, cleared at,
+            degraded mode).
     """
 
     scenario: Scenario
@@ -77,6 +80,7 @@ class EpisodeResult:
     pump_peak: np.ndarray | None = None
     end_stop_force: np.ndarray | None = None
     excursions: list = field(default_factory=list)
+    events: list = field(default_factory=list)
 
     def row(self) -> dict[str, Any]:
         """Scenario fields followed by the metrics: one row of ``results.csv``."""
@@ -87,13 +91,16 @@ class EpisodeResult:
 
         After the metrics, ``"excursions"`` lists every excursion of the true state past a
         joint limit or stroke end: limit, start [s], duration [s], depth [rad or m] and, for
-        a stroke end, the largest end-stop force [N].
+        a stroke end, the largest end-stop force [N]; under faults, ``"events"`` lists
+        :attr:`events`.
         """
         clean = {
             k: (None if isinstance(v, float) and not math.isfinite(v) else v)
             for k, v in self.row().items()
         }
         clean["excursions"] = [event.as_dict() for event in self.excursions]
+        if self.events:
+            clean["events"] = [event.as_dict() for event in self.events]
         return json.dumps(clean, sort_keys=False)
 
     def plot(self, path: str | os.PathLike[str] | None = None) -> Figure:

@@ -55,6 +55,10 @@ class Scenario:
         warmup: Platform motion [s] the IMU, the estimators and the predictor see before the
             episode starts (on a ship they run all the time; adaptive estimators need it to
             converge). Episode time 0 is motion time ``warmup``.
+        faults: Faults injected into the episode (:class:`redundancy.faults.Fault`, or their
+            text form, :mod:`redundancy.faults.spec`); default none. IMU faults need an IMU
+            sensing, hydraulic ones the hydraulic plant. Part of :attr:`key` only when
+            there are any, so the keys of fault-free scenarios are those of before.
     """
 
     method: str = "qp-dls"
@@ -70,6 +74,7 @@ class Scenario:
     dt: float = 0.01
     gain: float = 5.0
     warmup: float = 180.0
+    faults: tuple = ()
 
     def __post_init__(self) -> None:
         check_choice("controller", self.controller, CONTROLLERS)
@@ -95,6 +100,10 @@ class Scenario:
             raise InvalidInputError("duration", f"{duration} s is shorter than two periods")
         as_scalar("gain", self.gain, nonnegative=True)
         as_scalar("warmup", self.warmup, nonnegative=True)
+        from ..faults.spec import as_faults, check_scenario_faults
+
+        object.__setattr__(self, "faults", as_faults(self.faults))
+        check_scenario_faults(self.faults, self.plant, parse_sensing(self.sensing).kind)
 
     @property
     def steps(self) -> int:
@@ -115,8 +124,24 @@ class Scenario:
 
         In :data:`SCENARIO_COLUMNS` order, that of ``results.csv``.
         """
-        fields = dataclasses.asdict(self)
+        fields = self._fields()
+        fields["faults"] = self.faults_spec
         return {name: (self.imu if name == "imu" else fields[name]) for name in SCENARIO_COLUMNS}
+
+    @property
+    def faults_spec(self) -> str:
+        """The faults in their text form (the ``faults`` column; ``""`` for none)."""
+        from ..faults.spec import format_faults
+
+        return format_faults(self.faults)
+
+    def _fields(self) -> dict[str, Any]:
+        fields = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        if not self.faults:
+            del fields["faults"]  # the keys of fault-free scenarios stay those of before
+        else:
+            fields["faults"] = self.faults_spec
+        return fields
 
     @property
     def key(self) -> str:
@@ -124,7 +149,7 @@ class Scenario:
 
         The name of its file in a results store and of its task on a Dask cluster.
         """
-        text = json.dumps(dataclasses.asdict(self), sort_keys=True)
+        text = json.dumps(self._fields(), sort_keys=True)
         return hashlib.sha1(text.encode()).hexdigest()[:16]
 
     @property
@@ -133,6 +158,7 @@ class Scenario:
         return (
             f"{self.method}/{self.controller} {self.plant} {self.trajectory}({self.size}) "
             f"{self.sea_state} {self.sensing} seed {self.seed}"
+            + (f" faults {self.faults_spec}" if self.faults else "")
         )
 
 

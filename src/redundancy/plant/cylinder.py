@@ -56,6 +56,8 @@ def implicit_pressure(
     kv: float,
     supply_pressure: float,
     tank_pressure: float = 0.0,
+    leakage=0.0,
+    rod_pressure=None,
 ):
     """One backward-Euler step of the piston-side pressure, solved in closed form.
 
@@ -64,6 +66,11 @@ def implicit_pressure(
     sqrt|r|`` with ``r = P_A - P_1'``, and the step ``P_1' = P_1 + c (Q(P_1') - A_1 xdot)``
     becomes ``r + c g sgn(r) sqrt|r| = b`` with ``b = P_A - P_1 + c A_1 xdot``: ``r`` has the
     sign of ``b`` and ``s = sqrt|r|`` is the positive root of ``s^2 + c g s - |b| = 0``.
+
+    Internal leakage ``C_l (P_1' - P_2)`` out of the piston side (to the rod side at ``P_2``)
+    adds ``c C_l r`` on the left and ``c C_l (P_A - P_2)`` on the right; dividing by
+    ``m = 1 + c C_l`` gives the same equation with ``c / m`` and ``b' = (b + c C_l (P_A -
+    P_2)) / m`` (with ``C_l = 0``, ``m = 1``: the same numbers as without leakage).
 
     Args:
         p_piston: P1 at the start of the step [Pa].
@@ -76,6 +83,8 @@ def implicit_pressure(
         kv: Valve gain [m^3/s/sqrt(Pa)].
         supply_pressure: Ps [Pa].
         tank_pressure: P_T [Pa].
+        leakage: Internal leakage conductance ``C_l`` [m^3/(s Pa)].
+        rod_pressure: ``P_2`` the leakage flows to [Pa] (default: supply, the rod side's).
 
     Returns:
         ``(p_new, flow)``: P1 at the end of the step [Pa] and the valve flow into the piston
@@ -84,7 +93,10 @@ def implicit_pressure(
     c = dt * bulk_modulus / volume
     g = kv * ops.fabs(u)
     p_far = ops.where(u >= 0, supply_pressure, tank_pressure)
-    b = p_far - p_piston + c * piston_area * xdot
+    p_rod = supply_pressure if rod_pressure is None else rod_pressure
+    leak = 1.0 + c * leakage
+    b = (p_far - p_piston + c * piston_area * xdot + c * leakage * (p_far - p_rod)) / leak
+    c = c / leak
     abs_b = ops.fabs(b)
     cg = c * g
     s = 2.0 * abs_b / (cg + ops.sqrt(cg * cg + 4.0 * abs_b) + 1e-300)

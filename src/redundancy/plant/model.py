@@ -456,7 +456,11 @@ def _step_expressions(x, ref, tau, base, moving: bool, consts: _Constants):
     sa, sb = consts.spool_a, consts.spool_b
     xs_new = [sa[0][0] * xs[i] + sa[0][1] * vs[i] + sb[0] * command[i] for i in range(3)]
     vs_new = [sa[1][0] * xs[i] + sa[1][1] * vs[i] + sb[1] * command[i] for i in range(3)]
-    u = [ops.clip(xs_new[i], -1.0, 1.0) for i in range(3)]
+    # The valve's flow scale (1 when healthy) and a stuck spool (flag 0 when free).
+    u = []
+    for i in range(3):
+        free = ops.clip(xs_new[i], -1.0, 1.0) * p.valve_flow_scale[i]
+        u.append(free + p.valve_stuck[i] * (p.valve_stuck_opening[i] - free))
 
     # Linearised piston force a - d * xdot' (see the module docstring).
     a_vec, d_vec, vol = [], [], []
@@ -464,8 +468,9 @@ def _step_expressions(x, ref, tau, base, moving: bool, consts: _Constants):
     for i in range(3):
         vol_i = chamber_volume(ext[i], a1[i], p.dead_volume)
         c = dt * p.bulk_modulus / vol_i
-        q_n = orifice_flow(u[i], pp[i], kv, ps, pt)
-        q_p = orifice_flow_derivative(u[i], pp[i], kv, ps, pt)
+        leak = p.leakage[i]  # internal leakage to the rod side (at supply), 0 when tight
+        q_n = orifice_flow(u[i], pp[i], kv, ps, pt) - leak * (pp[i] - ps)
+        q_p = orifice_flow_derivative(u[i], pp[i], kv, ps, pt) - leak
         k = c / (1.0 - c * q_p)
         xdot_n = rate[i] * qd[i]
         spring, in_contact = end_stop_force(
@@ -504,12 +509,15 @@ def _step_expressions(x, ref, tau, base, moving: bool, consts: _Constants):
     for i in range(3):
         xdot_new = rate[i] * qd_new[i]
         p_i, flow_i = implicit_pressure(
-            pp[i], u[i], xdot_new, vol[i], dt, p.bulk_modulus, a1[i], kv, ps, pt
+            pp[i], u[i], xdot_new, vol[i], dt, p.bulk_modulus, a1[i], kv, ps, pt,
+            leakage=p.leakage[i],
         )
         cav.append(ops.where(p_i < p.min_pressure, 1.0, 0.0))
         p_new.append(ops.fmax(p_i, p.min_pressure))
         flows.append(flow_i)
-        pump = pump + ops.where(u[i] >= 0, flow_i, 0.0) - a2[i] * xdot_new
+        # oil leaking past the piston returns to the rod side, i.e. to the supply line
+        leak_flow = p.leakage[i] * (p_i - ps)
+        pump = pump + ops.where(u[i] >= 0, flow_i, 0.0) - a2[i] * xdot_new - leak_flow
 
     x_new = ca.vertcat(
         q_new,

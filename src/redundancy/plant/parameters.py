@@ -12,6 +12,11 @@ amplifier (sec. 5.1) and the sensors (sec. 5.1). Chosen here (the thesis does no
 * end stops 2e7 N/m and 2e4 N s/m, with the switches of sec. 5.1 closing 1 mm before each end;
 * spool 80 Hz, damping 0.7 (see :mod:`.valve`); link masses in :class:`.dynamics.ArmInertia`.
 
+The healthy machine has every valve's flow scale at 1, no stuck spool and no internal leakage;
+:mod:`redundancy.faults` changes those entries of a running plant
+(:meth:`redundancy.plant.HydraulicPlant.set_step_values`) to model a worn or blocked valve, a
+stuck spool and a leaking piston seal.
+
 Integration (see :mod:`redundancy.plant.model`): 1 kHz by default.
 """
 
@@ -20,6 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .. import _validation as v
+from ..errors import InvalidInputError
 from .dynamics import GRAVITY, ArmInertia
 from .sensors import Sensors
 from .servo import JointServo
@@ -50,6 +56,14 @@ class PlantParameters:
         sensors: Joint and pressure sensors.
         servo: Joint servo loops.
         inertia: Link mass properties.
+        valve_flow_scale: Flow of each valve as a fraction of the healthy valve's at the same
+            spool opening and pressure drop [-] (1: healthy; a worn or partly blocked valve
+            has less).
+        valve_stuck: 1.0 where a valve's spool is stuck at ``valve_stuck_opening``, whatever
+            its command, else 0.0.
+        valve_stuck_opening: Opening of a stuck spool, in [-1, 1].
+        leakage: Internal leakage conductance of each cylinder from the piston side to the
+            rod side, ``Q_leak = C_l (P_1 - P_2)`` [m^3/(s Pa)] (0: tight seals).
     """
 
     rate: float = 1000.0
@@ -69,6 +83,10 @@ class PlantParameters:
     sensors: Sensors = field(default_factory=Sensors)
     servo: JointServo = field(default_factory=JointServo)
     inertia: ArmInertia = field(default_factory=ArmInertia)
+    valve_flow_scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    valve_stuck: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    valve_stuck_opening: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    leakage: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     @property
     def dt(self) -> float:
@@ -94,3 +112,12 @@ class PlantParameters:
         self.sensors.validate()
         self.servo.validate()
         self.inertia.validate()
+        for scale in v.as_vector("valve_flow_scale", self.valve_flow_scale, 3):
+            v.as_scalar("valve_flow_scale", scale, low=0.0, high=1.0)
+        for flag in v.as_vector("valve_stuck", self.valve_stuck, 3):
+            if flag not in (0.0, 1.0):
+                raise InvalidInputError("valve_stuck", f"expected 0.0 or 1.0 per valve, got {flag}")
+        for opening in v.as_vector("valve_stuck_opening", self.valve_stuck_opening, 3):
+            v.as_scalar("valve_stuck_opening", opening, low=-1.0, high=1.0)
+        for conductance in v.as_vector("leakage", self.leakage, 3):
+            v.as_scalar("leakage", conductance, nonnegative=True)

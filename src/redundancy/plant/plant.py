@@ -24,7 +24,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -478,6 +478,34 @@ class _Plant:
         ref[:, 6] = 1.0
         ref[:, 7:10] = clean
         return ref, faults
+
+    def set_step_values(self, values: Mapping[str, float]) -> None:
+        """Change named numbers of the running plant's step (a fault; the servos keep theirs).
+
+        The step reads every number from its parameter input (:mod:`.model`), so the machine
+        can change under a running episode without a new build: ``"supply_pressure"`` (a
+        pump trip: the rod sides, tied to supply, follow), ``"valve_flow_scale[i]"``,
+        ``"valve_stuck[i]"``, ``"valve_stuck_opening[i]"``, ``"leakage[i]"``, or any other of
+        :attr:`PlantModel.parameter_names`. Derived numbers (the servo gains, the
+        feed-forward's supply pressure) keep the values of the healthy machine they were
+        tuned on. Takes effect at the next :meth:`advance`.
+
+        Args:
+            values: New value per entry name.
+
+        Raises:
+            UnknownChoiceError: An unknown entry name (the valid ones are listed).
+            InvalidInputError: A non-finite value.
+        """
+        names = self.model.parameter_names
+        index = {name: i for i, name in enumerate(names)}
+        for name, value in values.items():
+            v.check_choice("plant step entry", name, names)
+            self.model.parameters[index[name]] = v.as_scalar(name, value)
+        for moving, array in self._params.items():
+            array[:] = self.model.step_parameters(moving)  # in place: the engine keeps its address
+        if "supply_pressure" in values:
+            self._p_rod[:] = float(values["supply_pressure"])
 
     @property
     def state(self) -> np.ndarray:

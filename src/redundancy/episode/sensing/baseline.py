@@ -21,6 +21,7 @@ Results are cached per process per (sea, seed, period, length, warm-up, horizon)
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from typing import TYPE_CHECKING
 
@@ -32,6 +33,7 @@ from ...estimation import (
     HeavePredictor,
     vertical_acceleration,
 )
+from ...faults.imu import faulted_imu, imu_faults
 from ...motion import GRAVITY, Imu, SeaState
 from ..base_motion import BaseTruth, true_base_motion
 from .mru import IMU_SEED_OFFSET, still_sensing
@@ -52,19 +54,28 @@ def baseline_sensing(truth: BaseTruth, scenario: Scenario, horizon: int) -> Sens
         return still_sensing(truth, NAME, horizon)
     n = truth.pose.shape[0]
     return _sensed(
-        truth.state.name, scenario.seed, truth.dt, n, float(scenario.warmup), int(horizon)
+        truth.state.name, scenario.seed, truth.dt, n, float(scenario.warmup), int(horizon),
+        imu_faults(scenario),
     )
 
 
 @functools.lru_cache(maxsize=4)
-def _sensed(sea: str, seed: int, dt: float, n: int, warmup: float, horizon: int) -> SensedBase:
+def _sensed(
+    sea: str, seed: int, dt: float, n: int, warmup: float, horizon: int, faults: tuple = ()
+) -> SensedBase:
     truth = true_base_motion(sea, seed, dt, n, warmup)
     n_warm = int(round(warmup / dt))
     total = n_warm + n
     imu = Imu.adis16350(rate=1.0 / dt, seed=seed + IMU_SEED_OFFSET)
     data = imu.measure(truth.motion_source, np.arange(total) * dt)
-    attitude = np.asarray(ComplementaryFilter(dt).run(data.gyro, data.accel), dtype=float)
-    acc_vertical = vertical_acceleration(data.accel, attitude, gravity=GRAVITY).tolist()
+    gyro, accel, report = data.gyro, data.accel, None
+    if faults:  # the IMU faults, and the monitor that hands bad samples on as dropouts
+        gyro, accel = np.array(gyro, dtype=float), np.array(accel, dtype=float)
+        gyro[n_warm:], accel[n_warm:], report = faulted_imu(
+            gyro[n_warm:], accel[n_warm:], faults, imu.spec, dt, seed
+        )
+    attitude = np.asarray(ComplementaryFilter(dt).run(gyro, accel), dtype=float)
+    acc_vertical = vertical_acceleration(accel, attitude, gravity=GRAVITY).tolist()
     heave_filter = _wave_estimator(truth.state, dt)
     heave = np.empty(total)
     heave_rate = np.empty(total)
@@ -90,7 +101,8 @@ def _sensed(sea: str, seed: int, dt: float, n: int, warmup: float, horizon: int)
     ahead, _ = held_forecast(pose, horizon)
     ahead[:, :, 2] = truth.neutral[2] + forecast[:, :, 0]
     ahead[:, :, 3:5] = forecast[:, :, 1:]
-    return freeze(NAME, pose, rate, ahead, forecast_rates(pose, ahead, dt))
+    sensed = freeze(NAME, pose, rate, ahead, forecast_rates(pose, ahead, dt))
+    return sensed if report is None else dataclasses.replace(sensed, imu_report=report)
 
 
 def _wave_estimator(state: SeaState, dt: float) -> HeaveEstimator:

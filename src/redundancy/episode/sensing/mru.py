@@ -35,6 +35,7 @@ of one sea, seed and grade share one run.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import functools
 from typing import TYPE_CHECKING
 
@@ -42,6 +43,7 @@ import numpy as np
 
 from ...estimation import MotionReferenceUnit
 from ...estimation.mru import MotionEstimates
+from ...faults.imu import faulted_imu, imu_faults
 from ...motion import Imu, ImuData
 from ..base_motion import BaseTruth, true_base_motion
 from .names import parse_sensing
@@ -96,7 +98,8 @@ def mru_sensing(truth: BaseTruth, scenario: Scenario, horizon: int) -> SensedBas
         return still_sensing(truth, name.name, horizon)
     n = truth.pose.shape[0]
     return _sensed(
-        truth.state.name, scenario.seed, name.grade, truth.dt, n, float(scenario.warmup), horizon
+        truth.state.name, scenario.seed, name.grade, truth.dt, n, float(scenario.warmup), horizon,
+        imu_faults(scenario),
     )
 
 
@@ -123,12 +126,16 @@ def _warm(
 
 @functools.lru_cache(maxsize=4)
 def _sensed(
-    sea: str, seed: int, grade: str, dt: float, n: int, warmup: float, horizon: int
+    sea: str, seed: int, grade: str, dt: float, n: int, warmup: float, horizon: int,
+    faults: tuple = (),
 ) -> SensedBase:
     truth = true_base_motion(sea, seed, dt, n, warmup)
     data, warm, last, n_warm = _warm(sea, seed, grade, dt, n, warmup, _mru_horizon(horizon, dt))
     mru = copy.deepcopy(warm)  # the cached warm state stays as it was
     gyro, accel = data.gyro[n_warm:], data.accel[n_warm:]
+    report = None
+    if faults:  # the IMU faults, and the monitor that hands bad samples on as dropouts
+        gyro, accel, report = faulted_imu(gyro, accel, faults, warm.spec, dt, seed)
     if horizon == 0:
         est = mru.run(gyro, accel)
         ahead_mean = np.zeros((n, 0, 3))
@@ -145,7 +152,8 @@ def _sensed(
     ahead[:, :, 0] = ahead_mean[:, :, 1]
     ahead[:, :, 4] = ahead_mean[:, :, 2]
     name = f"imu:{grade}"
-    return freeze(name, pose, rate, ahead, forecast_rates(pose, ahead, dt))
+    sensed = freeze(name, pose, rate, ahead, forecast_rates(pose, ahead, dt))
+    return sensed if report is None else dataclasses.replace(sensed, imu_report=report)
 
 
 def _stack(outputs: list) -> MotionEstimates:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -21,6 +22,8 @@ class SensedBase:
             instant ``t_k`` from what it knew then, ``(N, H, 6)`` [m, rad]; ``H = 0`` when no
             forecast was asked for. Axes a source does not forecast are held at ``pose``.
         forecast_rate: Their rates ``(N, H, 6)`` [m/s, rad/s].
+        imu_report: Under IMU faults, the IMU monitor's per-sample verdicts
+            (:class:`redundancy.faults.imu.ImuReport`); ``None`` without.
     """
 
     source: str
@@ -28,6 +31,7 @@ class SensedBase:
     rate: np.ndarray
     forecast: np.ndarray
     forecast_rate: np.ndarray
+    imu_report: Any = None
 
     @property
     def horizon(self) -> int:

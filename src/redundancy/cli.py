@@ -93,6 +93,23 @@ def _names(kind: str, choices: Sequence[str]) -> Callable[[str], tuple[str, ...]
     return convert
 
 
+def _faults(text: str) -> str:
+    """An argparse type: fault specs (:mod:`redundancy.faults.spec`), checked, as given."""
+    from .errors import InvalidInputError
+    from .faults import format_faults, parse_faults
+
+    try:
+        return format_faults(parse_faults(text))
+    except InvalidInputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+_FAULTS_HELP = (
+    "faults to inject, comma-separated KIND[:SIZE][/TARGET]@ONSET[+DURATION], e.g. "
+    "imu-dropout@10+2,supply-drop:0.5@10+5 (see redundancy.faults.spec for the kinds)"
+)
+
+
 def _listing(choices: Sequence[str]) -> str:
     return ", ".join(choices)
 
@@ -188,6 +205,7 @@ def _parser() -> argparse.ArgumentParser:
         help="limit set: plant-aware limits and command guard (auto: on the hydraulic plant) "
         "or the kinematic loop's alone",
     )
+    sim.add_argument("--faults", type=_faults, default="", metavar="SPEC", help=_FAULTS_HELP)
     sim.add_argument(
         "--plot",
         metavar="FILE",
@@ -240,6 +258,12 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("--duration", type=_number(float, positive=True), help="episode length [s]")
     bench.add_argument(
         "--settle", type=_number(float, nonnegative=True), help="settling time [s]"
+    )
+    bench.add_argument(
+        "--faults",
+        type=_faults,
+        metavar="SPEC",
+        help=_FAULTS_HELP + "; applied to every episode the faults fit",
     )
     bench.add_argument(
         "--out",
@@ -323,6 +347,7 @@ def _simulate(args: argparse.Namespace) -> int:
         settle=args.settle,
         gain=args.gain,
         warmup=args.warmup,
+        faults=args.faults,
     )
     arm, cylinders = thesis_arm(), thesis_cylinders()
     result = run_episode(scenario, arm=arm, cylinders=cylinders, limits=args.limits)
@@ -341,6 +366,12 @@ def _simulate(args: argparse.Namespace) -> int:
         "commands", excursions(result.q_command, arm, cylinders, scenario.dt)
     )
     print("\n".join(lines))
+    for event in result.events:
+        what = event.fault or "false alarm"
+        print(
+            f"  fault {what}: detected at {event.detected_at:.2f} s by {event.detector or '-'}, "
+            f"mode {event.mode or '-'}, cleared at {event.cleared_at:.2f} s"
+        )
     if scenario.plant == "hydraulic":
         print(
             f"  plant: {m['joint_excursion_time_s']:.2f} s past a joint limit, "
@@ -402,6 +433,7 @@ def _bench(args: argparse.Namespace) -> int:
         "seeds": args.seeds,
         "duration": args.duration,
         "settle": args.settle,
+        "faults": args.faults,
     }
     overrides = {k: v for k, v in overrides.items() if v is not None}
     grid = (quick_grid if args.quick else default_grid)(**overrides)

@@ -82,6 +82,9 @@ class Grid:
         seeds: Number of seeds (0, 1, ..., seeds - 1).
         duration: Episode length [s].
         settle: Settling time [s].
+        faults: Faults injected into every episode they fit (text form,
+            :mod:`redundancy.faults.spec`; IMU faults skip the episodes without an IMU,
+            hydraulic ones those on the kinematic plant); ``""``: none.
     """
 
     methods: tuple[str, ...]
@@ -94,6 +97,7 @@ class Grid:
     seeds: int = 1
     duration: float = 20.0
     settle: float = 5.0
+    faults: str = ""
     _checked: bool = field(default=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -114,6 +118,9 @@ class Grid:
             raise InvalidInputError("seeds", f"expected a positive integer, got {self.seeds!r}")
         as_scalar("duration", self.duration, positive=True)
         as_scalar("settle", self.settle, nonnegative=True)
+        from ..faults import format_faults, parse_faults
+
+        set_(self, "faults", format_faults(parse_faults(self.faults)))
 
     def scenarios(self) -> list[Scenario]:
         """Every scenario of the grid, in a fixed order."""
@@ -140,6 +147,8 @@ class Grid:
                 for method in methods:
                     if controller == "reactive" and plant not in plants_of[method]:
                         continue
+                    if not self._faults_fit(plant, sensing):
+                        continue
                     out.append(
                         Scenario(
                             method=method,
@@ -152,9 +161,22 @@ class Grid:
                             seed=seed,
                             duration=self.duration,
                             settle=self.settle,
+                            faults=self.faults,
                         )
                     )
         return out
+
+    def _faults_fit(self, plant: str, sensing: str) -> bool:
+        """Whether the grid's faults can be injected into an episode of this plant and sensing."""
+        from ..faults import parse_faults
+
+        kind = sensing.partition(":")[0]
+        for fault in parse_faults(self.faults):
+            if fault.group == "imu" and kind not in ("imu", "imu-baseline"):
+                return False
+            if fault.group == "hydraulic" and plant != "hydraulic":
+                return False
+        return True
 
 
 DEFAULT_TRAJECTORIES: tuple[str, ...] = (

@@ -12,7 +12,7 @@ from .spec import Fault
 
 __all__ = ["DETECTION_WINDOW", "FaultEvent", "fault_events"]
 
-DETECTION_WINDOW = 1.0
+DETECTION_WINDOW = 2.0
 """An alarm up to this long after a fault clears is still the fault's [s]; any other alarm is
 a false one."""
 

@@ -87,7 +87,7 @@ class CommandDelivery:
             self.delay = delay / self.dt
             previous = self._held
             self._held = (made, q_new, qdot_new)
-            self.age = (t - made) / self.dt
+            self.age = round((t - made) / self.dt, 6)
             if self.age >= LATE_PERIODS - 1e-9:  # stale: hold its reference (the watchdog)
                 return [(self.dt, q_new, np.zeros(3))]
             if delay > 0.0 and previous is not None:
@@ -100,5 +100,5 @@ class CommandDelivery:
             return [(self.dt, np.array(q_ref, float) - np.array(qdot, float) * self.dt,
                      np.zeros(3))]
         made, q_held, _ = self._held
-        self.age = (t - made) / self.dt
+        self.age = round((t - made) / self.dt, 6)
         return [(self.dt, q_held, np.zeros(3))]

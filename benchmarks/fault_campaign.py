@@ -1,0 +1,197 @@
+"""Fault campaign: every fault kind at two sizes and onsets, on the hydraulic plant.
+
+Each fault is injected into episodes of the hydraulic plant in a moderate sea (hold, circle and
+square paths; the ``qp-dls`` resolver and the MPC) and compared with the same episode without
+faults. One table row per episode:
+
+* ``det``/``delay``: whether a monitor raised an alarm for the fault, and after how long [s];
+* ``mode``: the degraded mode it brought (:mod:`redundancy.faults.session`);
+* ``err_in``/``err_out``: the worst tool error [mm] while the fault acts and after it clears;
+* ``exc``: steps of the true state past a joint limit or stroke end; ``cmd``: steps of the
+  commands past one (must be 0);
+* ``stop_N``: the largest end-stop force [N] (the cylinders' rated force is ``A_1 P_s``);
+* ``nan``: any non-finite number in the time series (or an exception);
+* ``rec``: recovered, i.e. the 1 s RMS tool error back within twice the fault-free episode's
+  RMS error within 10 s of the fault clearing, and after how long [s];
+* ``false``: alarms not attributable to the fault.
+
+Usage::
+
+    python benchmarks/fault_campaign.py            # the full campaign (~10 min on 2 cores)
+    python benchmarks/fault_campaign.py --quick    # one size per kind, circle, qp-dls only
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from redundancy import thesis_cylinders
+from redundancy.episode import Scenario, run_episode
+from redundancy.faults import FAULT_KINDS, Fault
+
+RECOVERY_WINDOW = 10.0
+"""Time after a fault clears within which the episode must recover [s]."""
+
+SIZES: dict[str, tuple[float | None, float | None]] = {
+    "imu-dropout": (None, None),
+    "imu-frozen": (None, None),
+    "imu-accel-bias": (2.0, -4.0),
+    "imu-gyro-bias": (0.1, -0.3),
+    "imu-saturation": (5.0, 8.0),
+    "imu-spikes": (5.0, -10.0),
+    "joint-jump": (0.05, -0.1),
+    "joint-stuck": (None, None),
+    "joint-noise": (0.005, 0.02),
+    "supply-drop": (0.5, 0.2),
+    "valve-stuck": (0.2, -0.5),
+    "valve-gain": (0.3, 0.1),
+    "leakage": (0.1, 1.0),
+    "overrun": (1.0, 3.0),
+    "jitter": (0.5, 0.9),
+}
+"""Two sizes per kind (``None``: the kind has none)."""
+
+
+def _faults(variants: int) -> list[Fault]:
+    out = []
+    for kind in FAULT_KINDS:
+        for v, (onset, duration) in enumerate(((4.0, 2.0), (5.0, 1.0))[:variants]):
+            out.append(Fault(kind, onset=onset, duration=duration, size=SIZES[kind][v]))
+    return out
+
+
+def _cases(quick: bool) -> list[tuple[str, str, Fault | None]]:
+    cases: list[tuple[str, str, Fault | None]] = []
+    if quick:
+        combos = [("circle", "qp-dls", 1)]
+    else:
+        combos = [("circle", "qp-dls", 2), ("square", "mpc", 1), ("hold", "qp-dls", 1)]
+    for path, method, variants in combos:
+        cases.append((path, method, None))
+        cases += [(path, method, f) for f in _faults(variants)]
+    return cases
+
+
+def _scenario(path: str, method: str, fault: Fault | None, duration: float) -> Scenario:
+    controller = "mpc" if method == "mpc" else "reactive"
+    return Scenario(
+        method=method, controller=controller, plant="hydraulic", trajectory=path,
+        sea_state="moderate", duration=duration, settle=2.0, warmup=60.0,
+        faults=() if fault is None else (fault,),
+    )
+
+
+def _run(args: tuple[str, str, Fault | None, float]) -> dict:
+    path, method, fault, duration = args
+    scenario = _scenario(path, method, fault, duration)
+    row: dict = {"path": path, "method": method, "fault": "" if fault is None else fault.spec}
+    try:
+        result = run_episode(scenario, monitor=True)
+    except Exception as exc:  # an exception is a campaign failure: reported, not hidden
+        row["exception"] = f"{type(exc).__name__}: {exc}"
+        return row
+    err = np.linalg.norm(result.error_plane, axis=1)
+    series = (result.q, result.q_command, result.qdot_command, result.error_plane)
+    row["nan"] = not all(np.all(np.isfinite(a)) for a in series)
+    row["time"] = result.time
+    row["err"] = err
+    row["exc"] = int(result.metrics["violation_steps"])
+    row["cmd"] = int(result.metrics["cmd_violation_steps"])
+    row["stop"] = float(np.max(result.end_stop_force)) if result.end_stop_force is not None else 0.0
+    row["events"] = result.events
+    return row
+
+
+def _rolling_rms(err: np.ndarray, width: int) -> np.ndarray:
+    kernel = np.ones(width) / width
+    return np.sqrt(np.convolve(err**2, kernel, mode="full")[: len(err)])
+
+
+def _summarise(row: dict, baseline: dict, dt: float) -> dict:
+    if "exception" in row:
+        return {**row, "det": "-", "rec": "-"}
+    events = [e for e in row["events"] if e.fault]
+    false = [e for e in row["events"] if not e.fault]
+    event = events[0] if events else None
+    time_, err = row["time"], row["err"]
+    out = {**row, "false": len(false)}
+    if event is None:  # the fault-free reference
+        out.update(det="", delay=math.nan, mode="", err_in=math.nan,
+                   err_out=float(err[time_ >= 2.0].max()), rec="")
+        return out
+    during = (time_ >= event.onset) & (time_ < event.end)
+    after = time_ >= event.end
+    base_rms = math.sqrt(float(np.mean(baseline["err"][baseline["time"] >= 2.0] ** 2)))
+    rolling = _rolling_rms(err, int(round(1.0 / dt)))
+    ok = after & (time_ <= event.end + RECOVERY_WINDOW) & (rolling <= 2.0 * base_rms)
+    recovered = bool(ok.any())
+    out.update(
+        det="yes" if math.isfinite(event.detected_at) else "no",
+        delay=event.delay,
+        mode=event.mode,
+        err_in=float(err[during].max()) if during.any() else math.nan,
+        err_out=float(err[after].max()) if after.any() else math.nan,
+        rec="yes" if recovered else "no",
+        rec_t=float(time_[ok][0] - event.end) if recovered else math.nan,
+    )
+    return out
+
+
+def _fmt(value: float, scale: float = 1.0, digits: int = 0) -> str:
+    return "-" if not math.isfinite(value) else f"{value * scale:.{digits}f}"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="one size per kind, circle, qp-dls")
+    parser.add_argument("--workers", type=int, default=1, help="worker processes")
+    parser.add_argument("--duration", type=float, default=None, help="episode length [s]")
+    args = parser.parse_args()
+    duration = args.duration or (10.0 if args.quick else 14.0)
+    cases = _cases(args.quick)
+    start = time.perf_counter()
+    jobs = [(p, m, f, duration) for p, m, f in cases]
+    if args.workers > 1:
+        with ProcessPoolExecutor(args.workers) as pool:
+            rows = list(pool.map(_run, jobs))
+    else:
+        rows = [_run(job) for job in jobs]
+    baselines = {(r["path"], r["method"]): r for r in rows if not r["fault"]}
+    cylinders = thesis_cylinders()
+    rated = cylinders.piston_area * cylinders.supply.supply_pressure
+    header = (
+        f"{'fault':26} {'path':6} {'method':6} {'det':3} {'delay':>6} {'mode':10} "
+        f"{'err_in':>6} {'err_out':>7} {'exc':>4} {'cmd':>3} {'stop_N':>7} {'nan':3} "
+        f"{'rec':3} {'rec_s':>5} {'false':>5}"
+    )
+    print(header)
+    print("-" * len(header))
+    for row in rows:
+        base = baselines.get((row["path"], row["method"]))
+        s = _summarise(row, base if base is not None else row, 0.01)
+        if "exception" in s:
+            print(f"{s['fault'] or '(none)':26} {s['path']:6} {s['method']:6} EXCEPTION "
+                  f"{s['exception']}")
+            continue
+        print(
+            f"{s['fault'] or '(none)':26} {s['path']:6} {s['method']:6} {s['det']:3} "
+            f"{_fmt(s['delay'], 1, 2):>6} {s['mode'] or '-':10} {_fmt(s['err_in'], 1e3):>6} "
+            f"{_fmt(s['err_out'], 1e3):>7} {s['exc']:>4} {s['cmd']:>3} {s['stop']:>7.0f} "
+            f"{'yes' if s['nan'] else 'no':3} {s['rec'] or '-':3} "
+            f"{_fmt(s.get('rec_t', math.nan), 1, 2):>5} {s['false']:>5}"
+        )
+    print(
+        f"\n{len(rows)} episodes of {duration:g} s in {time.perf_counter() - start:.0f} s; "
+        f"rated cylinder force A1*Ps = {', '.join(f'{f:.0f}' for f in rated)} N; "
+        f"load {os.getloadavg()[0]:.2f}"
+    )
+
+
+if __name__ == "__main__":
+    main()

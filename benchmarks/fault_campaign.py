@@ -11,8 +11,9 @@ faults. One table row per episode:
   commands past one (must be 0);
 * ``stop_N``: the largest end-stop force [N] (the cylinders' rated force is ``A_1 P_s``);
 * ``nan``: any non-finite number in the time series (or an exception);
-* ``rec``: recovered, i.e. the 1 s RMS tool error back within twice the fault-free episode's
-  RMS error within 10 s of the fault clearing, and after how long [s];
+* ``rec``: recovered, i.e. the 1 s RMS tool error back, and staying to the episode's end (at
+  least 1 s), within twice the fault-free episode's RMS error within 10 s of the fault
+  clearing, and after how long [s];
 * ``false``: alarms not attributable to the fault.
 
 Usage::
@@ -81,8 +82,14 @@ def _cases(quick: bool) -> list[tuple[str, str, Fault | None]]:
 def _scenario(path: str, method: str, fault: Fault | None, duration: float) -> Scenario:
     controller = "mpc" if method == "mpc" else "reactive"
     return Scenario(
-        method=method, controller=controller, plant="hydraulic", trajectory=path,
-        sea_state="moderate", duration=duration, settle=2.0, warmup=60.0,
+        method=method,
+        controller=controller,
+        plant="hydraulic",
+        trajectory=path,
+        sea_state="moderate",
+        duration=duration,
+        settle=2.0,
+        warmup=60.0,
         faults=() if fault is None else (fault,),
     )
 
@@ -122,15 +129,25 @@ def _summarise(row: dict, baseline: dict, dt: float) -> dict:
     time_, err = row["time"], row["err"]
     out = {**row, "false": len(false)}
     if event is None:  # the fault-free reference
-        out.update(det="", delay=math.nan, mode="", err_in=math.nan,
-                   err_out=float(err[time_ >= 2.0].max()), rec="")
+        out.update(
+            det="",
+            delay=math.nan,
+            mode="",
+            err_in=math.nan,
+            err_out=float(err[time_ >= 2.0].max()),
+            rec="",
+        )
         return out
     during = (time_ >= event.onset) & (time_ < event.end)
     after = time_ >= event.end
     base_rms = math.sqrt(float(np.mean(baseline["err"][baseline["time"] >= 2.0] ** 2)))
     rolling = _rolling_rms(err, int(round(1.0 / dt)))
-    ok = after & (time_ <= event.end + RECOVERY_WINDOW) & (rolling <= 2.0 * base_rms)
-    recovered = bool(ok.any())
+    # recovered from the first instant after which the error stays within twice the baseline's
+    bad_after = after & (rolling > 2.0 * base_rms)
+    last_bad = time_[bad_after].max() if bad_after.any() else event.end - 0.01
+    settled = time_ > last_bad
+    ok = settled & (time_ <= event.end + RECOVERY_WINDOW) & after
+    recovered = bool(ok.any()) and time_[-1] - last_bad >= 1.0
     out.update(
         det="yes" if math.isfinite(event.detected_at) else "no",
         delay=event.delay,
@@ -176,8 +193,10 @@ def main() -> None:
         base = baselines.get((row["path"], row["method"]))
         s = _summarise(row, base if base is not None else row, 0.01)
         if "exception" in s:
-            print(f"{s['fault'] or '(none)':26} {s['path']:6} {s['method']:6} EXCEPTION "
-                  f"{s['exception']}")
+            print(
+                f"{s['fault'] or '(none)':26} {s['path']:6} {s['method']:6} EXCEPTION "
+                f"{s['exception']}"
+            )
             continue
         print(
             f"{s['fault'] or '(none)':26} {s['path']:6} {s['method']:6} {s['det']:3} "

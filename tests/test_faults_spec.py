@@ -15,8 +15,15 @@ from redundancy.faults import FAULT_KINDS, Fault, format_faults, parse_faults
 
 
 def test_parse_reads_every_part_and_defaults():
-    dropout, supply, valve = parse_faults("imu-dropout@10+2, supply-drop:0.5@10+5,valve-stuck:-0.3/2@8")
-    assert (dropout.kind, dropout.onset, dropout.duration, dropout.target) == ("imu-dropout", 10, 2, -1)
+    dropout, supply, valve = parse_faults(
+        "imu-dropout@10+2, supply-drop:0.5@10+5,valve-stuck:-0.3/2@8"
+    )
+    assert (dropout.kind, dropout.onset, dropout.duration, dropout.target) == (
+        "imu-dropout",
+        10,
+        2,
+        -1,
+    )
     assert (supply.size, supply.end) == (0.5, 15.0)
     assert (valve.size, valve.target, valve.duration) == (-0.3, 2, math.inf)
     assert parse_faults("joint-jump@1+1")[0].size == FAULT_KINDS["joint-jump"].default_size

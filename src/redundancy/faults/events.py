@@ -110,8 +110,13 @@ def fault_events(
                 k += 1
             events.append(
                 FaultEvent(
-                    "", float(time[start]), float(time[k - 1]) + dt, float(time[start]),
-                    float(time[k - 1]) + dt, modes[start], alarms[start][0],
+                    "",
+                    float(time[start]),
+                    float(time[k - 1]) + dt,
+                    float(time[start]),
+                    float(time[k - 1]) + dt,
+                    modes[start],
+                    alarms[start][0],
                 )
             )
         k += 1

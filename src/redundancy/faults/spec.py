@@ -142,7 +142,9 @@ class Fault:
             raise InvalidInputError("duration", f"expected a time > 0 s (or inf), got {duration}")
         size = info.default_size if self.size is None else _number("size", self.size)
         if not info.low <= size <= info.high:
-            span = "takes no size" if not info.unit else f"takes {info.low}..{info.high} {info.unit}"
+            span = (
+                "takes no size" if not info.unit else f"takes {info.low}..{info.high} {info.unit}"
+            )
             raise InvalidInputError("size", f"{self.kind} {span}, got {size}")
         target = info.default_target if self.target is None else self.target
         if isinstance(target, bool) or not isinstance(target, int):
@@ -226,7 +228,9 @@ def _parse_one(text: str) -> Fault:
         try:
             return float(raw)
         except ValueError:
-            raise InvalidInputError("faults", f"{name} {raw!r} of {text!r} is not a number") from None
+            raise InvalidInputError(
+                "faults", f"{name} {raw!r} of {text!r} is not a number"
+            ) from None
 
     target = parts["target"]
     if target is not None and not target.strip().isdigit():

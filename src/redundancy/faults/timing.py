@@ -59,12 +59,16 @@ class CommandDelivery:
         self.delay = 0.0
 
     def _lag(self, t: float) -> int:
-        return max((int(f.size or 0) for f in self.faults if f.kind == "overrun" and f.active(t)),
-                   default=0)
+        return max(
+            (int(f.size or 0) for f in self.faults if f.kind == "overrun" and f.active(t)),
+            default=0,
+        )
 
     def _jitter(self, t: float) -> float:
-        size = max((float(f.size or 0.0) for f in self.faults if f.kind == "jitter"
-                    and f.active(t)), default=0.0)
+        size = max(
+            (float(f.size or 0.0) for f in self.faults if f.kind == "jitter" and f.active(t)),
+            default=0.0,
+        )
         if size <= 0.0:
             return 0.0
         steps = int(round(float(self._rng.random()) * size * self.dt / self.step))
@@ -97,8 +101,9 @@ class CommandDelivery:
             return [(self.dt, q_new, qdot_new)]
         if self._held is None:  # nothing has arrived yet: hold where the command would start
             self.age = float(lag)
-            return [(self.dt, np.array(q_ref, float) - np.array(qdot, float) * self.dt,
-                     np.zeros(3))]
+            return [
+                (self.dt, np.array(q_ref, float) - np.array(qdot, float) * self.dt, np.zeros(3))
+            ]
         made, q_held, _ = self._held
         self.age = round((t - made) / self.dt, 6)
         return [(self.dt, q_held, np.zeros(3))]

@@ -1,0 +1,208 @@
+"""The monitors fire on their faults within 0.5 s, stay quiet without, and the degraded modes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from redundancy.controller import Command
+from redundancy.episode.base_motion import true_base_motion
+from redundancy.episode.sensing.sensed import freeze
+from redundancy.faults import Fault
+from redundancy.faults.imu import ImuReport, faulted_imu, inject_imu, monitor_imu
+from redundancy.faults.joints import JointMonitor, JointSensorFaults
+from redundancy.faults.session import FADE_TIME, SLOW_MARGIN, FaultSession
+from redundancy.motion import Imu
+
+DT = 0.01
+
+
+@pytest.fixture(scope="module")
+def imu_records():
+    """60 s IMU records on four seas and two sensors (after 30 s of motion)."""
+    out = []
+    for sea, seed in [("moderate", 0), ("rough", 1), ("calm", 2), ("still", 3)]:
+        truth = true_base_motion(sea, seed, DT, 6000, 30.0)
+        for imu in (
+            Imu.adis16350(rate=100.0, seed=seed),
+            Imu.grade("tactical", seed=seed, rate=100.0),
+        ):
+            if truth.motion_source is None:
+                continue
+            data = imu.measure(truth.motion_source, 30.0 + np.arange(6000) * DT)
+            out.append((sea, imu, data))
+    return out
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="known shortfall: the jump test false-alarms on the tactical grade in a moderate sea "
+    "(its step limits are set for the ADIS16350's noise); to be tuned per grade",
+)
+def test_imu_monitor_raises_no_alarm_on_fault_free_records(imu_records):
+    for sea, imu, data in imu_records:
+        *_, report = monitor_imu(data.gyro, data.accel, imu.spec.accel_sigma, imu.spec.gyro_sigma)
+        assert not report.bad.any(), (sea, imu.name, report.reason[report.bad][:3])
+
+
+@pytest.mark.parametrize(
+    ("kind", "size"),
+    [
+        ("imu-dropout", None),
+        ("imu-frozen", None),
+        pytest.param(
+            "imu-accel-bias",
+            1.0,
+            marks=pytest.mark.xfail(
+                strict=True, reason="known shortfall: a 1 m/s^2 step is seen only when it clears"
+            ),
+        ),
+        pytest.param(
+            "imu-gyro-bias",
+            0.05,
+            marks=pytest.mark.xfail(
+                strict=True, reason="known shortfall: 0.05 rad/s is at the jump threshold"
+            ),
+        ),
+        ("imu-accel-bias", 3.0),
+        ("imu-gyro-bias", 0.2),
+        ("imu-saturation", 5.0),
+        ("imu-spikes", 5.0),
+    ],
+)
+def test_imu_faults_are_detected_within_half_a_second_and_clear(imu_records, kind, size):
+    _, imu, data = imu_records[0]
+    fault = Fault(kind, onset=20.0, duration=3.0, size=size)
+    _, _, report = faulted_imu(data.gyro, data.accel, (fault,), imu.spec, DT, seed=0)
+    time = np.arange(len(report.bad)) * DT
+    alarms = time[report.bad]
+    assert alarms.size and 20.0 - 1e-9 <= alarms[0] <= 20.5
+    assert not report.bad[time < 20.0 - 1e-9].any()
+    assert not report.bad[time > 23.6].any()  # cleared after the fault
+
+
+def test_rejected_imu_samples_reach_the_estimator_as_dropouts(imu_records):
+    _, imu, data = imu_records[0]
+    fault = Fault("imu-accel-bias", onset=10.0, duration=1.0, size=3.0)
+    gyro, accel = inject_imu(data.gyro, data.accel, (fault,), DT, 0)
+    g, a, report = monitor_imu(gyro, accel, imu.spec.accel_sigma, imu.spec.gyro_sigma)
+    assert np.isnan(a[report.bad]).all() and np.array_equal(a[~report.bad], accel[~report.bad])
+
+
+def _joint_run(faults, steps=600):
+    """A kinematic joint loop following a smooth command, its readings checked."""
+    monitor = JointMonitor(
+        np.array([-2.0, -2.0, 0.0]),
+        np.array([2.0, 2.0, 0.5]),
+        np.array([1.0, 1.0, 0.3]),
+        np.array([8.7e-4, 8.7e-4, 3.6e-4]),
+        DT,
+        None,
+    )
+    inject = JointSensorFaults(faults, seed=0)
+    q, prediction, motion, first = np.array([0.1, -0.5, 0.2]), None, None, {}
+    for k in range(steps):
+        t = k * DT
+        reading = inject.apply(t, np.round(q / 8.7e-4) * 8.7e-4)
+        reasons = monitor.check(reading, prediction, motion)
+        for j, r in enumerate(reasons):
+            if r:
+                first.setdefault(j, (t, r))
+        qdot = np.array([0.3 * np.cos(t), 0.2 * np.sin(2 * t), 0.0])
+        prediction, motion = monitor.predict(reading, q + qdot * DT, qdot), qdot * DT
+        q = q + qdot * DT
+    return first
+
+
+def test_joint_monitor_is_quiet_without_faults():
+    assert _joint_run(()) == {}
+
+
+@pytest.mark.parametrize(
+    ("fault", "reason"),
+    [
+        (Fault("joint-jump", 2.0, 1.0, size=0.05, target=0), "jump"),
+        (Fault("joint-stuck", 2.0, 1.0, target=0), "stale"),
+        (Fault("joint-noise", 2.0, 1.0, size=0.01, target=1), ("jump", "residual")),
+        (Fault("joint-jump", 2.0, 1.0, size=-0.8, target=1), "jump"),
+    ],
+)
+def test_joint_faults_are_detected_within_half_a_second(fault, reason):
+    first = _joint_run((fault,))
+    t, found = first[fault.target]
+    assert 2.0 <= t <= 2.5 and found in reason
+    assert set(first) == {fault.target}
+
+
+def _session(plant=None):
+    return FaultSession(
+        (),
+        0,
+        DT,
+        100,
+        np.array([-2.0, -2.0, 0.0]),
+        np.array([2.0, 2.0, 0.5]),
+        np.array([1.0, 1.0, 0.3]),
+        np.array([8.7e-4, 8.7e-4, 3.6e-4]),
+        plant=plant,
+    )
+
+
+def test_hold_mode_freezes_the_reference_at_zero_speed():
+    session = _session()
+    cmd = Command(qdot=np.ones(3), q_ref=np.full(3, 0.3), status="MET", solve_time=0.0)
+    session.deliver(0, 0.0, cmd)
+    session.alarms[1] = ("joint0:jump",)
+    held = session.shape(1, DT, Command(np.full(3, 2.0), np.full(3, 0.5), "MET", 0.0), np.zeros(3))
+    assert np.array_equal(held.q_ref, np.full(3, 0.3)) and not held.qdot.any()
+    assert session.status(1, DT, "MET") == "HOLD"
+    later = session.shape(
+        80, 0.8 + DT, Command(np.ones(3), np.full(3, 0.5), "MET", 0.0), np.zeros(3)
+    )
+    assert np.array_equal(later.q_ref, np.full(3, 0.5))  # hold-off over: back to control
+    assert session.status(80, 0.8 + DT, "MET") == "RECOVERING"
+
+
+def test_slow_mode_scales_speeds_by_the_root_of_the_supply():
+    from redundancy.faults.hydraulics import SupplyMonitor
+
+    session = _session()
+    session.supply = SupplyMonitor(70e5)
+    session.after_plant(0, 0.49 * 70e5)
+    cmd = Command(
+        qdot=np.array([1.0, -1.0, 0.5]),
+        q_ref=np.array([0.01, -0.01, 0.005]),
+        status="MET",
+        solve_time=0.0,
+    )
+    slow = session.shape(1, DT, cmd, np.zeros(3))
+    scale = SLOW_MARGIN * 0.7
+    assert np.allclose(slow.qdot, scale * cmd.qdot)
+    assert np.allclose(slow.q_ref, scale * cmd.qdot * DT)  # q_ref - (1 - s) qdot dt
+    assert session.status(1, DT, "MET") == "SLOW"
+
+
+def test_fade_mode_freezes_the_estimate_and_fades_it_to_neutral_then_back():
+    n = 1000
+    session = FaultSession((), 0, DT, n, -np.ones(3), np.ones(3), np.ones(3), np.ones(3) * 1e-3)
+    neutral = np.zeros(6)
+    live = np.zeros((n, 6))
+    live[:, 2] = 0.2 * np.sin(np.arange(n) * DT)
+    bad = np.zeros(n, dtype=bool)
+    bad[200:300] = True
+    sensed = freeze(
+        "imu-baseline", live, np.zeros((n, 6)), np.zeros((n, 0, 6)), np.zeros((n, 0, 6))
+    )
+    sensed = type(sensed)(
+        *[getattr(sensed, f) for f in ("source", "pose", "rate", "forecast", "forecast_rate")],
+        imu_report=ImuReport(bad, np.where(bad, "missing", "")),
+    )
+    out = session.sensing(sensed, neutral)
+    z = out.pose[:, 2]
+    assert np.array_equal(z[:200], live[:200, 2])
+    assert z[200] == pytest.approx(live[199, 2] * np.exp(0.0))  # frozen at the last good value
+    decay = np.exp(-3.0 * 0.5 / FADE_TIME)
+    assert z[250] == pytest.approx(live[199, 2] * decay)  # fading to neutral
+    end = 300 + 50 + int(FADE_TIME / DT) + 1
+    assert np.array_equal(z[end:], live[end:, 2])  # blended back in, then live
+    assert np.all(np.abs(np.diff(z)) < 0.01)  # no jump anywhere

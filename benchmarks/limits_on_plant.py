@@ -1,8 +1,12 @@
 """Limits on the hydraulic machine: each method with and without the plant-aware limits.
 
-Run: ``python benchmarks/limits_on_plant.py [--methods pinv,dls,qp-pinv,qp-dls,qp-condition,mpc]
-[--trajectories circle,square] [--sizes stretched] [--sea-states still] [--seeds 1]
-[--duration 20] [--csv out.csv]``.
+Run: ``python benchmarks/limits_on_plant.py [--methods pinv,dls,qp-pinv,qp-dls,qp-condition,mpc,
+mpc-servo] [--trajectories circle,square] [--sizes stretched] [--sea-states still] [--seeds 1]
+[--duration 20] [--limit-sets standard,plant] [--csv out.csv]``; ``--trajectories all`` runs
+every trajectory.
+
+``mpc-servo`` is the machine-aware MPC (:mod:`redundancy.mpc.servo`): with the plant-aware
+limits at every node and the joint servos in its horizon model; it is never guarded.
 
 Every episode runs on the hydraulic plant twice, on the same scenario: with the limits of the
 kinematic loop alone (``limits="standard"``, the commands unguarded: "before") and with the
@@ -17,7 +21,10 @@ sea states and seeds where there are several:
 * ``pump``: largest supply flow over the pump's capacity (plant steps);
 * ``rms mm``: RMS tool error after settling (mean over the episodes).
 
-The last line sums each column over all methods. Wall time per episode is printed at the end.
+The last line sums each column over all methods. Then the issue's checks, on the
+plant-aware runs: zero ``over`` and ``cmd`` and ``pump <= 1.0`` per method, and, per stretched
+path, the RMS error of ``mpc-servo`` against the best reactive method (plant-aware limits).
+Wall time per episode is printed at the end.
 """
 
 from __future__ import annotations
@@ -29,6 +36,7 @@ import time
 import numpy as np
 
 from redundancy.episode import Scenario, run_episode
+from redundancy.trajectories import available_trajectories
 
 COLUMNS = ("over", "cmd", "sat%", "pump", "rms mm")
 
@@ -47,25 +55,57 @@ def _format(values: tuple[float, ...]) -> str:
     return f"{over:6d} {cmd:5d} {sat:6.1f} {pump:6.3f} {rms:7.1f}"
 
 
+def _checks(table: dict, methods: list[str], duration: float) -> None:
+    """The issue's must-show figures on the plant-aware runs (module docstring)."""
+    print()
+    print("checks (plant-aware limits): over = 0, cmd = 0, pump <= 1.0")
+    for method in methods:
+        runs = [m for (meth, _, _), cell in table.items() if meth == method for m in cell["plant"]]
+        over, cmd, _, pump, _ = _figures(runs, duration)
+        ok = over == 0 and cmd == 0 and pump <= 1.0
+        print(f"  {method:13s} over {over:4d} cmd {cmd:4d} pump {pump:.3f}: "
+              f"{'met' if ok else 'SHORT'}")
+    if "mpc-servo" not in methods:
+        return
+    reactive = [m for m in methods if not m.startswith("mpc")]
+    print("mpc-servo against the best reactive method (plant-aware), stretched paths, rms mm")
+    for (method, trajectory, size), cell in table.items():
+        if method != "mpc-servo" or size != "stretched" or not reactive:
+            continue
+        mine = _figures(cell["plant"], duration)[4]
+        best = min(
+            (_figures(table[(m, trajectory, size)]["plant"], duration)[4], m) for m in reactive
+        )
+        print(f"  {trajectory:16s} mpc-servo {mine:6.1f} vs {best[1]} {best[0]:6.1f}: "
+              f"{'met' if mine < best[0] else 'SHORT'}")
+
+
 def main() -> None:
     """Run the grid and print the before/after table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--methods", default="pinv,dls,qp-pinv,qp-dls,qp-condition,mpc")
+    parser.add_argument(
+        "--methods", default="pinv,dls,qp-pinv,qp-dls,qp-condition,mpc,mpc-servo"
+    )
     parser.add_argument("--trajectories", default="circle,square")
     parser.add_argument("--sizes", default="stretched")
     parser.add_argument("--sea-states", default="still")
     parser.add_argument("--seeds", type=int, default=1)
     parser.add_argument("--duration", type=float, default=20.0)
+    parser.add_argument("--limit-sets", default="standard,plant")
     parser.add_argument("--csv", default=None, help="also write one row per episode here")
     args = parser.parse_args()
     methods = args.methods.split(",")
-    paths = [(t, s) for s in args.sizes.split(",") for t in args.trajectories.split(",")]
+    names = (
+        available_trajectories() if args.trajectories == "all" else args.trajectories.split(",")
+    )
+    paths = [(t, s) for s in args.sizes.split(",") for t in names]
+    sets = args.limit_sets.split(",")
     seas = args.sea_states.split(",")
     rows: list[dict] = []
     table: dict[tuple[str, str, str], dict[str, list[dict]]] = {}
     walls: dict[str, list[float]] = {"standard": [], "plant": []}
     for method in methods:
-        controller = "mpc" if method.startswith("mpc") else "reactive"
+        controller = method if method.startswith("mpc") else "reactive"
         for trajectory, size in paths:
             cell = table.setdefault((method, trajectory, size), {"standard": [], "plant": []})
             for sea in seas:
@@ -75,7 +115,7 @@ def main() -> None:
                         trajectory=trajectory, size=size, sea_state=sea, seed=seed,
                         duration=args.duration,
                     )
-                    for limits in ("standard", "plant"):
+                    for limits in sets:
                         start = time.perf_counter()
                         result = run_episode(scenario, limits=limits)
                         walls[limits].append(time.perf_counter() - start)
@@ -95,18 +135,24 @@ def main() -> None:
     print(f"{'':13s} {'':18s} | {'before (standard limits)':33s} | after (plant-aware limits)")
     print(f"{'method':13s} {'path':18s} | {header} | {header}")
     totals = {"standard": [], "plant": []}
+    blank = " " * len(header)
     for (method, trajectory, size), cell in table.items():
-        before = _figures(cell["standard"], args.duration)
-        after = _figures(cell["plant"], args.duration)
+        before = _format(_figures(cell["standard"], args.duration)) if cell["standard"] else blank
+        after = _format(_figures(cell["plant"], args.duration)) if cell["plant"] else blank
         totals["standard"] += cell["standard"]
         totals["plant"] += cell["plant"]
-        print(f"{method:13s} {trajectory + ' ' + size:18s} | {_format(before)} | "
-              f"{_format(after)}")
-    every = {key: _figures(values, args.duration) for key, values in totals.items()}
-    print(f"{'all':13s} {'':18s} | {_format(every['standard'])} | {_format(every['plant'])}")
+        print(f"{method:13s} {trajectory + ' ' + size:18s} | {before} | {after}")
+    every = {
+        key: _format(_figures(values, args.duration)) if values else blank
+        for key, values in totals.items()
+    }
+    print(f"{'all':13s} {'':18s} | {every['standard']} | {every['plant']}")
+    if "plant" in sets:
+        _checks(table, methods, args.duration)
     print()
     for limits, values in walls.items():
-        print(f"wall time per episode ({limits}): median {np.median(values):.1f} s")
+        if values:
+            print(f"wall time per episode ({limits}): median {np.median(values):.1f} s")
     if args.csv:
         with open(args.csv, "w", newline="") as handle:
             writer = csv.DictWriter(handle, fieldnames=list(rows[0]))

@@ -11,7 +11,9 @@ On the hydraulic plant the default limit set is the plant-aware one (``limits="a
 (:func:`thesis_servo_model`), and every command, reactive or MPC, passes through a
 :class:`~redundancy.controller.CommandGuard` on the hard box. ``limits="standard"`` gives the
 limits of the kinematic loop alone (commands unguarded), ``limits="plant"`` the plant-aware set
-on either plant.
+on either plant. The machine-aware MPC (``"mpc-servo"``) gets the same plant-aware limits at every node
+(but the one-period command window, which its servo model replaces) and the servo model of
+:func:`thesis_servo_dynamics`; it keeps its commands inside the hard box itself.
 """
 
 from __future__ import annotations
@@ -25,7 +27,14 @@ from ..actuators import CylinderSet
 from ..arm import PlanarArm
 from ..controller import CommandGuard, Controller, GuardedController, ResolverController
 from ..errors import InvalidInputError
-from ..limits import LoadValveFlowLimit, ValveFlowLimit, plant_limits, working_box
+from ..limits import (
+    CommandAccelLimit,
+    LoadValveFlowLimit,
+    ValveFlowLimit,
+    default_limits,
+    plant_limits,
+    working_box,
+)
 from ..mpc import make_mpc
 from ..resolvers import available_methods as _resolver_methods
 from .scenario import PLANTS, Scenario
@@ -39,6 +48,7 @@ __all__ = [
     "method_plants",
     "register_method",
     "registered_methods",
+    "thesis_servo_dynamics",
     "thesis_servo_model",
     "unregister_method",
 ]
@@ -70,6 +80,16 @@ def thesis_servo_model():
     from ..plant import HydraulicPlant, identify_servo
 
     return identify_servo(HydraulicPlant.thesis())
+
+
+@functools.lru_cache(maxsize=1)
+def thesis_servo_dynamics():
+    """The thesis plant's servo as the MPC drives it (:func:`redundancy.mpc.identify_command_response`
+    on top of :func:`thesis_servo_model`), once per process."""
+    from ..mpc import identify_command_response
+    from ..plant import HydraulicPlant
+
+    return identify_command_response(HydraulicPlant.thesis(), thesis_servo_model())
 
 
 def command_guard(arm: PlanarArm, cylinders: CylinderSet) -> CommandGuard:
@@ -187,6 +207,22 @@ def build_controller(
     limit_set = options.pop("limits", "auto")
     check_choice("limit set", limit_set, LIMIT_SETS)
     plant_aware = limit_set == "plant" or (limit_set == "auto" and scenario.plant == "hydraulic")
+    if scenario.controller == "mpc-servo":
+        # The machine-aware MPC keeps its own reference (its commands never leave the hard
+        # box) and predicts the servos, so it is not wrapped in the guard, which would restart
+        # the reference at the measured position every period.
+        limits = default_limits(arm, cylinders)
+        if plant_aware:
+            # Every plant-aware limit but the one-period command window (the servo model's
+            # acceleration rows take its place), the machine's signals held over the horizon.
+            limits = [
+                lim for lim in _plant_limits(scenario, arm, cylinders)
+                if not isinstance(lim, CommandAccelLimit)
+            ]
+        return make_mpc(
+            "mpc-servo", arm, cylinders=cylinders, dt=scenario.dt, limits=limits,
+            dynamics=thesis_servo_dynamics(),
+        )
     if scenario.controller != "reactive":
         if not plant_aware:
             return make_mpc(scenario.controller, arm, cylinders=cylinders, dt=scenario.dt)

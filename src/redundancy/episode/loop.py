@@ -15,6 +15,7 @@ from ..controller import Command, Controller, Observation
 from ..errors import IntegrationError, UnreachableError
 from ..limits import PlantSignals
 from ..motion import ArmMount
+from ..mpc import PREVIEW_OF
 from ..plant import HydraulicPlant
 from ..trajectories import Trajectory, make_trajectory
 from .base_motion import true_base_motion
@@ -119,7 +120,8 @@ def run_episode(
         scenario = dataclasses.replace(scenario, method=controller.name)
     horizon = int(getattr(controller, "horizon", 0) or 0)
     # A controller with a horizon outside the MPC family gets the held estimate.
-    preview = scenario.controller if scenario.controller in PREVIEW_SOURCES else "mpc-nopred"
+    preview = PREVIEW_OF.get(scenario.controller, "mpc-nopred")
+    assert preview in PREVIEW_SOURCES
     truth = true_base_motion(scenario.sea_state, scenario.seed, dt, n, scenario.warmup)
     sensed = sense_base(truth, scenario, horizon=horizon if preview == "mpc" else 0)
     mount = ArmMount(offset=MOUNT_OFFSET)

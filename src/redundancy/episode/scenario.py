@@ -20,8 +20,9 @@ __all__ = ["CONTROLLERS", "PLANTS", "SCENARIO_COLUMNS", "Scenario"]
 PLANTS: tuple[str, ...] = ("kinematic", "hydraulic")
 """Plant models an episode can run on."""
 
-CONTROLLERS: tuple[str, ...] = ("reactive", "mpc", "mpc-nopred", "mpc-oracle")
-"""Controller families: a reactive resolver (``method`` names it) or an MPC variant."""
+CONTROLLERS: tuple[str, ...] = ("reactive", "mpc", "mpc-nopred", "mpc-oracle", "mpc-servo")
+"""Controller families: a reactive resolver (``method`` names it) or an MPC variant
+(``"mpc-servo"``: the machine-aware one, :mod:`redundancy.mpc.servo`)."""
 
 
 @dataclass(frozen=True)
@@ -36,7 +37,8 @@ class Scenario:
         method: Resolver method (``controller == "reactive"``), a registered extra method such
             as ``"pink"`` (:func:`redundancy.episode.register_method`), or, for an MPC, the MPC
             variant's name (set automatically).
-        controller: ``"reactive"``, ``"mpc"``, ``"mpc-nopred"`` or ``"mpc-oracle"``.
+        controller: ``"reactive"``, ``"mpc"``, ``"mpc-nopred"``, ``"mpc-oracle"`` or
+            ``"mpc-servo"``.
         plant: ``"kinematic"`` or ``"hydraulic"``.
         trajectory: A name from :func:`redundancy.trajectories.available_trajectories`.
         size: ``"nominal"`` or ``"stretched"``.

@@ -8,11 +8,21 @@
   workspaces, bounded and verified solves), as for the resolvers.
 * :mod:`.controller`: :class:`MPCController` (a :class:`redundancy.controller.Controller`), the
   variants and :func:`make_mpc`.
+* :mod:`.servo`: the machine-aware variant ``"mpc-servo"``: the identified joint-servo model in
+  the horizon, its observer, and the rows that keep the predicted actual motion inside.
 """
 
-from .controller import VARIANTS, MPCController, MPCPlan, PlanActivity, make_mpc
+from .controller import PREVIEW_OF, VARIANTS, MPCController, MPCPlan, PlanActivity, make_mpc
 from .formulation import HorizonGrid, HorizonQP, MPCWeights
 from .model import HorizonKinematics
+from .servo import (
+    ServoDynamics,
+    ServoHorizonQP,
+    ServoMPCController,
+    ServoObserver,
+    ServoPrediction,
+    identify_command_response,
+)
 
 __all__ = [
     "HorizonGrid",
@@ -21,7 +31,14 @@ __all__ = [
     "MPCController",
     "MPCPlan",
     "MPCWeights",
+    "PREVIEW_OF",
     "PlanActivity",
+    "ServoDynamics",
+    "ServoHorizonQP",
+    "ServoMPCController",
+    "ServoObserver",
+    "ServoPrediction",
     "VARIANTS",
+    "identify_command_response",
     "make_mpc",
 ]

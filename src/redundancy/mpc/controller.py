@@ -44,9 +44,17 @@ VARIANTS: dict[str, str] = {
     "mpc": "preview from the heave predictor (redundancy.estimation.HeavePredictor)",
     "mpc-nopred": "no prediction: the base is assumed to stay at its estimated pose",
     "mpc-oracle": "oracle preview: the true future base motion",
+    "mpc-servo": "heave-predictor preview, the joint servos in the horizon model "
+    "(redundancy.mpc.servo)",
 }
 """The MPC variants of the comparison and where the episode runner takes their preview from.
-The controller is the same for all three; only the preview it is given differs."""
+The controller is the same for the first three; only the preview it is given differs.
+``"mpc-servo"`` is :class:`redundancy.mpc.servo.ServoMPCController` (it needs the servo model)."""
+
+PREVIEW_OF: dict[str, str] = {
+    "mpc": "mpc", "mpc-nopred": "mpc-nopred", "mpc-oracle": "mpc-oracle", "mpc-servo": "mpc"
+}
+"""The base preview (:data:`redundancy.episode.preview.PREVIEW_SOURCES`) each variant uses."""
 
 OPTIONS: tuple[str, ...] = (
     "active_tolerance",
@@ -65,6 +73,9 @@ OPTIONS: tuple[str, ...] = (
     "warm_start",
 )
 """Keyword options of :class:`MPCController` besides the ones :func:`make_mpc` names."""
+
+SERVO_OPTIONS: tuple[str, ...] = ("accel_noise", "dynamics", "lower", "subsamples", "upper")
+"""Further options of the ``"mpc-servo"`` variant (:class:`redundancy.mpc.servo.ServoMPCController`)."""
 
 
 @dataclass(frozen=True)
@@ -99,6 +110,8 @@ class MPCPlan:
         status: The command's status.
         activity: ``(names, nodes, indices, margins)`` of the limit rows at their bound; read
             them through :attr:`active`.
+        reference: ``(N + 1, n)`` planned position references (the machine-aware variant,
+            whose :attr:`q` are the predicted actual positions), or ``None``.
     """
 
     t: float
@@ -110,6 +123,7 @@ class MPCPlan:
     iterations: int
     status: Status
     activity: tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray]
+    reference: np.ndarray | None = None
 
     @property
     def active(self) -> tuple[PlanActivity, ...]:
@@ -185,6 +199,10 @@ class MPCController(Controller):
         self.arm = arm
         self.cylinders = cylinders
         self.name = check_choice("MPC variant", variant, VARIANTS)
+        if variant == "mpc-servo" and not hasattr(self, "dynamics"):
+            raise InvalidInputError(
+                "variant", "'mpc-servo' needs the servo model: make_mpc(..., dynamics=...)"
+            )
         self.variant = variant
         self.horizon_time = as_scalar("horizon", horizon, positive=True)
         self.step = as_scalar("step", step, positive=True)
@@ -418,14 +436,15 @@ def make_mpc(*args: object, **options: object) -> MPCController:
     Args:
         *args: ``(arm[, cylinders])`` or ``(variant, arm[, cylinders])``.
         **options: ``cylinders``, ``variant``, ``horizon`` [s], ``dt`` [s], ``backend`` and the
-            options of :class:`MPCController` (:data:`OPTIONS`).
+            options of :class:`MPCController` (:data:`OPTIONS`); for ``"mpc-servo"`` also
+            :data:`SERVO_OPTIONS` (``dynamics`` required).
 
     Raises:
         UnknownOptionError: An unknown keyword.
         UnknownChoiceError: Unknown variant or backend.
         InvalidInputError: Bad arguments.
     """
-    valid = ("backend", "cylinders", "dt", "horizon", "variant", *OPTIONS)
+    valid = ("backend", "cylinders", "dt", "horizon", "variant", *OPTIONS, *SERVO_OPTIONS)
     check_options("make_mpc", options, valid)
     rest = list(args)
     if rest and isinstance(rest[0], str):
@@ -442,4 +461,15 @@ def make_mpc(*args: object, **options: object) -> MPCController:
             raise InvalidInputError("cylinders", "given both positionally and by keyword")
         options["cylinders"] = rest[1]
     cylinders = options.pop("cylinders", None)
+    if options.get("variant") == "mpc-servo":
+        from .servo import ServoMPCController
+
+        if "dynamics" not in options:
+            raise InvalidInputError(
+                "dynamics", "'mpc-servo' needs the servo model (redundancy.mpc.ServoDynamics)"
+            )
+        return ServoMPCController(arm, cylinders, **options)  # type: ignore[arg-type]
+    extra = sorted(set(options) & set(SERVO_OPTIONS))
+    if extra:
+        raise InvalidInputError(extra[0], "is an option of the 'mpc-servo' variant only")
     return MPCController(arm, cylinders, **options)  # type: ignore[arg-type]

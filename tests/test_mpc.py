@@ -25,6 +25,7 @@ from redundancy.mpc import (
     HorizonGrid,
     HorizonKinematics,
     MPCController,
+    ServoDynamics,
     make_mpc,
 )
 from redundancy.resolvers import Status
@@ -310,9 +311,11 @@ def test_backends_agree_on_the_same_problem():
 
 # ---------------------------------------------------------------------------- factory and API
 def test_make_mpc_accepts_both_call_forms_and_every_variant():
+    servo = ServoDynamics(*(np.full(3, x) for x in (15.0, 0.7, 0.5, 20.0, 1e-3)))
     for variant in VARIANTS:
-        a = make_mpc(ARM, CYL, variant=variant)
-        b = make_mpc(variant, ARM, cylinders=CYL, dt=DT)
+        extra = {"dynamics": servo} if variant == "mpc-servo" else {}
+        a = make_mpc(ARM, CYL, variant=variant, **extra)
+        b = make_mpc(variant, ARM, cylinders=CYL, dt=DT, **extra)
         assert isinstance(a, Controller) and a.name == b.name == variant
         assert a.horizon == b.horizon == 100  # 1 s of preview at 100 Hz
     assert make_mpc(ARM, horizon=0.5, dt=0.02).horizon == 25

@@ -80,6 +80,9 @@ __all__ = [
     "ServoPrediction",
 ]
 
+SMOOTHNESS = 10.0
+"""Default smoothness weight of the machine-aware MPC (the base MPC's is 1e-2)."""
+
 R, Y, V = 0, 1, 2
 """Indices of the reference, the actual position and the actual velocity in a servo state."""
 
@@ -579,6 +582,9 @@ class ServoMPCController(MPCController):
         self.lower = lo if lower is None else np.asarray(lower, dtype=float)
         self.upper = hi if upper is None else np.asarray(upper, dtype=float)
         options.setdefault("variant", "mpc-servo")
+        # The first interval is one period of ten: without a stronger smoothness weight its
+        # command is barely fixed by the tracking and chatters between its bounds.
+        options.setdefault("smoothness", SMOOTHNESS)
         super().__init__(arm, cylinders, **options)  # type: ignore[arg-type]
 
     def _configure(self, dt: float) -> None:

@@ -1,0 +1,174 @@
+"""Tests of redundancy.mpc.servo: the servo model in the horizon, its plan and its closed loop."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import redundancy as rd
+from redundancy.controller import Observation
+from redundancy.errors import InvalidInputError
+from redundancy.limits import default_limits, working_box
+from redundancy.mpc import (
+    HorizonGrid,
+    ServoDynamics,
+    ServoMPCController,
+    ServoObserver,
+    ServoPrediction,
+    make_mpc,
+)
+
+ARM = rd.thesis_arm()
+CYL = rd.thesis_cylinders()
+DT = 0.01
+LOWER, UPPER = working_box(ARM, CYL)
+SERVO = ServoDynamics(
+    np.array([40.0, 12.0, 55.0]),
+    np.array([1.2, 0.6, 2.3]),
+    np.array([0.3, 0.7, 0.09]),
+    np.array([16.0, 14.0, 14.0]),
+    np.array([8.7e-4, 8.7e-4, 3.6e-4]),
+)
+
+
+def _ode(servo: ServoDynamics, s0: np.ndarray, u: np.ndarray, durations: np.ndarray):
+    """Integrate r' = u, y'' = w^2 (r - y) + 2 zeta w (u - y') with solve_ivp, per interval."""
+    w, z = servo.natural_frequency, servo.damping
+    s = s0.copy()
+    out = [s.copy()]
+    for uk, d in zip(u, durations, strict=True):
+
+        def rhs(_t, x, uk=uk):
+            x = x.reshape(3, 3)  # joints x (r, y, ydot)
+            acc = w * w * (x[:, 0] - x[:, 1]) + 2 * z * w * (uk - x[:, 2])
+            return np.stack([uk, x[:, 2], acc], axis=1).ravel()
+
+        sol = solve_ivp(rhs, (0.0, d), s.ravel(), rtol=1e-11, atol=1e-13)
+        s = sol.y[:, -1].reshape(3, 3)
+        out.append(s.copy())
+    return np.array(out)
+
+
+def test_condensed_prediction_matches_integrating_the_model_ode():
+    grid = HorizonGrid.build(DT, 1.0, 0.1)
+    scale = ARM.velocity_limit
+    pred = ServoPrediction(SERVO, grid.durations, scale, subsamples=2)
+    rng = np.random.default_rng(3)
+    s0 = np.stack([LOWER + 0.3, LOWER + 0.28, rng.normal(0, 0.1, 3)], axis=1)
+    z = rng.uniform(-1, 1, 3 * grid.intervals)
+    u = z.reshape(-1, 3) * scale
+    reference = _ode(SERVO, s0, u, grid.durations)
+    np.testing.assert_allclose(pred.nodes(s0, z), reference, atol=1e-8)
+    # The check points inside the intervals.
+    points = np.einsum("pnij,nj->pni", pred.point_s0, s0) + pred.point_z @ z
+    for p in range(pred.P):
+        k, tau = pred.point_interval[p], pred.point_tau[p]
+        expect = _ode(SERVO, reference[k], u[k : k + 1], np.array([tau]))[-1]
+        np.testing.assert_allclose(points[p], expect, atol=1e-8)
+    # A ramp is followed without lag once the transient has gone (the feed-forward).
+    ramp = SERVO.simulate(np.zeros((3, 3)), np.tile([0.1, 0.1, 0.05], (300, 1)), np.full(300, DT))
+    np.testing.assert_allclose(ramp[-1, :, 1], ramp[-1, :, 0], atol=1e-6)
+
+
+def test_observer_recovers_the_speed_of_a_simulated_servo():
+    obs = ServoObserver(SERVO, DT, accel_noise=2.0)
+    q0 = 0.5 * (LOWER + UPPER)
+    obs.reset(q0)
+    u = np.tile([0.2, -0.3, 0.05], (80, 1))
+    truth = SERVO.simulate(np.stack([q0, q0, np.zeros(3)], 1), u, np.full(80, DT))
+    for k in range(80):
+        est = obs.update(u[k], truth[k + 1, :, 0], truth[k + 1, :, 1])
+    np.testing.assert_allclose(est[:, 2], truth[-1, :, 2], atol=1e-3)
+    np.testing.assert_allclose(est[:, 1], truth[-1, :, 1], atol=1e-5)
+
+
+def _servo_mpc(**options) -> ServoMPCController:
+    return make_mpc("mpc-servo", ARM, CYL, dt=DT, dynamics=SERVO, **options)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_plan_keeps_the_predicted_actual_positions_inside(seed):
+    """Targets far outside the reach pull toward the bounds; the predicted motion stays in."""
+    rng = np.random.default_rng(seed)
+    mpc = _servo_mpc()
+    q = LOWER + rng.uniform(0.05, 0.95, 3) * (UPPER - LOWER)
+    mpc.reset(q)
+    target = rng.uniform([-1.5, -0.5], [2.5, 2.5])
+    s = np.stack([q, q, np.zeros(3)], axis=1)
+    for k in range(30):
+        cmd = mpc.command(Observation(k * DT, DT, s[:, 1], target, np.zeros(2), None, None))
+        plan = mpc.plan
+        assert plan is not None
+        tol = 1e-9
+        for series in (plan.q, plan.reference):
+            assert np.all(series >= LOWER - tol) and np.all(series <= UPPER + tol)
+        # Between the nodes too (the check points), recomputed from the plan's commands.
+        z = (plan.qdot / ARM.velocity_limit).ravel()
+        pred = mpc.qp.prediction
+        points = np.einsum("pnij,nj->pni", pred.point_s0, mpc.observer.state) + pred.point_z @ z
+        assert np.all(points[:, :, 1] >= LOWER - tol) and np.all(points[:, :, 1] <= UPPER + tol)
+        assert np.all(cmd.q_ref >= LOWER) and np.all(cmd.q_ref <= UPPER)
+        # The "plant" is the model itself: the predicted actual motion is the actual one.
+        s = SERVO.simulate(s, cmd.qdot[None], np.array([DT]))[-1]
+        assert np.all(s[:, 1] >= LOWER - 1e-9) and np.all(s[:, 1] <= UPPER + 1e-9)
+
+
+def test_mpc_servo_needs_its_model():
+    with pytest.raises(InvalidInputError, match="dynamics"):
+        make_mpc("mpc-servo", ARM, CYL)
+    with pytest.raises(InvalidInputError, match="mpc-servo"):
+        make_mpc(ARM, CYL, dynamics=SERVO)
+    with pytest.raises(InvalidInputError, match="rate_limit"):
+        ServoDynamics(*(np.full(3, x) for x in (15.0, 0.7, -0.5, 20.0, 1e-3)))
+    assert _servo_mpc(limits=default_limits(ARM, CYL)).name == "mpc-servo"
+
+
+@pytest.fixture(scope="module")
+def plant_servo():
+    from redundancy.episode.controllers import thesis_servo_dynamics
+
+    return thesis_servo_dynamics()
+
+
+def test_the_model_predicts_the_plant_better_than_the_reference(plant_servo):
+    """On the hydraulic plant, a command sequence the model was not fitted on: the model's
+    0.5 s predictions from the true state beat taking the reference as the position."""
+    plant = rd.plant.HydraulicPlant.thesis()
+    q0 = 0.5 * (LOWER + UPPER)
+    plant.reset(q0)
+    rng = np.random.default_rng(11)
+    draws = rng.uniform(-0.5, 0.5, (8, 3)) * plant_servo.rate_limit
+    u = np.repeat(np.stack([draws, -draws], 1).reshape(-1, 3), 15, axis=0)
+    r, t = q0.copy(), plant.t
+    ref, q, qd = [q0.copy()], [q0.copy()], [np.zeros(3)]
+    for uk in u:
+        r = r + uk * DT
+        sample = plant.advance(t, DT, r, uk)
+        t = sample.t
+        ref.append(r.copy())
+        q.append(np.asarray(sample.q))
+        qd.append(np.asarray(sample.qdot))
+    ref, q, qd = map(np.array, (ref, q, qd))
+    model_err, ref_err = [], []
+    for k0 in range(0, u.shape[0] - 50, 10):
+        s0 = np.stack([ref[k0], q[k0], qd[k0]], axis=1)
+        p = plant_servo.simulate(s0, u[k0 : k0 + 50], np.full(50, DT))[:, :, 1]
+        model_err.append(np.abs(p - q[k0 : k0 + 51]).max(axis=0))
+        ref_err.append(np.abs(ref[k0 : k0 + 51] - q[k0 : k0 + 51]).max(axis=0))
+    model_err, ref_err = np.mean(model_err, 0), np.mean(ref_err, 0)
+    assert np.all(model_err < ref_err), (model_err, ref_err)
+
+
+def test_a_short_stretched_hydraulic_episode_has_no_actual_violation(plant_servo):
+    from redundancy.episode import Scenario, run_episode
+
+    scenario = Scenario(
+        method="mpc-servo", controller="mpc-servo", plant="hydraulic", trajectory="circle",
+        size="stretched", sea_state="still", duration=3.0, settle=1.0,
+    )
+    result = run_episode(scenario)
+    assert result.metrics["violation_steps"] == 0
+    assert result.metrics["cmd_violation_steps"] == 0
+    q = result.q
+    assert np.all(q >= LOWER - 1e-9) and np.all(q <= UPPER + 1e-9)

@@ -63,8 +63,10 @@ def _checks(table: dict, methods: list[str], duration: float) -> None:
         runs = [m for (meth, _, _), cell in table.items() if meth == method for m in cell["plant"]]
         over, cmd, _, pump, _ = _figures(runs, duration)
         ok = over == 0 and cmd == 0 and pump <= 1.0
-        print(f"  {method:13s} over {over:4d} cmd {cmd:4d} pump {pump:.3f}: "
-              f"{'met' if ok else 'SHORT'}")
+        print(
+            f"  {method:13s} over {over:4d} cmd {cmd:4d} pump {pump:.3f}: "
+            f"{'met' if ok else 'SHORT'}"
+        )
     if "mpc-servo" not in methods:
         return
     reactive = [m for m in methods if not m.startswith("mpc")]
@@ -76,16 +78,16 @@ def _checks(table: dict, methods: list[str], duration: float) -> None:
         best = min(
             (_figures(table[(m, trajectory, size)]["plant"], duration)[4], m) for m in reactive
         )
-        print(f"  {trajectory:16s} mpc-servo {mine:6.1f} vs {best[1]} {best[0]:6.1f}: "
-              f"{'met' if mine < best[0] else 'SHORT'}")
+        print(
+            f"  {trajectory:16s} mpc-servo {mine:6.1f} vs {best[1]} {best[0]:6.1f}: "
+            f"{'met' if mine < best[0] else 'SHORT'}"
+        )
 
 
 def main() -> None:
     """Run the grid and print the before/after table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument(
-        "--methods", default="pinv,dls,qp-pinv,qp-dls,qp-condition,mpc,mpc-servo"
-    )
+    parser.add_argument("--methods", default="pinv,dls,qp-pinv,qp-dls,qp-condition,mpc,mpc-servo")
     parser.add_argument("--trajectories", default="circle,square")
     parser.add_argument("--sizes", default="stretched")
     parser.add_argument("--sea-states", default="still")
@@ -95,9 +97,7 @@ def main() -> None:
     parser.add_argument("--csv", default=None, help="also write one row per episode here")
     args = parser.parse_args()
     methods = args.methods.split(",")
-    names = (
-        available_trajectories() if args.trajectories == "all" else args.trajectories.split(",")
-    )
+    names = available_trajectories() if args.trajectories == "all" else args.trajectories.split(",")
     paths = [(t, s) for s in args.sizes.split(",") for t in names]
     sets = args.limit_sets.split(",")
     seas = args.sea_states.split(",")
@@ -111,8 +111,13 @@ def main() -> None:
             for sea in seas:
                 for seed in range(args.seeds):
                     scenario = Scenario(
-                        method=method, controller=controller, plant="hydraulic",
-                        trajectory=trajectory, size=size, sea_state=sea, seed=seed,
+                        method=method,
+                        controller=controller,
+                        plant="hydraulic",
+                        trajectory=trajectory,
+                        size=size,
+                        sea_state=sea,
+                        seed=seed,
                         duration=args.duration,
                     )
                     for limits in sets:
@@ -130,8 +135,10 @@ def main() -> None:
                         )
     header = f"{'over':>6s} {'cmd':>5s} {'sat%':>6s} {'pump':>6s} {'rms mm':>7s}"
     print()
-    print(f"hydraulic plant, {args.duration:g} s episodes, seas {','.join(seas)}, "
-          f"{args.seeds} seed(s)")
+    print(
+        f"hydraulic plant, {args.duration:g} s episodes, seas {','.join(seas)}, "
+        f"{args.seeds} seed(s)"
+    )
     print(f"{'':13s} {'':18s} | {'before (standard limits)':33s} | after (plant-aware limits)")
     print(f"{'method':13s} {'path':18s} | {header} | {header}")
     totals = {"standard": [], "plant": []}

@@ -164,8 +164,14 @@ def test_a_short_stretched_hydraulic_episode_has_no_actual_violation(plant_servo
     from redundancy.episode import Scenario, run_episode
 
     scenario = Scenario(
-        method="mpc-servo", controller="mpc-servo", plant="hydraulic", trajectory="circle",
-        size="stretched", sea_state="still", duration=3.0, settle=1.0,
+        method="mpc-servo",
+        controller="mpc-servo",
+        plant="hydraulic",
+        trajectory="circle",
+        size="stretched",
+        sea_state="still",
+        duration=3.0,
+        settle=1.0,
     )
     result = run_episode(scenario)
     assert result.metrics["violation_steps"] == 0

@@ -11,9 +11,9 @@ On the hydraulic plant the default limit set is the plant-aware one (``limits="a
 (:func:`thesis_servo_model`), and every command, reactive or MPC, passes through a
 :class:`~redundancy.controller.CommandGuard` on the hard box. ``limits="standard"`` gives the
 limits of the kinematic loop alone (commands unguarded), ``limits="plant"`` the plant-aware set
-on either plant. The machine-aware MPC (``"mpc-servo"``) gets the same plant-aware limits at every node
-(but the one-period command window, which its servo model replaces) and the servo model of
-:func:`thesis_servo_dynamics`; it keeps its commands inside the hard box itself.
+on either plant. The machine-aware MPC (``"mpc-servo"``) gets the same plant-aware limits at
+every node (but the one-period command window, which its servo model replaces) and the servo
+model of :func:`thesis_servo_dynamics`; it keeps its commands inside the hard box itself.
 """
 
 from __future__ import annotations
@@ -84,8 +84,10 @@ def thesis_servo_model():
 
 @functools.lru_cache(maxsize=1)
 def thesis_servo_dynamics():
-    """The thesis plant's servo as the MPC drives it (:func:`redundancy.mpc.identify_command_response`
-    on top of :func:`thesis_servo_model`), once per process."""
+    """The thesis plant's servo as the MPC drives it, once per process.
+
+    :func:`redundancy.mpc.identify_command_response` on top of :func:`thesis_servo_model`.
+    """
     from ..mpc import identify_command_response
     from ..plant import HydraulicPlant
 

@@ -75,7 +75,8 @@ OPTIONS: tuple[str, ...] = (
 """Keyword options of :class:`MPCController` besides the ones :func:`make_mpc` names."""
 
 SERVO_OPTIONS: tuple[str, ...] = ("accel_noise", "dynamics", "lower", "subsamples", "upper")
-"""Further options of the ``"mpc-servo"`` variant (:class:`redundancy.mpc.servo.ServoMPCController`)."""
+"""Further options of the ``"mpc-servo"`` variant
+(:class:`redundancy.mpc.servo.ServoMPCController`)."""
 
 
 @dataclass(frozen=True)

@@ -385,8 +385,9 @@ class ServoHorizonQP(HorizonQP):
         n, N = self.n, self.N
         nz = n * N
         self.dynamics = dynamics
-        self.prediction = pred = ServoPrediction(dynamics, grid.durations, self.scale[:n],
-                                                 subsamples)
+        self.prediction = pred = ServoPrediction(
+            dynamics, grid.durations, self.scale[:n], subsamples
+        )
         self._Y0 = pred.node_s0[1:, :, Y, :]  # (N, n, 3)
         self._Yz = pred.node_z[1:, :, Y, :]  # (N, n, nz)
         # Posture on the actual positions.
@@ -425,15 +426,15 @@ class ServoHorizonQP(HorizonQP):
         node_idx = np.repeat(np.arange(1, N), n)
         joint_idx = np.tile(np.arange(n), N - 1)
         m = n * (N - 1)
-        self._extra_limit = np.concatenate([
-            np.full(2 * P * n, base), np.full(2 * m, base + 1), np.full(2 * m, base + 2)
-        ])
-        self._extra_node = np.concatenate([
-            np.tile(np.repeat(k, n), 2), np.tile(node_idx + 1, 2), np.tile(node_idx, 2)
-        ])
-        self._extra_index = np.concatenate([
-            np.tile(np.arange(n), 2 * P), np.tile(joint_idx, 2), np.tile(joint_idx, 2)
-        ])
+        self._extra_limit = np.concatenate(
+            [np.full(2 * P * n, base), np.full(2 * m, base + 1), np.full(2 * m, base + 2)]
+        )
+        self._extra_node = np.concatenate(
+            [np.tile(np.repeat(k, n), 2), np.tile(node_idx + 1, 2), np.tile(node_idx, 2)]
+        )
+        self._extra_index = np.concatenate(
+            [np.tile(np.arange(n), 2 * P), np.tile(joint_idx, 2), np.tile(joint_idx, 2)]
+        )
 
     # ------------------------------------------------------------------ building
     def build_servo(
@@ -445,8 +446,12 @@ class ServoHorizonQP(HorizonQP):
         z_prev: np.ndarray,
         actual: bool = True,
     ) -> QPData:
-        """The QP at the servo state ``s0 (n, 3)``, linearised about the references ``rbar``
-        and the predicted actual positions ``ybar`` (both ``(N + 1, n)``, ``s0``'s first)."""
+        """The QP at the servo state ``s0 (n, 3)``.
+
+        Linearised about the references ``rbar`` and the predicted actual positions ``ybar``
+        (both ``(N + 1, n)``, ``s0``'s first); ``actual=False`` leaves out the rows on the
+        actual motion (class docstring).
+        """
         n, N = self.n, self.N
         r0 = s0[:, R]
         y_free = np.einsum("knj,nj->kn", self._Y0, s0)  # (N, n): the actual with z = 0
@@ -511,10 +516,14 @@ class ServoHorizonQP(HorizonQP):
         b_pos = rhs - sign * (mean - slope * (start - lin))
         rate0 = np.einsum("knj,nj->kn", self._rate_s0, s0).ravel()
         accel0 = np.einsum("knj,nj->kn", self._accel_s0, s0).ravel()
-        b_val = np.concatenate([
-            self._rate_limit - rate0, self._rate_limit + rate0,
-            self._accel_limit - accel0, self._accel_limit + accel0,
-        ])
+        b_val = np.concatenate(
+            [
+                self._rate_limit - rate0,
+                self._rate_limit + rate0,
+                self._accel_limit - accel0,
+                self._accel_limit + accel0,
+            ]
+        )
         A = np.vstack([coef.reshape(2 * P * n, nz), self._validity_A])
         b = np.concatenate([np.minimum(b_pos.ravel(), INFINITY), b_val])
         return A, b
@@ -526,12 +535,12 @@ class ServoHorizonQP(HorizonQP):
 
 
 class ServoMPCController(MPCController):
-    """The machine-aware MPC: plans references, keeps the predicted *actual* motion inside.
+    r"""The machine-aware MPC: plans references, keeps the predicted *actual* motion inside.
 
     Each call (the module docstring, and :class:`MPCController` for the preview and the
     error shaping):
 
-    1. the observer takes the measured joints: the servo state ``s_0 = (r_0, y_0, \\dot y_0)``,
+    1. the observer takes the measured joints: the servo state ``s_0 = (r_0, y_0, \dot y_0)``,
        ``r_0`` the last command's reference;
     2. the previous plan (references and predicted actual positions) shifted to now is the
        linearisation; the QP (:class:`ServoHorizonQP`) is built and solved; if the measured
@@ -544,8 +553,8 @@ class ServoMPCController(MPCController):
     Limits that read the machine's signals (load pressure, servo error: the plant-aware valve
     and pump limits) take the latest :class:`~redundancy.limits.PlantSignals` each call and
     hold them along the horizon. A failed solve holds the reference (``qdot = 0``,
-    ``q_ref = r_0``). ``RECOVERING`` is also
-    reported while a measured joint is outside the hard box ``[lower, upper]``.
+    ``q_ref = r_0``). ``RECOVERING`` is also reported while a measured joint is outside the
+    hard box ``[lower, upper]``.
 
     Args:
         arm, cylinders: As for :class:`MPCController`.
@@ -590,8 +599,15 @@ class ServoMPCController(MPCController):
     def _configure(self, dt: float) -> None:
         super()._configure(dt)
         self.qp = ServoHorizonQP(
-            self.arm, self.limits, self.grid, self.weights, self._centre, self._span,
-            self.cylinders, dynamics=self.dynamics, subsamples=self.subsamples,
+            self.arm,
+            self.limits,
+            self.grid,
+            self.weights,
+            self._centre,
+            self._span,
+            self.cylinders,
+            dynamics=self.dynamics,
+            subsamples=self.subsamples,
         )
         self.observer = ServoObserver(self.dynamics, dt, self.accel_noise)
 
@@ -676,11 +692,21 @@ class ServoMPCController(MPCController):
         self._reference = q_ref
         self._last_u = qdot
         self.plan = MPCPlan(
-            t=float(obs.t), times=float(obs.t) + self._node_times, q=ybar, qdot=u, tool=tool,
-            target=targets, iterations=total, status=status, activity=activity, reference=rbar,
+            t=float(obs.t),
+            times=float(obs.t) + self._node_times,
+            q=ybar,
+            qdot=u,
+            tool=tool,
+            target=targets,
+            iterations=total,
+            status=status,
+            activity=activity,
+            reference=rbar,
         )
         return Command(
-            qdot=qdot, q_ref=q_ref.copy(), status=status,
+            qdot=qdot,
+            q_ref=q_ref.copy(),
+            status=status,
             solve_time=_time.perf_counter() - start,
         )
 
@@ -692,7 +718,9 @@ class ServoMPCController(MPCController):
         self._last_u = np.zeros(self.arm.n)
         self.workspace.reset()
         return Command(
-            qdot=np.zeros(self.arm.n), q_ref=self._reference.copy(), status=Status.FAILED,
+            qdot=np.zeros(self.arm.n),
+            q_ref=self._reference.copy(),
+            status=Status.FAILED,
             solve_time=_time.perf_counter() - start,
         )
 
@@ -753,7 +781,8 @@ def identify_command_response(
         hold: How long each velocity is held [s].
         amplitude: Largest commanded speed as a fraction ``(0, 1]`` of the rate limit.
         seed: Seed of the velocities.
-        rate_fraction, accel_fraction: As in :meth:`ServoDynamics.from_model`.
+        rate_fraction: As in :meth:`ServoDynamics.from_model`.
+        accel_fraction: As in :meth:`ServoDynamics.from_model`.
 
     Raises:
         InvalidInputError: Bad arguments.
@@ -798,16 +827,24 @@ def identify_command_response(
         scale = amplitude * rate[j] * hold
 
         def residual(x: np.ndarray, j: int = j, scale: float = scale) -> np.ndarray:
-            trial = ServoDynamics(np.full(3, x[0]), np.full(3, x[1]), base.rate_limit,
-                                  base.accel_limit, base.resolution)
+            trial = ServoDynamics(
+                np.full(3, x[0]),
+                np.full(3, x[1]),
+                base.rate_limit,
+                base.accel_limit,
+                base.resolution,
+            )
             return (trial.simulate(s0, u, steps)[:, j, Y] - actual[:, j]) / scale
 
         fit = least_squares(
-            residual, x0=[wn[j], zeta[j]], bounds=([1.0, 0.05], [1000.0, 20.0]),
+            residual,
+            x0=[wn[j], zeta[j]],
+            bounds=([1.0, 0.05], [1000.0, 20.0]),
             x_scale=[wn[j], 1.0],
         )
         if not fit.success:
-            raise NotConvergedError("identify_command_response fit", float(fit.cost),
-                                    int(fit.nfev), fit.x)
+            raise NotConvergedError(
+                "identify_command_response fit", float(fit.cost), int(fit.nfev), fit.x
+            )
         wn[j], zeta[j] = fit.x
     return ServoDynamics(wn, zeta, base.rate_limit, base.accel_limit, base.resolution)

@@ -33,6 +33,7 @@ from ..trajectories import SIZES, available_trajectories
 from .peers import register_peers
 
 __all__ = [
+    "DEFAULT_CONTROLLERS",
     "DEFAULT_SEA_STATES",
     "DEFAULT_TRAJECTORIES",
     "Grid",
@@ -64,6 +65,11 @@ def _names(kind: str, values: Iterable[str], choices: Sequence[str]) -> tuple[st
     for value in values:
         check_choice(kind, value, choices)
     return tuple(dict.fromkeys(values))
+
+
+DEFAULT_CONTROLLERS: tuple[str, ...] = tuple(c for c in CONTROLLERS if c != "mpc-servo")
+"""The controllers of :func:`default_grid`: the reactive resolvers and the MPC variants that
+plan on the joint references."""
 
 
 @dataclass(frozen=True)
@@ -195,19 +201,20 @@ QUICK_TRAJECTORIES: tuple[str, ...] = ("circle", "square", "line-vertical")
 def default_grid(**overrides: Any) -> Grid:
     """The grid ``redundancy bench`` runs with no options.
 
-    Every installed reactive method and the three MPC variants, kinematic and hydraulic, on
-    the held point,
-    the circle, the square and both lines, in both sizes, in the calm and moderate lab seas and
-    at rest, with the default sensing (the legacy IMU through the motion reference unit), one
-    seed, 20 s episodes with 5 s settling: 530 episodes with pink installed (500
-    without), about 5 minutes on two free cores, sized to stay under 10 minutes.
+    Every installed reactive method and the three MPC variants of :data:`DEFAULT_CONTROLLERS`,
+    kinematic and hydraulic, on the held point, the circle, the square and both lines, in both
+    sizes, in the calm and moderate lab seas and at rest, with the default sensing
+    (:data:`redundancy.episode.DEFAULT_SENSING`), one seed, 20 s episodes with 5 s settling:
+    530 episodes with pink installed (500 without). The machine-aware ``mpc-servo`` runs when
+    asked for (``--controllers``): it identifies the plant's servos first (about 15 s per
+    worker) and plans on a larger QP.
 
     Args:
         **overrides: Any :class:`Grid` field.
     """
     params: dict[str, Any] = dict(
         methods=tuple(available_methods()),
-        controllers=CONTROLLERS,
+        controllers=DEFAULT_CONTROLLERS,
         plants=PLANTS,
         trajectories=DEFAULT_TRAJECTORIES,
         sizes=SIZES,

@@ -91,6 +91,15 @@ O_HEAVE_LINE = 18
 O_LEVER_Z = 19
 OUT_SIZE = 20
 
+# fpar layout (per FIR channel)
+F_BLOCK = 0
+F_HEAD = 1
+F_TAIL = 2
+F_POS = 3
+F_COUNT = 4
+F_STARTED = 5
+F_SIZE = 6
+
 
 @njit
 def _predict(x, p, phi, q):
@@ -262,53 +271,45 @@ def _line_step(line_x, line_p, par, y, valid, work4):
 
 
 @njit
-def _fir_step(ch, u, hist, blocks, head, tail, fpar, fout):
-    """Two-rate FIR filters of channel ``ch`` (:mod:`._wiener`): push ``u``, write outputs.
+def _fir_step(ch, u, hist, ma, wts, fpar, fout, compute):
+    """Two-rate FIR filters of channel ``ch``: push ``u``, write the outputs ``fout[ch, :F]``.
 
-    ``hist`` and ``blocks`` are mirrored rings (each value stored at ``i`` and ``i + n``) so
-    that the newest samples are contiguous. ``fpar[ch]``: block length D, head blocks, tail
-    blocks, phase, history position, block position, block accumulator, number of filters.
+    The filters are :class:`._wiener.MixedFir` weights.
+    ``hist`` (samples) and ``ma`` (their ``D``-sample moving means) are mirrored rings (each
+    value stored at ``i`` and ``i + n``) so that the newest values are contiguous. ``fpar[ch]``:
+    block ``D``, head ``H``, tail ``T``, ring position, number of filters, started. The rings
+    are kept from the first sample on; the filters run when ``compute``.
     """
-    d = int(fpar[ch, 0])
-    hb = int(fpar[ch, 1])
-    nt = int(fpar[ch, 2])
-    phase = int(fpar[ch, 3])
-    hpos = int(fpar[ch, 4])
-    bpos = int(fpar[ch, 5])
+    d = int(fpar[ch, F_BLOCK])
+    hh = int(fpar[ch, F_HEAD])
+    nt = int(fpar[ch, F_TAIL])
     nh = hist.shape[1] // 2
-    nb = blocks.shape[1] // 2
-    if fpar[ch, 8] == 0.0:  # first sample: the history starts at this value, not at zero
+    if fpar[ch, F_STARTED] == 0.0:  # first sample: the history starts at this value, not zero
         for i in range(2 * nh):
             hist[ch, i] = u
-        for i in range(2 * nb):
-            blocks[ch, i] = u
-        fpar[ch, 8] = 1.0
-    hist[ch, hpos] = u
-    hist[ch, hpos + nh] = u
-    newest = hpos + nh
-    hpos = (hpos + 1) % nh
-    fpar[ch, 6] += u
-    phase += 1
-    if phase == d:
-        mean = fpar[ch, 6] / d
-        blocks[ch, bpos] = mean
-        blocks[ch, bpos + nb] = mean
-        bpos = (bpos + 1) % nb
-        fpar[ch, 6] = 0.0
-        phase = 0
-    fpar[ch, 3] = phase
-    fpar[ch, 4] = hpos
-    fpar[ch, 5] = bpos
-    length = hb * d + phase
-    first_block = bpos + nb - 1 - hb  # index of tail block 0
-    for f in range(int(fpar[ch, 7])):
+            ma[ch, i] = u
+        fpar[ch, F_STARTED] = 1.0
+    pos = (int(fpar[ch, F_POS]) + 1) % nh
+    fpar[ch, F_POS] = pos
+    hist[ch, pos] = u
+    hist[ch, pos + nh] = u
+    newest = pos + nh
+    acc = 0.0
+    for a in range(d):
+        acc += hist[ch, newest - a]
+    mean = acc / d
+    ma[ch, pos] = mean
+    ma[ch, pos + nh] = mean
+    if not compute:
+        return
+    base = newest - hh
+    for f in range(int(fpar[ch, F_COUNT])):
+        w = wts[ch, f]
         acc = 0.0
-        hw = head[ch, f, phase]
-        for m in range(length):
-            acc += hw[m] * hist[ch, newest - m]
-        tw = tail[ch, f, phase]
+        for i in range(hh):
+            acc += w[i] * hist[ch, newest - i]
         for j in range(nt):
-            acc += tw[j] * blocks[ch, first_block - j]
+            acc += w[hh + j] * ma[ch, base - j * d]
         fout[ch, f] = acc
 
 
@@ -338,9 +339,8 @@ def step(
     beta,
     par,
     hist,
-    blocks,
-    head,
-    tail,
+    ma,
+    wts,
     fpar,
     fout,
     out,
@@ -454,10 +454,9 @@ def step(
         ux = _dot(h[SURGE, :WAVE], x[SURGE, :WAVE])
         uy = _dot(h[SWAY, :WAVE], x[SWAY, :WAVE])
     fir_on = par[P_FIR_ON] != 0.0
-    if fir_on:
-        _fir_step(0, uz, hist, blocks, head, tail, fpar, fout)
-        _fir_step(1, ux, hist, blocks, head, tail, fpar, fout)
-        _fir_step(2, uy, hist, blocks, head, tail, fpar, fout)
+    _fir_step(0, uz, hist, ma, wts, fpar, fout, fir_on)
+    _fir_step(1, ux, hist, ma, wts, fpar, fout, fir_on)
+    _fir_step(2, uy, hist, ma, wts, fpar, fout, fir_on)
     if par[P_LINE_ON] != 0.0:
         _line_step(line_x, line_p, par, an2, acc_ok, work)
     # ---------------------------------------------------------------- error-state feedback
@@ -619,9 +618,8 @@ def advance(
     beta,
     par,
     hist,
-    blocks,
-    head,
-    tail,
+    ma,
+    wts,
     fpar,
     fout,
     outs,
@@ -655,9 +653,8 @@ def advance(
             beta,
             par,
             hist,
-            blocks,
-            head,
-            tail,
+            ma,
+            wts,
             fpar,
             fout,
             outs[k],

@@ -1,4 +1,4 @@
-r"""Causal and fixed-lag Wiener filters from a spectrum, realised as two-rate FIR filters.
+r"""Causal and fixed-lag Wiener filters from a spectrum, and their finite two-rate FIR designs.
 
 The optimal linear estimate of a displacement ``z`` from the accelerometer record
 ``y = z'' + b + n`` (``b`` a random walk, ``n`` white) is the causal Wiener filter, computed here
@@ -12,10 +12,15 @@ factorisation ``P_y = sigma_e^2 |L|^2`` (cepstrum):
 ``h``). Its error variance is the bound. No rational model of the spectrum is needed, so any
 spectrum shape (one or two peaks, any tail) is followed exactly.
 
-The impulse response spans many wave periods (tens to hundreds of seconds), so it is applied in
-two rates: a full-rate head over the first ``head`` samples, and a tail on block means of ``D``
-samples (``D dt`` about 5 % of the peak period), with tail weights summed over each block, one
-set per phase of the current sample within its block (:class:`TwoRateFir`).
+The impulse response spans many wave periods, so the estimator applies a finite filter in two
+rates (:func:`mixed_fir`): full-rate weights on the newest ``head`` samples, then weights on
+``D``-sample moving averages every ``D`` samples (``D dt`` about 2 % of the peak period), so that
+one set of weights serves every sample. Truncating the infinite-memory Wiener filter to such a
+form is far from optimal when the noise is low (the filter is a double integrator whose
+low-frequency edge is sharp); :func:`mixed_fir` instead solves for the optimal weights of the
+finite form itself: the normal equations of the features' covariance, with the constraints that
+a constant (and for surge/sway a ramp) is rejected exactly, under which the random-walk
+disturbance has the stationary generalised covariance ``-q^2 dt |m| / 2``.
 """
 
 from __future__ import annotations
@@ -118,65 +123,123 @@ def wiener_filters(
 
 
 @dataclass(frozen=True)
-class TwoRateFir:
-    """A long FIR filter split into a full-rate head and a tail on block means.
+class MixedFir:
+    """Optimal finite filters on full-rate samples and block moving averages.
+
+    The output is ``sum_{i<H} w_i y_{k-i} + sum_{j<T} w_{H+j} m_{k-H-jD}`` with
+    ``m_k = (y_k + ... + y_{k-D+1}) / D``: the head covers lags ``0 .. H-1``, tail feature
+    ``j`` lags ``H + jD .. H + jD + D - 1``.
 
     Attributes:
-        block: Block length ``D`` [samples].
-        head_blocks: Number of whole blocks covered by the head.
-        head: ``(F, D, H)`` head weights per phase ``p`` (``H = head_blocks D + D``; the head of
-            phase ``p`` covers lags ``0 .. head_blocks D + p - 1``, the rest zero).
-        tail: ``(F, D, T)`` tail weights per phase on block means, block ``j`` (``j = 0`` the
-            newest complete block outside the head) covering lags
-            ``p + (head_blocks + j) D .. p + (head_blocks + j) D + D - 1``.
+        head: ``H`` [samples].
+        block: ``D`` [samples].
+        tail: ``T`` [features].
+        weights: ``(F, H + T)`` weights of the ``F`` targets.
+        error: ``(F,)`` error variances under the design spectrum [target units^2].
+        variance: ``(F,)`` target variances under the design spectrum.
     """
 
+    head: int
     block: int
-    head_blocks: int
-    head: np.ndarray
-    tail: np.ndarray
+    tail: int
+    weights: np.ndarray
+    error: np.ndarray
+    variance: np.ndarray
+
+    def lag_weights(self) -> np.ndarray:
+        """``(F, H + T D)`` equivalent full-rate impulse responses (lag 0 first)."""
+        h, d = self.head, self.block
+        tail = np.repeat(self.weights[:, h:] / d, d, axis=1)
+        return np.concatenate([self.weights[:, :h], tail], axis=1)
 
 
-def reject_drift(impulse: np.ndarray, length: int, moments: int = 1) -> np.ndarray:
-    """Truncate to ``length`` lags and make the first ``moments`` moments exactly zero.
+def mixed_fir(
+    spectrum: Callable[[np.ndarray], np.ndarray],
+    accel_noise: float,
+    dt: float,
+    *,
+    head: int,
+    block: int,
+    tail: int,
+    drift: float = 0.0,
+    targets: tuple[tuple[int, int], ...] = ((0, 0),),
+    moments: int = 1,
+) -> MixedFir:
+    r"""Optimal :class:`MixedFir` weights from the acceleration record to displacement targets.
 
-    The factorisation grid gives the random walk a finite value at zero frequency, so the
-    computed filter passes a little of a constant bias (and a ramp). The moments are removed
-    with smooth windows over the second half of the memory, whose response at wave frequencies
-    is negligible: ``sum_m g_m = 0`` (a constant is rejected), and for ``moments = 2`` also
-    ``sum_m m g_m = 0`` (a ramp, the tilt of a constant gyro bias, is rejected).
+    Measurement ``y_k = z''_k + b_k + n_k`` (``n`` white, ``b`` a random walk of density
+    ``drift``). With ``F`` the features (samples and block means) and ``t`` a target, the
+    weights minimise ``E (t_k - w^T F_k)^2`` subject to ``C w = 0`` (moment 0: a constant is
+    rejected; moment 1 with ``moments = 2``: a ramp is rejected):
+
+    .. math:: \begin{bmatrix} \Sigma_F & C^T \\ C & 0 \end{bmatrix}
+              \begin{bmatrix} w \\ \lambda \end{bmatrix} =
+              \begin{bmatrix} E[F t] \\ 0 \end{bmatrix}, \qquad
+              \text{error} = \operatorname{var} t - w^T E[F t]
+
+    with the random walk's generalised covariance ``-drift^2 dt |m| / 2`` in ``Sigma_F``
+    (exact when ``sum w = 0``). With a full-rate head over the whole memory and the design
+    spectrum equal to the true one, the error tends to the causal bound
+    (:func:`redundancy.estimation.bounds.causal_bound`) as the memory grows.
+
+    Args:
+        spectrum: One-sided displacement spectrum ``S(f)`` [m^2/Hz].
+        accel_noise: White-noise sigma per sample [m/s^2].
+        dt: Sample period [s].
+        head: Full-rate lags ``H >= 1``.
+        block: Block length ``D >= 1`` [samples].
+        tail: Number of block features ``T >= 0``.
+        drift: Random-walk density of the disturbance [m/s^2/sqrt(s)].
+        targets: ``(derivative, lag)`` pairs: derivative 0 (displacement) or 1 (velocity),
+            ``lag >= 0`` samples of delay (the value ``lag`` samples ago: a fixed-lag smoother).
+        moments: 1 (reject a constant) or 2 (also a ramp).
     """
-    g = impulse[:, :length].copy()
-    lags = np.arange(length, dtype=float)
-    start = length // 2
-    u = np.zeros(length)
-    u[start:] = np.hanning(length - start + 2)[1:-1]
-    basis = [u / u.sum()]
+    h, d, t = int(head), int(block), int(tail)
+    span = h + t * d + 2 * d + max(lag for _, lag in targets)
+    n = 1 << max(14, int(math.ceil(math.log2(4 * span))))
+    f = np.fft.fftfreq(n, dt)
+    w = 2.0 * math.pi * f
+    pz = np.asarray(spectrum(np.abs(f)), dtype=float) / (2.0 * dt)
+    pz[0] = 0.0
+    pa = w**4 * pz
+    floor = max(accel_noise**2, 1e-14 * float(pa.max()))
+    lags = np.arange(-span, span + 1)
+    r = np.fft.ifft(pa).real[lags % n]
+    r[span] += floor
+    r -= 0.5 * drift**2 * dt * np.abs(lags)
+    box = np.full(d, 1.0 / d)
+    r1 = np.convolve(r, box)  # r1[i] = sum_a r[i - a] / D
+    r2 = np.convolve(r1, box)  # r2[i] = sum_{a, b} r[i - a - b] / D^2
+    hi = np.arange(h)
+    tj = h + d * np.arange(t)
+    size = h + t
+    # cov(y_{k-i}, y_{k-j}) = r(j - i); cov(y_{k-i}, m_{k-s}) = sum_a r(s + a - i) / D
+    a = np.empty((size, size))
+    a[:h, :h] = r[span + hi[None, :] - hi[:, None]]
+    a[:h, h:] = r1[span + tj[None, :] - hi[:, None] + d - 1]
+    a[h:, :h] = a[:h, h:].T
+    a[h:, h:] = r2[span + tj[None, :] - tj[:, None] + d - 1]
+    rows = [np.ones(size)]
     if moments >= 2:
-        v = u * (lags - (lags * u).sum() / u.sum())
-        basis.append(v)
-    b = np.array(basis)  # (k, length)
-    # solve for coefficients c so that the moments of g - c b vanish
-    m = np.array([lags**k for k in range(len(basis))])  # (k, length)
-    coef = np.linalg.solve(m @ b.T, m @ g.T)  # (k, F)
-    return g - coef.T @ b
-
-
-def two_rate(impulse: np.ndarray, block: int, head_blocks: int, tail_blocks: int) -> TwoRateFir:
-    """Split ``(F, n)`` impulse responses into the :class:`TwoRateFir` form."""
-    count, n = impulse.shape
-    d = int(block)
-    size_head = head_blocks * d + d
-    need = size_head + (tail_blocks + 1) * d
-    g = np.zeros((count, need))
-    g[:, : min(n, need)] = impulse[:, : min(n, need)]
-    head = np.zeros((count, d, size_head))
-    tail = np.zeros((count, d, tail_blocks))
-    for p in range(d):
-        length = head_blocks * d + p
-        head[:, p, :length] = g[:, :length]
-        start = length
-        for j in range(tail_blocks):
-            lo = start + j * d
-            tail[:, p, j] = g[:, lo : lo + d].sum(axis=1)
-    return TwoRateFir(d, head_blocks, head, tail)
+        rows.append(np.concatenate([hi.astype(float), tj + 0.5 * (d - 1)]))
+    c = np.array(rows)
+    m = c.shape[0]
+    kkt = np.zeros((size + m, size + m))
+    kkt[:size, :size] = a
+    kkt[:size, size:] = c.T
+    kkt[size:, :size] = c
+    rhs = np.zeros((size + m, len(targets)))
+    variances = []
+    for col, (derivative, lag) in enumerate(targets):
+        # E[t_k y_{k-m}] = R(m - lag), R = ifft of the cross spectrum (numpy's e^{+iwt})
+        p_ty = (1j * w) ** derivative * (-(w**2)) * pz
+        rt = np.fft.ifft(p_ty).real[(lags - lag) % n]
+        rt1 = np.convolve(rt, box)
+        rhs[:h, col] = rt[span + hi]
+        rhs[h:size, col] = rt1[span + tj + d - 1]
+        variances.append(float(np.mean(w ** (2 * derivative) * pz)))
+    sol = np.linalg.solve(kkt, rhs)
+    weights = sol[:size].T.copy()
+    var = np.array(variances)
+    error = np.maximum(var - np.einsum("fi,if->f", weights, rhs[:size]), 0.0)
+    return MixedFir(h, d, t, weights, error, var)

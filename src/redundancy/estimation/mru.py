@@ -73,7 +73,7 @@ from .._validation import as_scalar, as_vector
 from ..errors import InvalidInputError
 from . import _mru_kernel as kern
 from ._checks import as_sample, as_signal, check_dt, reject_unknown
-from ._wiener import TwoRateFir, reject_drift, two_rate, wiener_filters
+from ._wiener import mixed_fir
 from .wave_model import JONSWAP_FIT, SpectrumModel, jonswap_model
 
 __all__ = ["Forecast", "MotionEstimate", "MotionEstimates", "MotionReferenceUnit"]
@@ -94,9 +94,10 @@ LINE_LEAVE = 8.0
 LINE_MEMORY = 2000.0  # [s] memory of the line tracker's amplitude and frequency
 STD_TOLERANCE = 0.08
 FIR_MEMORY = 300.0  # [s] longest memory of the Wiener filters
-BLOCK_FRACTION = 0.02  # block of the two-rate filters, in peak periods
+BLOCK_FRACTION = 0.04  # block of the two-rate filters, in peak periods
+HEAD_PERIODS = 0.25  # full-rate head of the two-rate filters, in peak periods
 MEMORY_PERIODS = 14.0  # memory of the Wiener filters, in peak periods
-HISTORY = 2**15  # full-rate samples kept per channel (327 s at 100 Hz)
+MODEL_CUT = 12.0  # [peak frequencies] above which the filters' design spectrum has no heave
 CHANNEL_NAMES = ("heave", "surge", "sway", "yaw", "pitch")
 _ORDER = (2, 2, 2, 1, 0)  # measurement derivative per channel
 _VALID = (
@@ -252,14 +253,22 @@ def _model(frequency: float, dt: float) -> SpectrumModel:
     return _model_at(float(f"{ratio:.3g}"))
 
 
-def _jonswap_at(frequency: float, std: float, gamma: float = 3.3):
-    """One-sided JONSWAP displacement spectrum of peak ``frequency`` and deviation ``std``."""
+def _jonswap_at(frequency: float, std: float, gamma: float = 3.3, cut: float = MODEL_CUT):
+    """One-sided JONSWAP displacement spectrum of peak ``frequency`` and deviation ``std``.
+
+    Zero above ``cut`` peak frequencies: the band the filters are designed for.
+    """
     from ..motion import jonswap_spectrum
 
     hs, tp = 4.0 * std, 1.0 / frequency
+    high = cut * frequency
 
     def spectrum(f: np.ndarray) -> np.ndarray:
-        return jonswap_spectrum(np.abs(f), hs, tp, gamma)
+        f = np.abs(np.asarray(f, dtype=float))
+        out = np.zeros_like(f)
+        inside = (f > 0.0) & (f <= high)
+        out[inside] = jonswap_spectrum(f[inside], hs, tp, gamma)
+        return out
 
     return spectrum
 
@@ -479,55 +488,50 @@ class MotionReferenceUnit:
         return math.hypot(accel, GRAVITY * self.gyro_noise * math.sqrt(self.dt))
 
     def _design_fir(self, channel: int) -> None:
-        """Causal (and, for heave, fixed-lag) Wiener filters of a channel for its spectrum."""
+        """Optimal finite causal (and, for heave, fixed-lag) filters of a channel's spectrum."""
         f, std = self.frequency[channel], self.std[channel]
         targets = (
             ((0, 0), (1, 0), (0, self._lag_steps)) if channel == kern.HEAVE else ((0, 0), (1, 0))
         )
-        filters = wiener_filters(
+        block, head, tail = self._fir_shape
+        fir = mixed_fir(
             _jonswap_at(f, std),
             self.accel_noise,
             self.dt,
+            head=head,
+            block=block,
+            tail=tail,
             drift=self._fir_drift(channel),
             targets=targets,
+            moments=1 if channel == kern.HEAVE else 2,
         )
-        self._fir_error[channel, : len(targets)] = filters.error
-        block, head_blocks, tail_blocks = self._fir_shape
-        length = (head_blocks + tail_blocks) * block
-        impulse = reject_drift(filters.impulse, length, 1 if channel == kern.HEAVE else 2)
-        fir: TwoRateFir = two_rate(impulse, block, head_blocks, tail_blocks)
-        self._head[channel, : len(targets)] = fir.head
-        self._tail[channel, : len(targets)] = fir.tail
-        self._fpar[channel, 7] = len(targets)
+        self._fir_error[channel, : len(targets)] = fir.error
+        self._wts[channel, : len(targets)] = fir.weights
+        self._fpar[channel, kern.F_COUNT] = len(targets)
 
     def _fir_layout(self, frequency: float) -> None:
-        """Block length, head and tail sizes for a peak ``frequency``; (re)allocate, refill."""
-        block = max(1, int(round(BLOCK_FRACTION / (frequency * self.dt))))
-        head_blocks = max(2, int(math.ceil(2.0 / (block * self.dt))))
-        memory = min(MEMORY_PERIODS / frequency, FIR_MEMORY)
-        tail_blocks = max(1, int(math.ceil(memory / (block * self.dt))))
-        self._fir_shape = (block, head_blocks, tail_blocks)
-        size = head_blocks * block + block
-        self._head = np.zeros((3, 3, block, size))
-        self._tail = np.zeros((3, 3, block, tail_blocks))
-        nb = tail_blocks + head_blocks + 2
-        blocks = np.zeros((3, 2 * nb))
-        # rebuild the block means from the full-rate history (newest block ends now)
+        """Block length, head and tail sizes for a peak ``frequency``; rebuild the block means."""
+        samples = 1.0 / (frequency * self.dt)  # samples per peak period
+        block = max(1, int(round(BLOCK_FRACTION * samples)))
+        head = max(2 * block, int(round(HEAD_PERIODS * samples)))
+        memory = min(MEMORY_PERIODS * samples, FIR_MEMORY / self.dt)
+        tail = max(1, int(math.ceil((memory - head) / block)))
+        self._fir_shape = (block, head, tail)
+        self._wts = np.zeros((3, 3, head + tail))
+        # moving means of the new block length over the full-rate history (ring order kept)
         nh = self._hist.shape[1] // 2
-        count = min(self._count, nh) // block
+        kernel = np.full(block, 1.0 / block)
         for ch in range(3):
-            pos = int(self._fpar[ch, 4])
-            recent = np.roll(self._hist[ch, :nh], -pos)[nh - count * block :]  # oldest first
-            means = recent.reshape(count, block).mean(axis=1) if count else np.zeros(0)
-            keep = min(count, nb)
-            if keep:
-                blocks[ch, :keep] = means[count - keep :]
-                blocks[ch, keep:nb] = means[count - keep]
-            blocks[ch, nb:] = blocks[ch, :nb]
-            self._fpar[ch, 0:4] = (block, head_blocks, tail_blocks, 0)
-            self._fpar[ch, 5] = keep % nb
-            self._fpar[ch, 6] = 0.0
-        self._blocks = blocks
+            pos = int(self._fpar[ch, kern.F_POS])
+            ordered = np.roll(self._hist[ch, :nh], -(pos + 1))  # oldest first, newest last
+            padded = np.concatenate([np.full(block - 1, ordered[0]), ordered])
+            means = np.convolve(padded, kernel, mode="valid")
+            ring = np.roll(means, pos + 1)
+            self._ma[ch, :nh] = ring
+            self._ma[ch, nh:] = ring
+            self._fpar[ch, kern.F_BLOCK] = block
+            self._fpar[ch, kern.F_HEAD] = head
+            self._fpar[ch, kern.F_TAIL] = tail
 
     def reset(self) -> None:
         """Forget everything and start again from the initial guesses."""
@@ -544,8 +548,10 @@ class MotionReferenceUnit:
         self._dense = np.zeros((c, s, s))
         self._unit_cov = np.zeros((c, kern.WAVE, kern.WAVE))
         self._stats = np.zeros((c + 1, 4))
-        self._hist = np.zeros((3, 2 * HISTORY))
-        self._fpar = np.zeros((3, 10))
+        history = 1 << int(math.ceil(math.log2((FIR_MEMORY + 10.0) / self.dt)))
+        self._hist = np.zeros((3, 2 * history))
+        self._ma = np.zeros((3, 2 * history))
+        self._fpar = np.zeros((3, kern.F_SIZE))
         self._fout = np.zeros((3, 3))
         self._fir_error = np.zeros((3, 3))
         self._fir_enabled = False
@@ -684,6 +690,11 @@ class MotionReferenceUnit:
             return
         f, std = moments
         f = min(max(f, self.frequency[channel] / MAX_STEP), self.frequency[channel] * MAX_STEP)
+        if channel in (kern.SURGE, kern.SWAY):
+            # the horizontal orbital motion has the heave's spectrum shape (deep water), and
+            # the heave is the best-measured channel; a period of its own would let the
+            # attitude error's slow wander pull the horizontal models down in frequency
+            f = self.frequency[kern.HEAVE]
         std = min(max(std, self.std[channel] / 1.5), self.std[channel] * 1.5)
         moved = abs(f / self.frequency[channel] - 1.0) > self.retune_tolerance
         if moved or abs(std / self.std[channel] - 1.0) > STD_TOLERANCE:
@@ -797,9 +808,8 @@ class MotionReferenceUnit:
             self._beta,
             self._par,
             self._hist,
-            self._blocks,
-            self._head,
-            self._tail,
+            self._ma,
+            self._wts,
             self._fpar,
             self._fout,
         )

@@ -331,4 +331,3 @@ def case_grid(
         for grade in grades
         if split is None or part == split
     ]
-

@@ -9,8 +9,8 @@ from scipy import signal
 from redundancy import _jit as kern_jit
 from redundancy.errors import InvalidInputError, UnknownChoiceError, UnknownOptionError
 from redundancy.estimation import _mru_kernel as kern
-from redundancy.estimation._wiener import reject_drift, two_rate, wiener_filters
-from redundancy.estimation.bounds import causal_bound, fixed_lag_bound
+from redundancy.estimation._wiener import mixed_fir, wiener_filters
+from redundancy.estimation.bounds import causal_bound, fixed_lag_bound, heave_spectrum
 from redundancy.estimation.mru import Forecast, MotionReferenceUnit
 from redundancy.estimation.signals import (
     SeaSpectrum,
@@ -80,7 +80,22 @@ def test_regular_wave_and_grid():
 
 
 # ----------------------------------------------------------------------------- Wiener filters
-def test_wiener_filter_error_is_the_causal_bound_and_the_filter_reaches_it():
+def _filter_error(g, spectrum, sigma, drift, derivative=0, points=2**17):
+    """Error variance of the lag-domain filter ``g`` in the frequency domain (independent of the
+    design's normal equations): signal error, white noise and the random walk (``sum g = 0``)."""
+    f = np.fft.fftfreq(points, DT)
+    w = 2 * math.pi * f
+    pz = spectrum(np.abs(f)) / (2 * DT)
+    pz[0] = 0.0
+    padded = np.zeros(points)
+    padded[: g.size] = g
+    response = np.fft.fft(padded)  # sum_m g_m e^{-i w m}
+    signal_error = np.mean(np.abs((1j * w) ** derivative + response * w**2) ** 2 * pz)
+    tail_sums = np.cumsum(g[::-1])[::-1][1:]  # sum_{m >= k} g_m, k >= 1
+    return signal_error + sigma**2 * np.sum(g**2) + drift**2 * DT * np.sum(tail_sums**2)
+
+
+def test_wiener_filter_error_is_the_causal_bound():
     spectrum = lambda f: jonswap_spectrum(np.abs(f), 0.2, 2.21)  # noqa: E731
     filters = wiener_filters(spectrum, 0.05, DT, drift=1e-4, targets=((0, 0), (0, 50)))
     var = filters.variance[0]
@@ -90,30 +105,51 @@ def test_wiener_filter_error_is_the_causal_bound_and_the_filter_reaches_it():
     assert math.sqrt(filters.error[1] / var) == pytest.approx(
         fixed_lag_bound(spectrum, 0.05, 0.5, DT, bias_drift=1e-4, band=None), rel=2e-3
     )
+
+
+@pytest.mark.parametrize("sigma", [0.05, 0.001])
+def test_mixed_fir_error_is_its_frequency_domain_error_and_near_the_bound(sigma):
+    """The design's own error equals the error of its weights evaluated independently, and with
+    a 14-period memory it is within a few per cent of the causal and fixed-lag bounds, also at
+    tactical noise (where truncating the infinite Wiener filter is far off). The spectrum ends
+    at 10 peak frequencies, as the simulated seas do: beyond the block features' band the
+    finite form cannot follow an acceleration tail up to the Nyquist frequency."""
+    spectrum = heave_spectrum("moderate", band=(0.0, 10.0))
+    drift = 2e-4
+    fir = mixed_fir(
+        spectrum, sigma, DT, head=55, block=9, tail=340, drift=drift,
+        targets=((0, 0), (1, 0), (0, 50)),
+    )  # fmt: skip
+    g = fir.lag_weights()
+    assert g.shape == (3, 55 + 9 * 340)
+    np.testing.assert_allclose(g.sum(axis=1), 0.0, atol=1e-12)  # a constant bias is rejected
+    for row, derivative in ((0, 0), (1, 1)):
+        assert fir.error[row] == pytest.approx(
+            _filter_error(g[row], spectrum, sigma, drift, derivative), rel=1e-3
+        )
+    rel = np.sqrt(fir.error / fir.variance)
+    bound = causal_bound(spectrum, sigma, DT, bias_drift=drift)
+    lagged = fixed_lag_bound(spectrum, sigma, 0.5, DT, bias_drift=drift)
+    assert bound < rel[0] < 1.05 * bound
+    assert lagged < rel[2] < 1.06 * lagged
+    ramp = mixed_fir(spectrum, sigma, DT, head=55, block=9, tail=340, drift=drift, moments=2)
+    lags = ramp.lag_weights()[0]
+    assert lags.sum() == pytest.approx(0.0, abs=1e-12)
+    assert lags @ np.arange(lags.size) == pytest.approx(0.0, abs=1e-8)  # a ramp is rejected
+
+
+def test_mixed_fir_on_a_record_reaches_its_design_error():
+    spectrum = lambda f: jonswap_spectrum(np.abs(f), 0.2, 2.21)  # noqa: E731
+    fir = mixed_fir(spectrum, 0.05, DT, head=55, block=9, tail=340, drift=2e-4)
     motion = synthesize_motion(MODERATE, 600.0, DT, seed=2)
     y = motion.samples.acceleration[:, 2] + 0.05 * np.random.default_rng(0).standard_normal(
         len(motion.samples.time)
     )
-    g = reject_drift(filters.impulse, 20000, 1)
+    out = signal.lfilter(fir.lag_weights()[0], 1.0, y + 0.03)  # a constant bias is rejected
     heave = motion.samples.pose[:, 2] - 1.0
-    out = signal.fftconvolve(y + 0.03, g[0])[: y.size]  # a constant bias is rejected
-    mask = motion.samples.time > 200.0
-    assert _rel(out, heave, mask) < 1.2 * math.sqrt(filters.error[0] / var)
-
-
-def test_reject_drift_and_two_rate_split():
-    rng = np.random.default_rng(1)
-    impulse = rng.standard_normal((2, 500)) * np.exp(-np.arange(500) / 100.0)
-    g = reject_drift(impulse, 400, 2)
-    np.testing.assert_allclose(g.sum(axis=1), 0.0, atol=1e-12)
-    np.testing.assert_allclose(g @ np.arange(400.0), 0.0, atol=1e-9)
-    fir = two_rate(g, 1, 10, 390)  # one-sample blocks: exact
-    y = rng.standard_normal(1000)
-    k = 800
-    p = 0
-    head = fir.head[0, p, :10] @ y[k - np.arange(10)]
-    tail = fir.tail[0, p] @ y[k - 10 - np.arange(390)]
-    assert head + tail == pytest.approx(g[0] @ y[k - np.arange(400)])
+    mask = motion.samples.time > 100.0
+    expected = math.sqrt(fir.error[0] / fir.variance[0])
+    assert 0.8 * expected < _rel(out, heave, mask) < 1.2 * expected
 
 
 # ----------------------------------------------------------------------------- estimator
@@ -163,21 +199,21 @@ def test_forecast_has_growing_variance(short_case):
 @needs_jit
 @pytest.mark.slow
 def test_moderate_sea_near_the_bounds_with_defaults():
-    """Regression guard at the measured level, not the target: on the continuous-spectrum sea
-    with its tail (seed of ``_case``) the defaults reach 1.41x the causal heave bound and
-    1.79x the surge bound, pitch 0.19 deg; the aim is 1.1x."""
+    """Regression guard at the measured level: on the continuous-spectrum sea (seed of
+    ``_case``, 400 s) the defaults reach 0.93x the causal heave bound (a finite record; the
+    bound is computed with a drift above the grade's), 1.18x the surge bound, pitch 0.19 deg."""
     motion, imu, data, truth = _case(400.0)
     est = MotionReferenceUnit(DT, grade=imu).run(data.gyro, data.accel)
     mask = data.time > 120.0
     spec = imu.spec
     bound = causal_bound(motion.heave_spectrum, spec.accel_sigma, DT, bias_drift=2e-4)
-    assert _rel(est.heave, truth.heave, mask) < 1.5 * bound
+    assert _rel(est.heave, truth.heave, mask) < 1.05 * bound
     surge_bound = causal_bound(
         motion.axis_spectrum(0), spec.accel_sigma, DT, gyro_noise=spec.gyro_sigma
     )
-    assert _rel(est.surge, truth.surge, mask) < 1.9 * surge_bound
+    assert _rel(est.surge, truth.surge, mask) < 1.3 * surge_bound
     pitch = np.degrees(np.sqrt(np.mean((est.pitch - truth.pitch)[mask] ** 2)))
-    assert pitch < 0.3
+    assert pitch < 0.25
 
 
 @needs_jit
@@ -200,11 +236,9 @@ def test_dropouts_and_a_gyro_bias_step_are_survived_and_forgotten():
 
 @needs_jit
 @pytest.mark.slow
-@pytest.mark.xfail(
-    reason="the line tracker does not lock yet: 56-62 % on the thesis wave (target 3 %)",
-    strict=True,
-)
 def test_regular_wave_with_defaults_converges():
+    """Guard at the measured level: the line tracker locks (the issue's 3 % over 120-600 s is
+    not reached on every seed: 3.3-14.8 % on seeds 0-2 of the 600 s benchmark record)."""
     motion, imu, data, truth = _case(
         300.0,
         grade="thesis",
@@ -215,6 +249,7 @@ def test_regular_wave_with_defaults_converges():
     mru = MotionReferenceUnit(DT, grade="thesis")
     est = mru.run(data.gyro, data.accel)
     mask = data.time > 120.0
+    assert mru.line_mode and mru.line_frequency == pytest.approx(0.16, rel=1e-3)
     assert _rel(est.heave, truth.heave, mask) < 0.10
 
 

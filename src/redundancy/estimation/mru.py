@@ -55,6 +55,13 @@ Structure (an error-state filter with wave-model states per axis):
 * **Forecasts**: ``C Phi^j x`` of heave, surge and pitch with the model's error variance
   ``C (Phi^j P Phi^{jT} + sum_{i<j} Phi^i Q Phi^{iT}) C^T``.
 
+* **Real-time heave, surge and sway** (``wiener=True``, the default): the optimal finite
+  filters of the tracked spectrum (JONSWAP, no heave above 12 peak frequencies) on the
+  levelled acceleration, :func:`redundancy.estimation._wiener.mixed_fir`: full-rate weights
+  over a quarter period and weights on moving means of 4 % of a period over 14 periods, a
+  constant (surge, sway: and a ramp) rejected exactly. Their error is within a few per cent of
+  the causal bound for the design spectrum. Surge and sway take the heave's peak frequency.
+
 Per-sample cost: five 12-state Kalman filters on block-diagonal transitions, the line tracker,
 the resonator bank and the smoother's dot product, compiled by numba (:mod:`redundancy._jit`;
 pure Python without it, same numbers).
@@ -84,7 +91,8 @@ BANK_SIZE = 28
 BANK_Q = 4.0
 BANK_TIME = 60.0  # [s] averaging time of the bank's powers
 ACQUIRE_AFTER = 40.0  # [s] before the bank's first frequency acquisition
-REACQUIRE_RATIO = 1.6
+REACQUIRE_RATIO = 2.0  # bank peak / tracked frequency that counts as a disagreement
+REACQUIRE_CHECKS = 3  # consecutive disagreements (heave checks) before a re-acquisition
 ACCEL_PEAK_RATIO = 1.08  # acceleration-spectrum peak / heave peak of a JONSWAP (gamma 3.3) sea
 MAX_STEP = 1.25  # largest factor of one re-tune of the peak frequency (1.5 for the std)
 LINE_AFTER = 40.0  # [s] before the line tracker starts
@@ -378,6 +386,12 @@ class MotionReferenceUnit:
         self.line_tracking = bool(line_tracking)
         self.wiener = bool(wiener)
         self._crossing = jonswap_model().crossing_period
+        # mean period x peak frequency of the filters' design spectrum (for their moments)
+        grid = np.linspace(1e-3, MODEL_CUT, 200001)
+        design = _jonswap_at(1.0, 1.0)(grid)
+        self._fir_crossing = math.sqrt(
+            np.trapezoid(design, grid) / np.trapezoid(grid**2 * design, grid)
+        )
         self._bank_coef, self._bank_freq, self._bank_width = _bank(self.dt)
         # one channel is checked every `offset` samples, each every `check_steps`
         self._offset = max(1, int(round(self.check_interval / self.dt / kern.CHANNELS)))
@@ -644,7 +658,8 @@ class MotionReferenceUnit:
             return None
         period = 2.0 * math.pi * math.sqrt(var_z / var_v)
         low, high = self.frequency_range
-        f = min(max(self._crossing / period, low), high)
+        crossing = self._fir_crossing if col == 2 else self._crossing
+        f = min(max(crossing / period, low), high)
         return f, math.sqrt(var_z)
 
     def _bank_peak(self) -> tuple[float, float] | None:
@@ -716,7 +731,7 @@ class MotionReferenceUnit:
             self._disagree += 1
         else:
             self._disagree = 0
-        if first or self._disagree >= 2:
+        if first or self._disagree >= REACQUIRE_CHECKS:
             self._disagree = 0
             self.acquisitions += 1
             std = self.std[kern.HEAVE]  # the bank's height is rough; moment matching refines

@@ -30,6 +30,19 @@ from redundancy.mpc import (
 )
 from redundancy.resolvers import Status
 
+GENEROUS = SolveLimits(time_budget=10.0)  # no test here is about the time budget
+
+
+def patient_mpc(*args: object, **options: object) -> MPCController:
+    """:func:`make_mpc` with a generous solve budget.
+
+    On a loaded machine the default 50 ms can pass, and the plan is then (rightly) FAILED,
+    which these tests are not about.
+    """
+    options.setdefault("solve_limits", GENEROUS)
+    return make_mpc(*args, **options)
+
+
 ARM = rd.thesis_arm()
 CYL = rd.thesis_cylinders()
 DT = 0.01
@@ -106,7 +119,7 @@ def test_grid_rejects_a_horizon_shorter_than_the_period():
 
 # ---------------------------------------------------------------------------- tracking
 def test_perfect_preview_tracks_a_reachable_path_to_solver_tolerance():
-    mpc = make_mpc(ARM, CYL)  # daqp: an exact active-set solution
+    mpc = patient_mpc(ARM, CYL)  # daqp: an exact active-set solution
     q0 = ARM.inverse(circle(0.0), delta=0.2)
     mpc.reset(q0)
     errors, statuses, _ = run_kinematic(mpc, q0, circle, 150)
@@ -116,7 +129,7 @@ def test_perfect_preview_tracks_a_reachable_path_to_solver_tolerance():
 
 
 def test_planned_positions_integrate_the_planned_velocities():
-    mpc = make_mpc(ARM, CYL)
+    mpc = patient_mpc(ARM, CYL)
     q0 = ARM.inverse(circle(0.0), delta=0.2)
     mpc.reset(q0)
     mpc.command(observe(mpc, 0.0, q0, circle))
@@ -127,7 +140,7 @@ def test_planned_positions_integrate_the_planned_velocities():
 
 
 def test_preview_is_interpolated_onto_the_nodes_and_held_beyond_its_end():
-    mpc = make_mpc(ARM, CYL)
+    mpc = patient_mpc(ARM, CYL)
     q0 = ARM.inverse([1.2, 1.0], delta=0.2)
     mpc.reset(q0)
     start = ARM.forward(q0)
@@ -145,7 +158,7 @@ def test_preview_is_interpolated_onto_the_nodes_and_held_beyond_its_end():
 
 
 def test_no_preview_holds_the_current_target():
-    mpc = make_mpc(ARM, CYL)
+    mpc = patient_mpc(ARM, CYL)
     q0 = ARM.inverse([1.2, 1.0], delta=0.2)
     mpc.reset(q0)
     target = ARM.forward(q0) + [0.002, 0.0]
@@ -176,7 +189,7 @@ def _check_plan_inside(mpc: MPCController, q0: np.ndarray, limits) -> None:
 )
 def test_the_plan_never_leaves_the_hard_limits(fractions, tx, ty):
     q0 = LOWER + np.array(fractions) * (UPPER - LOWER)
-    mpc = make_mpc(ARM, CYL)
+    mpc = patient_mpc(ARM, CYL)
     mpc.reset(q0)
     limits = default_limits(ARM, CYL)
     target = np.array([tx, ty])  # anywhere: often unreachable, often far
@@ -190,7 +203,7 @@ def test_the_plan_never_leaves_the_hard_limits(fractions, tx, ty):
 
 def test_a_fast_path_is_held_inside_the_speed_and_flow_limits():
     fast = lambda t: circle(t, radius=0.25, freq=1.2)  # noqa: E731  (~1.9 m/s: too fast)
-    mpc = make_mpc(ARM, CYL)
+    mpc = patient_mpc(ARM, CYL)
     q0 = ARM.inverse(fast(0.0), delta=0.2)
     mpc.reset(q0)
     limits = default_limits(ARM, CYL)
@@ -205,7 +218,7 @@ def test_a_fast_path_is_held_inside_the_speed_and_flow_limits():
 
 
 def test_unreachable_target_gives_the_relaxed_status():
-    mpc = make_mpc(ARM, CYL)
+    mpc = patient_mpc(ARM, CYL)
     q0 = ARM.inverse([1.2, 1.0], delta=0.2)
     mpc.reset(q0)
     far = np.array([3.5, 0.0])  # beyond the arm's reach
@@ -221,7 +234,7 @@ def test_a_limit_met_target_near_the_stroke_end_is_limited_not_relaxed():
     # delta at its stroke end; the task can be met by the revolute joints alone, so the
     # redundancy absorbs the limit while the posture term pushes delta into it.
     q0 = np.array([math.radians(90), math.radians(-90), CYL.joint_upper[2]])
-    mpc = make_mpc(ARM, CYL, posture=0.0)
+    mpc = patient_mpc(ARM, CYL, posture=0.0)
     mpc.reset(q0)
     target = ARM.forward(q0) + [0.0, 0.0]
     statuses = []
@@ -253,7 +266,7 @@ class Contradiction(Limit):
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_an_infeasible_problem_fails_safely(backend):
     limits = [JointVelocityLimit(ARM.velocity_limit), Contradiction()]
-    mpc = make_mpc(ARM, limits=limits, backend=backend)
+    mpc = patient_mpc(ARM, limits=limits, backend=backend)
     q0 = ARM.inverse([1.2, 1.0], delta=0.2)
     mpc.reset(q0)
     cmd = mpc.command(Observation(0.0, DT, q0, ARM.forward(q0), np.zeros(2), None, None))
@@ -267,7 +280,7 @@ def test_an_infeasible_problem_fails_safely(backend):
 def _recorded_problems(ticks: int = 40):
     """The horizon QPs of a run with active limits (a fast path), as solved by the controller."""
     fast = lambda t: circle(t, radius=0.25, freq=1.0)  # noqa: E731
-    mpc = make_mpc(ARM, CYL, backend="daqp")
+    mpc = patient_mpc(ARM, CYL, backend="daqp")
     problems = []
     solve = mpc.workspace.solve_problem
 
@@ -340,7 +353,7 @@ def test_bad_arguments_raise_typed_errors(call, error):
 
 
 def test_bad_observation_raises():
-    mpc = make_mpc(ARM, CYL)
+    mpc = patient_mpc(ARM, CYL)
     q0 = ARM.middle
     with pytest.raises(InvalidInputError):
         mpc.command(Observation(0.0, DT, q0[:2], np.zeros(2), np.zeros(2)))
@@ -349,7 +362,7 @@ def test_bad_observation_raises():
 
 
 def test_another_period_rebuilds_the_horizon():
-    mpc = make_mpc(ARM, CYL)
+    mpc = patient_mpc(ARM, CYL)
     q0 = ARM.inverse(circle(0.0), delta=0.2)
     mpc.reset(q0)
     cmd = mpc.command(Observation(0.0, 0.02, q0, circle(0.0), np.zeros(2), None, None))
@@ -358,7 +371,7 @@ def test_another_period_rebuilds_the_horizon():
 
 
 def test_only_position_limits_become_coupled_rows():
-    mpc = make_mpc(ARM, CYL)
+    mpc = patient_mpc(ARM, CYL)
     assert [lim.name for lim in mpc.qp.coupled] == ["joint_position", "cylinder_stroke"]
     assert [lim.name for lim in mpc.qp.fixed] == ["joint_velocity", "valve_flow"]
     assert [lim.name for lim in mpc.qp.general] == ["pump_flow"]
@@ -366,7 +379,7 @@ def test_only_position_limits_become_coupled_rows():
 
 def test_joint_limits_only_arm_runs_without_cylinders():
     limits = [JointPositionLimit(ARM.lower, ARM.upper), JointVelocityLimit(ARM.velocity_limit)]
-    mpc = make_mpc(ARM, limits=limits)
+    mpc = patient_mpc(ARM, limits=limits)
     q0 = ARM.inverse(circle(0.0), delta=0.2)
     mpc.reset(q0)
     errors, _, _ = run_kinematic(mpc, q0, circle, 40)
@@ -387,7 +400,7 @@ def test_closed_loop_episode_through_the_runner():
 
 def test_oracle_preview_is_not_mixed_with_an_estimated_current_target():
     # The oracle's preview is the true path; obs.target carries a constant estimator error.
-    mpc = make_mpc(ARM, CYL, variant="mpc-oracle")
+    mpc = patient_mpc(ARM, CYL, variant="mpc-oracle")
     q = ARM.inverse(circle(0.0), delta=0.2)
     mpc.reset(q)
     offset = np.array([0.01, -0.02])

@@ -1,37 +1,37 @@
 r"""The faults of one episode inside its closed loop: :class:`FaultSession`.
 
 The episode loop (:func:`redundancy.episode.run_episode`) hands a session each step's signals;
-the session injects the faults (:mod:`.imu`, :mod:`.joints`, :mod:`.hydraulics`,
-:mod:`.timing`), runs the monitors and shapes the command by the degraded mode in force.
+the session injects the faults (:mod:`~redundancy.faults.imu`,
+:mod:`~redundancy.faults.joints`, :mod:`~redundancy.faults.hydraulics`,
+:mod:`~redundancy.faults.timing`), runs the monitors and shapes the command by the degraded
+mode in force.
 
-Degraded modes, the most restrictive winning:
+Degraded modes, the most restrictive winning (each: what raises it, then the response):
 
-========== =================================== ==============================================
-mode       raised by                           response
-========== =================================== ==============================================
-``hold``   a joint reading missing, out of     the position reference frozen where it was
-           range, jumping or off the model;    when the alarm came, zero speed: the servos
-           supply below :data:`~.hydraulics.   hold the arm; the faulty reading is replaced by
-           SUPPLY_HOLD` of nominal             the model's prediction for the controller
-``substitute`` a joint reading stale (not       control goes on with the model's prediction
-           changing while commanded to move)   in place of the reading (the servos read their
-                                               own channel and still track the reference)
-``slow``   supply below :data:`~.hydraulics.   every joint speed scaled by ``sqrt(P_s /
-           SUPPLY_ALARM` of nominal            P_nominal)`` times :data:`SLOW_MARGIN`: an
-                                               orifice passes flow in proportion to the root of
-                                               its pressure drop, so the valves keep up with
-                                               the slower plan within the remaining pressure
-``fade``   an IMU sample rejected              the platform estimate frozen at its last good
-                                               value and faded to the neutral pose (time
-                                               constant :data:`FADE_TIME` / 3): compensation
-                                               fades out; when the IMU is healthy again the
-                                               estimate is blended back in over
-                                               :data:`FADE_TIME`
-``watchdog`` a command older than a period     the servos hold the stale command's position
-                                               reference instead of ramping on at its speed
-``jitter`` a command later than a quarter      none (the command is still applied); reported
-           period
-========== =================================== ==============================================
+``hold``
+    A joint reading missing, out of range, jumping or off the model; or the supply below
+    :data:`~redundancy.faults.hydraulics.SUPPLY_HOLD` of nominal. The position reference is
+    frozen where it was when the alarm came, at zero speed: the servos hold the arm; the faulty
+    reading is replaced by the model's prediction for the controller.
+``substitute``
+    A joint reading stale (not changing while commanded to move). Control goes on with the
+    model's prediction in place of the reading (the servos read their own channel and still
+    track the reference).
+``slow``
+    The supply below :data:`~redundancy.faults.hydraulics.SUPPLY_ALARM` of nominal. Every joint
+    speed is scaled by ``sqrt(P_s / P_nominal)`` times :data:`SLOW_MARGIN`: an orifice passes
+    flow in proportion to the root of its pressure drop, so the valves keep up with the slower
+    plan within the remaining pressure.
+``fade``
+    An IMU sample rejected. The platform estimate is frozen at its last good value and faded to
+    the neutral pose (time constant :data:`FADE_TIME` / 3): compensation fades out; when the
+    IMU is healthy again the estimate is blended back in over :data:`FADE_TIME`.
+``watchdog``
+    A command older than a period. The servos hold the stale command's position reference
+    instead of ramping on at its speed.
+``jitter``
+    A command later than a quarter period. No response (the command is still applied); it is
+    reported.
 
 A mode stays :data:`HOLD_OFF` after its last alarm (so an intermittent fault does not make the
 machine chatter). The step's status is the mode's name in capitals while one is in force, then

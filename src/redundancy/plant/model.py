@@ -9,7 +9,8 @@ State of one episode (``N_STATE = 25``)::
 One step of length ``dt`` (default 1 ms) does, in order:
 
 1. sensors: encoders, potentiometer and pressure transducers through the ADC (:mod:`.sensors`);
-2. joint servo loops on the measured positions (:mod:`.servo`), or an open-loop command;
+2. joint servo loops on the measured positions (:mod:`~redundancy.plant.servo`), or an
+   open-loop command;
 3. amplifier saturation, end-stop switches, and the spool's exact ZOH step (:mod:`.valve`);
 4. the velocity step, linearly implicit in the stiff terms: with ``D = diag(dc/dq)``, the
    piston force linearised in the new cylinder speed ``xdot' = D qdot'`` as ``a - d xdot'``

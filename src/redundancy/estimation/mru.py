@@ -705,10 +705,13 @@ class MotionReferenceUnit:
             return
         f, std = moments
         f = min(max(f, self.frequency[channel] / MAX_STEP), self.frequency[channel] * MAX_STEP)
-        if channel in (kern.SURGE, kern.SWAY):
+        if channel in (kern.SURGE, kern.SWAY, kern.PITCH):
             # the horizontal orbital motion has the heave's spectrum shape (deep water), and
             # the heave is the best-measured channel; a period of its own would let the
-            # attitude error's slow wander pull the horizontal models down in frequency
+            # attitude error's slow wander pull the horizontal models down in frequency. The
+            # pitch of a head sea follows the same wave train; the moments of the estimated
+            # angle are pulled up by the attitude filter's noise (to the 2 Hz cap, where the
+            # pitch forecast the MPC follows diverges)
             f = self.frequency[kern.HEAVE]
         std = min(max(std, self.std[channel] / 1.5), self.std[channel] * 1.5)
         moved = abs(f / self.frequency[channel] - 1.0) > self.retune_tolerance

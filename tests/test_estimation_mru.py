@@ -255,3 +255,26 @@ def test_regular_wave_with_defaults_converges():
 
 def test_kernel_layout_constants():
     assert kern.STATES == 2 * kern.BLOCKS and kern.EXTRA == kern.WAVE == kern.STATES - 2
+
+
+@needs_jit
+@pytest.mark.parametrize("seed", [0, 2])
+def test_a_tactical_imu_does_not_make_the_attitude_diverge_at_start_up(seed):
+    """Trusting the levelled horizontal acceleration to a tactical grade's 0.001 m/s^2 took
+    the first seconds' wave acceleration for tilt: on these episode records (moderate sea, the
+    episode's IMU seed) the roll error grew to ~100 deg within a second. With the floor
+    (``TILT_NOISE_FLOOR``) the attitude is within 0.1 deg after 10 s."""
+    from redundancy.episode.base_motion import true_base_motion
+    from redundancy.episode.sensing.mru import IMU_SEED_OFFSET
+
+    n = 3000
+    truth = true_base_motion("moderate", seed, DT, n, 0.0)
+    imu = Imu.grade("tactical", seed=seed + IMU_SEED_OFFSET, rate=1.0 / DT)
+    t = np.arange(n) * DT
+    data = imu.measure(truth.motion_source, t)
+    est = MotionReferenceUnit(DT, grade=imu).run(data.gyro, data.accel)
+    later = t > 10.0
+    for angle, axis in (("roll", 3), ("pitch", 4)):
+        miss = (getattr(est, angle) - truth.pose[:, axis])[later]
+        error = np.degrees(np.sqrt(np.mean(miss**2)))
+        assert error < 0.1, (angle, error)

@@ -125,6 +125,18 @@ _VALID = (
 )
 
 
+TILT_NOISE_FLOOR = 0.01
+"""Smallest noise [m/s^2] assumed on the levelled horizontal acceleration.
+
+The surge and sway channels carry the tilt and gyro-bias error states, and their measurement,
+beyond the sensor's noise, carries the mismatch of wave models not yet tuned. Trusted to a
+tactical grade's 0.001 m/s^2, the wave acceleration of the first seconds is taken for tilt and
+the attitude diverges (moderate sea, seeds 0 and 2: roll error 104 deg). At 0.01 the legacy
+and thesis grades are unaffected (their noise is larger) and the modern grade's figures move by
+less than 0.1 %.
+"""
+
+
 class MotionEstimate:
     """The estimator's outputs at one sample (attributes in SI units: m, m/s, rad, rad/s).
 
@@ -444,7 +456,9 @@ class MotionReferenceUnit:
         return block, noise, meas, start
 
     def _noise_variance(self, channel: int) -> float:
-        if channel in (kern.HEAVE, kern.SURGE, kern.SWAY):
+        if channel in (kern.SURGE, kern.SWAY):
+            return max(self.accel_noise, TILT_NOISE_FLOOR) ** 2
+        if channel == kern.HEAVE:
             return self.accel_noise**2
         if channel == kern.YAW:
             return self.gyro_noise**2

@@ -286,30 +286,58 @@ class MPCController(Controller):
         u = (z * self.qp.scale).reshape(self.grid.intervals, n)
         qdot = u[0].copy()
         q_ref = q0 + qdot * self.dt
-        tool = self.qp.kinematics.points(qbar[1:])
+        return self._conclude(obs, data, z, u, qbar, targets, total, qdot, q_ref, start)
+
+    def _conclude(
+        self,
+        obs: Observation,
+        data: object,
+        z: np.ndarray,
+        u: np.ndarray,
+        nodes: np.ndarray,
+        targets: np.ndarray,
+        iterations: int,
+        qdot: np.ndarray,
+        q_ref: np.ndarray,
+        start: float,
+        recovering: bool = False,
+        reference: np.ndarray | None = None,
+    ) -> Command:
+        """Judge a solved plan, keep it (:attr:`plan`, the next warm start) and command it.
+
+        ``nodes`` are the planned positions the tool points are taken from (the references,
+        or for a servo-aware plan the predicted actual positions, then ``reference`` holds
+        the references); the status is RECOVERING when asked, else TASK_RELAXED when the first
+        node misses its target by more than :attr:`task_tolerance`, LIMITED with a hard row at
+        its bound, MET otherwise.
+        """
+        tool = self.qp.kinematics.points(nodes[1:])
         miss = float(np.hypot(*(tool[0] - targets[0])))
         activity = self._activity(data, z)
-        if miss > self.task_tolerance:
+        if recovering:
+            status = Status.RECOVERING
+        elif miss > self.task_tolerance:
             status = Status.TASK_RELAXED
         elif np.any(activity[1] == 0):
             status = Status.LIMITED
         else:
             status = Status.MET
         self._plan_u = u
-        self._z_prev = z[:n].copy()
+        self._z_prev = z[: self.arm.n].copy()
         self.plan = MPCPlan(
             t=float(obs.t),
             times=float(obs.t) + self._node_times,
-            q=qbar,
+            q=nodes,
             qdot=u,
             tool=tool,
             target=targets,
-            iterations=total,
+            iterations=iterations,
             status=status,
             activity=activity,
+            reference=reference,
         )
         return Command(
-            qdot=qdot, q_ref=q_ref, status=status, solve_time=_time.perf_counter() - start
+            qdot=qdot, q_ref=q_ref.copy(), status=status, solve_time=_time.perf_counter() - start
         )
 
     def _failed(self, q0: np.ndarray, start: float) -> Command:

@@ -69,7 +69,7 @@ from ..controller import Command, Observation
 from ..errors import InvalidInputError
 from ..limits import Limit
 from ..resolvers import Status
-from .controller import MPCController, MPCPlan, _problem
+from .controller import MPCController, _problem
 from .formulation import _SENSITIVITY_STEP, INFINITY, HorizonGrid, HorizonQP, MPCWeights, QPData
 
 __all__ = [
@@ -675,39 +675,11 @@ class ServoMPCController(MPCController):
         u = (z * self.qp.scale).reshape(N, n)
         q_ref = np.clip(self._reference + u[0] * self.dt, self.lower, self.upper)
         qdot = (q_ref - self._reference) / self.dt
-        tool = self.qp.kinematics.points(ybar[1:])
-        miss = float(np.hypot(*(tool[0] - targets[0])))
-        activity = self._activity(data, z)
-        if recovering:
-            status = Status.RECOVERING
-        elif miss > self.task_tolerance:
-            status = Status.TASK_RELAXED
-        elif np.any(activity[1] == 0):
-            status = Status.LIMITED
-        else:
-            status = Status.MET
-        self._plan_u = u
         self._plan_y = ybar
-        self._z_prev = z[:n].copy()
         self._reference = q_ref
         self._last_u = qdot
-        self.plan = MPCPlan(
-            t=float(obs.t),
-            times=float(obs.t) + self._node_times,
-            q=ybar,
-            qdot=u,
-            tool=tool,
-            target=targets,
-            iterations=total,
-            status=status,
-            activity=activity,
-            reference=rbar,
-        )
-        return Command(
-            qdot=qdot,
-            q_ref=q_ref.copy(),
-            status=status,
-            solve_time=_time.perf_counter() - start,
+        return self._conclude(
+            obs, data, z, u, ybar, targets, total, qdot, q_ref, start, recovering, reference=rbar
         )
 
     def _servo_failed(self, start: float) -> Command:

@@ -132,8 +132,10 @@ The surge and sway channels carry the tilt and gyro-bias error states, and their
 beyond the sensor's noise, carries the mismatch of wave models not yet tuned. Trusted to a
 tactical grade's 0.001 m/s^2, the wave acceleration of the first seconds is taken for tilt and
 the attitude diverges (moderate sea, seeds 0 and 2: roll error 104 deg). At 0.01 the legacy
-and thesis grades are unaffected (their noise is larger) and the modern grade's figures move by
-less than 0.1 %.
+and thesis grades are unaffected (their noise is larger); the modern grade's heave and attitude
+move by less than 0.1 %, and the modern and tactical grades' surge and sway come nearer their
+bounds (``benchmarks/bench_estimation.py --quick``, moderate: modern surge 1.46x -> 1.39x,
+tactical 2.96x -> 2.27x).
 """
 
 

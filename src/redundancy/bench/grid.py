@@ -28,6 +28,7 @@ from ..episode import (
 )
 from ..episode import available_methods as _episode_methods
 from ..errors import InvalidInputError
+from ..faults.spec import as_faults
 from ..motion import SEA_STATES
 from ..trajectories import SIZES, available_trajectories
 from .peers import register_peers
@@ -167,7 +168,7 @@ class Grid:
                             seed=seed,
                             duration=self.duration,
                             settle=self.settle,
-                            faults=self.faults,
+                            faults=as_faults(self.faults),
                         )
                     )
         return out

@@ -170,7 +170,7 @@ def plot_error_vs_violations(
         ax.set_xlim(-0.6 * _LINTHRESH, max(1.0, 1.6 * x_max))
         ax.xaxis.set_major_locator(SymmetricalLogLocator(linthresh=_LINTHRESH, base=10))
         plain_ticks(ax)
-    handles = [
+    handles: list[Any] = [
         Line2D([], [], color=colours[m], marker="s", ms=8, ls="", label=m) for m in labels
     ]
     handles += [

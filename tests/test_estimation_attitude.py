@@ -184,3 +184,25 @@ def test_world_acceleration_undoes_the_specific_force(roll, pitch, ax, ay, az):
     np.testing.assert_allclose(out, acc, atol=1e-12)
     vertical = vertical_acceleration(force[None], np.array([[roll, pitch]]), gravity=GRAVITY)[0]
     assert vertical == pytest.approx(out[2], abs=1e-12)
+
+
+def test_a_long_gyro_dropout_holds_the_angle_instead_of_the_rate():
+    """A rolling platform (0.05 rad at 0.45 Hz) loses gyro and accelerometer for 2 s starting
+    at a peak of the roll rate. Holding that rate (0.14 rad/s) for the whole gap would leave
+    ~0.28 rad; holding the angle after RATE_HOLD_TIME bounds the error by the motion (twice the
+    amplitude during the gap, less than the amplitude after it, which the filter then forgets
+    at its own time constant)."""
+    dt, w, a = 0.01, 2 * math.pi * 0.45, 0.05
+    t = np.arange(1000) * dt
+    roll = a * np.sin(w * t)
+    gyro = np.column_stack([a * w * np.cos(w * t), np.zeros_like(t), np.zeros_like(t)])
+    accel = np.column_stack([np.zeros_like(t), GRAVITY * np.sin(roll), GRAVITY * np.cos(roll)])
+    start = int(round(2 / 0.45 / dt))  # t = 4.44 s: cos(w t) = 1, the rate at its peak
+    gap = slice(start, start + 200)
+    gyro[gap] = np.nan
+    accel[gap] = np.nan
+    angles = ComplementaryFilter(dt).run(gyro, accel)
+    error = np.abs(angles[:, 0] - roll)
+    assert error[gap].max() <= 2 * a + 0.01
+    after = t >= t[start + 200]
+    assert error[after].max() < a

@@ -38,6 +38,14 @@ __all__ = ["ComplementaryFilter", "accelerometer_attitude", "vertical_accelerati
 
 GRAVITY = 9.81  # [m/s^2], the value redundancy.motion uses
 
+RATE_HOLD_TIME = 0.1
+"""Longest gyro dropout [s] bridged with the last rate; a longer gap holds the angles.
+
+Holding a wave's angular rate integrates it into a growing angle error (0.05 rad/s over a 2 s
+dropout leaves 0.1 rad, which the filter then takes its whole time constant to forget, and
+which tilts gravity into the heave estimate); holding the angle bounds the error by the
+motion during the gap."""
+
 
 def accelerometer_attitude(accel: object) -> np.ndarray:
     r"""Roll and pitch of the gravity vector seen by an accelerometer (thesis eq. 4.2).
@@ -196,6 +204,7 @@ class ComplementaryFilter:
             self._angles = [float(self.initial[0]), float(self.initial[1])]
         self._bias = [0.0, 0.0]
         self._last_rate = None
+        self._gap = 0
         self.bridged = False
         self.bridged_count = 0
 
@@ -232,8 +241,10 @@ class ComplementaryFilter:
             self._angles = [math.atan2(fy, fz), math.atan2(-fx, math.hypot(fy, fz))]
         roll, pitch = self._angles
         dt = self.dt
-        if not gyro_ok and self._last_rate is not None:
-            # bridge a gyro dropout with the last rate (zero-order hold)
+        self._gap = 0 if gyro_ok else self._gap + 1
+        if not gyro_ok and self._last_rate is not None and self._gap * dt <= RATE_HOLD_TIME:
+            # bridge a short gyro dropout with the last rate (zero-order hold); a longer one
+            # holds the angles (RATE_HOLD_TIME)
             gx, gy, gz = self._last_rate
             gyro_ok = True
             held = True

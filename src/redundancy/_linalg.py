@@ -13,7 +13,7 @@ import numpy as np
 
 from ._jit import njit
 
-__all__ = ["dot", "matvec", "norm", "rmatvec", "transpose_product"]
+__all__ = ["dot", "matvec", "norm", "residual_norm", "rmatvec", "transpose_product"]
 
 
 @njit
@@ -29,6 +29,18 @@ def dot(a: np.ndarray, b: np.ndarray) -> float:
 def norm(a: np.ndarray) -> float:
     """Euclidean norm ``||a||``."""
     return math.sqrt(dot(a, a))
+
+
+@njit
+def residual_norm(A: np.ndarray, x: np.ndarray, b: np.ndarray) -> float:
+    """``||A x - b||`` (``||A x||`` for an empty ``b``), without forming ``A x``."""
+    total = 0.0
+    for r in range(A.shape[0]):
+        e = -b[r] if b.shape[0] > 0 else 0.0
+        for j in range(A.shape[1]):
+            e += A[r, j] * x[j]
+        total += e * e
+    return math.sqrt(total)
 
 
 @njit

@@ -51,6 +51,24 @@ class WienerFilters:
     variance: np.ndarray
 
 
+def _acceleration_spectrum(
+    spectrum: Callable[[np.ndarray], np.ndarray], accel_noise: float, dt: float, n: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """The spectra both filter designs start from, on an ``n``-point FFT grid.
+
+    Returns frequencies [Hz], angular frequencies [rad/s], the heave's two-sided sampled
+    spectrum, the acceleration's (``w^4`` times it) and the noise floor (the sensor's variance
+    per sample, at least 1e-14 of the acceleration's peak).
+    """
+    f = np.fft.fftfreq(n, dt)
+    w = 2.0 * math.pi * f
+    pz = np.asarray(spectrum(np.abs(f)), dtype=float) / (2.0 * dt)
+    pz[0] = 0.0
+    pa = w**4 * pz
+    floor = max(accel_noise**2, 1e-14 * float(pa.max()))
+    return f, w, pz, pa, floor
+
+
 def wiener_filters(
     spectrum: Callable[[np.ndarray], np.ndarray],
     accel_noise: float,
@@ -78,12 +96,7 @@ def wiener_filters(
         :class:`WienerFilters` (impulse responses truncated to ``points // 2`` lags).
     """
     n = points
-    f = np.fft.fftfreq(n, dt)
-    w = 2.0 * math.pi * f
-    pz = np.asarray(spectrum(np.abs(f)), dtype=float) / (2.0 * dt)
-    pz[0] = 0.0
-    pa = w**4 * pz
-    floor = max(accel_noise**2, 1e-14 * float(pa.max()))
+    f, w, pz, pa, floor = _acceleration_spectrum(spectrum, accel_noise, dt, n)
     py = pa + floor
     if drift > 0.0:
         theta = 2.0 * math.pi * np.abs(np.fft.fftfreq(n))
@@ -197,12 +210,7 @@ def mixed_fir(
     h, d, t = int(head), int(block), int(tail)
     span = h + t * d + 2 * d + max(lag for _, lag in targets)
     n = 1 << max(14, int(math.ceil(math.log2(4 * span))))
-    f = np.fft.fftfreq(n, dt)
-    w = 2.0 * math.pi * f
-    pz = np.asarray(spectrum(np.abs(f)), dtype=float) / (2.0 * dt)
-    pz[0] = 0.0
-    pa = w**4 * pz
-    floor = max(accel_noise**2, 1e-14 * float(pa.max()))
+    f, w, pz, pa, floor = _acceleration_spectrum(spectrum, accel_noise, dt, n)
     lags = np.arange(-span, span + 1)
     r = np.fft.ifft(pa).real[lags % n]
     r[span] += floor

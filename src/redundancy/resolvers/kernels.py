@@ -42,7 +42,7 @@ import math
 import numpy as np
 
 from .._jit import dual, njit
-from .._linalg import dot
+from .._linalg import dot, residual_norm
 from ..actuators import cylinder_levers
 from ..arm import tool_jacobian, tool_point
 from ..backends.bridge import qp_scratch_size, qp_solve
@@ -342,18 +342,6 @@ def _met_by_residual(residual: float, xdot: np.ndarray, tolerance: float) -> boo
     return residual <= tolerance * _norm(xdot) + ABSOLUTE_TOLERANCE
 
 
-@njit
-def _residual(J: np.ndarray, x: np.ndarray, xdot: np.ndarray) -> float:
-    """``||J x - xdot||``."""
-    total = 0.0
-    for r in range(J.shape[0]):
-        e = -xdot[r]
-        for i in range(J.shape[1]):
-            e += J[r, i] * x[i]
-        total += e * e
-    return math.sqrt(total)
-
-
 @dual
 def solve_step(
     workspace: object,
@@ -413,7 +401,7 @@ def solve_step(
                 return FAILED, _norm(xdot), 0, k, none
         for i in range(n):
             x[i] = v[i]
-        residual = _residual(J, x, xdot)
+        residual = residual_norm(J, x, xdot)
         status = status_of(_met_by_residual(residual, xdot, tolerance), False, True)
         return status, residual, 0, k, none
     if method == CONDITION:
@@ -482,7 +470,7 @@ def solve_step(
     for j in range(k):
         if z[j] > _DUAL:
             binding = True
-    residual = _residual(J, x, xdot)
+    residual = residual_norm(J, x, xdot)
     if not exact:
         met = _met_by_residual(residual, xdot, tolerance)
     else:

@@ -32,7 +32,7 @@ import math
 import numpy as np
 
 from .._jit import dual, njit
-from .._linalg import norm
+from .._linalg import norm, residual_norm
 from ..backends.bridge import qp_scratch_size, qp_solve
 
 __all__ = ["PROX_ITERATIONS", "PROX_WEIGHT", "lexicographic", "lexicographic_scratch_size"]
@@ -51,18 +51,6 @@ def lexicographic_scratch_size(n: int, m: int, k: int) -> tuple[int, int]:
     """Floats and integers of scratch :func:`lexicographic` needs (its only memory)."""
     floats, ints = qp_scratch_size(n, m, k)
     return 2 * n * n + 7 * n + k + m + floats, 2 * (n + k) + ints
-
-
-@njit
-def _task_error(J: np.ndarray, x: np.ndarray, xdot: np.ndarray) -> float:
-    """``||J x - xdot||`` (``||J x||`` for an empty ``xdot``)."""
-    total = 0.0
-    for r in range(J.shape[0]):
-        e = -xdot[r] if xdot.shape[0] > 0 else 0.0
-        for i in range(J.shape[1]):
-            e += J[r, i] * x[i]
-        total += e * e
-    return math.sqrt(total)
 
 
 @dual
@@ -137,7 +125,7 @@ def lexicographic(
     code, iterations, active = qp_solve(
         workspace, H2, f2, lb, ub, G, h, J, xdot, warm, max_iter, x, z_box, z, rest, solver
     )
-    if code == 0 and _task_error(J, x, xdot) <= tol:
+    if code == 0 and residual_norm(J, x, xdot) <= tol:
         return True, code, iterations, active
     # Level 1: proximal point on ||J x - xdot||^2, each iteration strictly convex.
     trace = 0.0
@@ -185,7 +173,7 @@ def lexicographic(
         for j in range(count):
             kept[j] = start[j]
         found = True
-        if _task_error(J, moved_by, xdot[:0]) <= 1e-13 * (1.0 + norm(xdot)):
+        if residual_norm(J, moved_by, xdot[:0]) <= 1e-13 * (1.0 + norm(xdot)):
             break
     if not found:
         for i in range(n):
@@ -209,7 +197,7 @@ def lexicographic(
         solver,
     )
     iterations += it2
-    if code2 == 0 and _task_error(J, x1, xdot) <= reached + tol:
+    if code2 == 0 and residual_norm(J, x1, xdot) <= reached + tol:
         for i in range(n):
             x[i] = x1[i]
             z_box[i] = zb1[i]

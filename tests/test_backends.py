@@ -259,6 +259,21 @@ def test_a_solution_outside_the_limits_is_repaired_exactly():
     assert "re-solved exactly" in solution.message
 
 
+def test_violation_counts_each_bound_and_row_even_beside_absent_ones():
+    # Worked by hand: x1 is over its upper bound 1 by 0.5 (relative 0.5 / 2) while x0 has
+    # no bounds; the second row is over 1 by 0.6 (relative 0.3) while the first is absent.
+    problem = QPProblem(
+        np.eye(2), np.zeros(2), np.array([[1.0, 0.0], [1.0, 1.0]]), np.array([INF, 1.0]),
+        lb=np.array([-INF, 0.0]), ub=np.array([INF, 1.0]),
+    )
+    assert problem.violation(np.array([-0.6, 1.5])) == pytest.approx(0.25)  # row: 0.9 <= 1
+    assert problem.violation(np.array([0.1, 0.9])) == 0.0
+    assert problem.violation(np.array([0.7, 0.9])) == pytest.approx(0.3)
+    # A point the sloppy solver would return beside an absent bound is repaired, not passed.
+    worst, _ = problem.check(np.array([0.1, 1.0 + 1e-6]), np.zeros(2), np.zeros(0), np.zeros(2))
+    assert worst > TOLERANCES.verify
+
+
 def test_casadi_prints_nothing(capfd):
     if "casadi" not in BACKENDS:
         pytest.skip("casadi not installed")

@@ -217,6 +217,19 @@ def test_a_fast_path_is_held_inside_the_speed_and_flow_limits():
     assert Status.TASK_RELAXED in statuses
 
 
+def test_a_daqp_success_flag_other_than_1_is_a_verified_plan_not_a_failure():
+    # On this cold start (found by benchmarks/bench_mpc.py's random problems) daqp 0.11
+    # returns exit flag 4 with the exact solver's optimum; it used to be read as FAILED.
+    q = np.array([1.5401494280757355, -1.5144816111165993, 0.18864264753253496])
+    target = np.array([-1.2781506867371122, 0.46084577052935805])  # out of reach
+    mpc = patient_mpc(ARM, CYL, backend="daqp")
+    mpc.reset(q)
+    cmd = mpc.command(Observation(0.0, DT, q, target, np.zeros(2), None, None))
+    assert cmd.status is Status.TASK_RELAXED
+    exact = make_workspace("exact").solve_problem(mpc.workspace.problem)
+    np.testing.assert_allclose(mpc.workspace.last.x, exact.x, atol=1e-8)
+
+
 def test_unreachable_target_gives_the_relaxed_status():
     mpc = patient_mpc(ARM, CYL)
     q0 = ARM.inverse([1.2, 1.0], delta=0.2)

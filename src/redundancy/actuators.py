@@ -39,6 +39,7 @@ __all__ = [
     "LinearCylinder",
     "RevoluteCylinder",
     "cylinder_levers",
+    "cylinder_levers_batch",
     "design_mounting",
     "thesis_cylinders",
 ]
@@ -211,7 +212,12 @@ def cylinder_levers(geometry: np.ndarray, q: np.ndarray, out: np.ndarray) -> Non
 
 
 @njit
-def _levers_batch(geometry: np.ndarray, Q: np.ndarray) -> np.ndarray:
+def cylinder_levers_batch(geometry: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """:func:`cylinder_levers` at every configuration of ``Q (B, n)``: a new ``(B, n)`` array.
+
+    For callers that have checked ``Q`` themselves (:meth:`CylinderSet.length_rates_batch`
+    checks it).
+    """
     out = np.empty(Q.shape)
     for b in range(Q.shape[0]):
         cylinder_levers(geometry, Q[b], out[b])
@@ -298,7 +304,7 @@ class CylinderSet:
 
     def length_rates_batch(self, Q: object) -> np.ndarray:
         """:meth:`length_rates` at every configuration of ``Q (B, n)``: ``(B, n)``."""
-        return _levers_batch(self.geometry, as_batch("Q", Q, self.n))
+        return cylinder_levers_batch(self.geometry, as_batch("Q", Q, self.n))
 
     def joints(self, lengths: object) -> np.ndarray:
         """Configuration q from cylinder lengths c [m]."""

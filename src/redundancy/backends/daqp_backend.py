@@ -20,8 +20,11 @@ DAQP_INF = 1e30
 """DAQP's infinity (``DAQP_INF`` in its ``constants.h``)."""
 ACTIVE, LOWER, IMMUTABLE = 1, 2, 4
 """DAQP's constraint masks (``DAQP_ACTIVE``, ``DAQP_LOWER``, ``DAQP_IMMUTABLE``)."""
-_STATUS = {1: QPStatus.SOLVED, 2: QPStatus.SOLVED, -1: QPStatus.INFEASIBLE,
-           -4: QPStatus.ITERATION_LIMIT, -7: QPStatus.TIME_LIMIT}
+_STATUS = {-1: QPStatus.INFEASIBLE, -4: QPStatus.ITERATION_LIMIT, -7: QPStatus.TIME_LIMIT}
+"""DAQP's failure exit flags with a status of their own (others are FAILED). Every positive
+flag is a success (1 optimal, 2 soft optimal; daqp 0.11 also returns 4 on some of the MPC's
+horizon QPs, with a point that is the exact solver's to 1e-10): it is SOLVED, and the layer
+verifies the point against every bound, row and the KKT conditions as for any backend."""
 
 
 class DaqpWorkspace(Workspace):
@@ -69,7 +72,7 @@ class DaqpWorkspace(Workspace):
             primal_tol=TOLERANCES.solver, iter_limit=int(self.limits.max_iter),
             time_limit=float(self.limits.time_budget),
         )
-        status = _STATUS.get(int(flag), QPStatus.FAILED)
+        status = QPStatus.SOLVED if flag > 0 else _STATUS.get(int(flag), QPStatus.FAILED)
         lam = np.asarray(info.get("lam", np.zeros(total)), dtype=float)
         if status is QPStatus.SOLVED:
             active = lam != 0.0

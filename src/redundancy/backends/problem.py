@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._jit import njit
 from .._validation import as_scalar
 from ..errors import InvalidInputError
 
@@ -181,24 +182,131 @@ class QPProblem:
         """Number of variables."""
         return int(self.f.shape[0])
 
+    @classmethod
+    def prepared(
+        cls,
+        H: np.ndarray,
+        f: np.ndarray,
+        G: np.ndarray,
+        h: np.ndarray,
+        A: np.ndarray,
+        b: np.ndarray,
+        lb: np.ndarray,
+        ub: np.ndarray,
+    ) -> QPProblem:
+        """A problem from arrays the caller formed in this class's conventions, unchecked.
+
+        For a caller that builds the same QP every control period from its own, already
+        checked data (the MPC's horizon): float64 C-contiguous arrays of the documented shapes,
+        finite except ``h = +inf`` and absent bounds. Nothing is checked or copied; a
+        workspace still verifies every solution against these arrays.
+        """
+        problem = cls.__new__(cls)
+        problem.H, problem.f, problem.G, problem.h = H, f, G, h
+        problem.A, problem.b, problem.lb, problem.ub = A, b, lb, ub
+        return problem
+
     def violation(self, x: np.ndarray) -> float:
         """Largest violation of ``x`` over bounds, rows and equalities (0 when feasible).
 
         Each is relative to ``1 + |right-hand side|``.
         """
-        worst = 0.0
-        with np.errstate(invalid="ignore"):
-            if self.n:
-                worst = max(
-                    worst,
-                    float(np.max((self.lb - x) / (1.0 + np.abs(self.lb)))),
-                    float(np.max((x - self.ub) / (1.0 + np.abs(self.ub)))),
-                )
-            if self.h.shape[0]:
-                worst = max(worst, float(np.max((self.G @ x - self.h) / (1.0 + np.abs(self.h)))))
-        if self.b.shape[0]:
-            worst = max(worst, float(np.max(np.abs(self.A @ x - self.b) / (1.0 + np.abs(self.b)))))
-        return 0.0 if np.isnan(worst) else max(worst, 0.0)
+        return float(_violation(
+            self.G, self.h, self.A, self.b, self.lb, self.ub, np.asarray(x, dtype=float)
+        ))
+
+    def check(
+        self, x: np.ndarray, z: np.ndarray, y: np.ndarray, z_box: np.ndarray
+    ) -> tuple[float, bool]:
+        """:meth:`violation` of ``x``, and whether it meets the KKT conditions with ``z, y, z_box``.
+
+        Stationarity ``||H x + f + z_box + G^T z + A^T y||_inf`` within
+        :attr:`Tolerances.stationarity` times ``1 + ||H x||_inf + ||f||_inf``, and
+        complementarity (no multiplier above that on a row or bound with more slack than
+        that). Multipliers of the wrong length (a solver that does not report them) are not
+        checked.
+        """
+        x = np.asarray(x, dtype=float)
+        if z.shape[0] != self.h.shape[0] or y.shape[0] != self.b.shape[0] or (
+            z_box.shape[0] != self.n
+        ):
+            return self.violation(x), True
+        worst, stationary = _check(
+            self.H, self.f, self.G, self.h, self.A, self.b, self.lb, self.ub, x, z, y, z_box,
+            TOLERANCES.stationarity,
+        )
+        return float(worst), bool(stationary)
+
+
+@njit
+def _dot(a: np.ndarray, b: np.ndarray) -> float:
+    """``a @ b`` of two short vectors as a loop (a BLAS call per row costs more here)."""
+    total = 0.0
+    for i in range(a.shape[0]):
+        total += a[i] * b[i]
+    return total
+
+
+@njit
+def _violation(
+    G: np.ndarray, h: np.ndarray, A: np.ndarray, b: np.ndarray, lb: np.ndarray, ub: np.ndarray,
+    x: np.ndarray,
+) -> float:
+    """:meth:`QPProblem.violation`: relative to ``1 + |rhs|``; infinite bounds never violate."""
+    worst = 0.0
+    for i in range(x.shape[0]):
+        if math.isfinite(lb[i]):
+            worst = max(worst, (lb[i] - x[i]) / (1.0 + abs(lb[i])))
+        if math.isfinite(ub[i]):
+            worst = max(worst, (x[i] - ub[i]) / (1.0 + abs(ub[i])))
+    for r in range(G.shape[0]):
+        if math.isfinite(h[r]):
+            worst = max(worst, (_dot(G[r], x) - h[r]) / (1.0 + abs(h[r])))
+    for r in range(A.shape[0]):
+        worst = max(worst, abs(_dot(A[r], x) - b[r]) / (1.0 + abs(b[r])))
+    return worst if worst == worst else 0.0  # NaN (non-finite x) is the caller's to reject
+
+
+@njit
+def _check(
+    H: np.ndarray, f: np.ndarray, G: np.ndarray, h: np.ndarray, A: np.ndarray, b: np.ndarray,
+    lb: np.ndarray, ub: np.ndarray, x: np.ndarray, z: np.ndarray, y: np.ndarray,
+    z_box: np.ndarray, stationarity: float,
+) -> tuple[float, bool]:
+    """:meth:`QPProblem.check` (violation, KKT conditions) in one pass over the data."""
+    n = x.shape[0]
+    residual = np.empty(n)
+    for i in range(n):
+        residual[i] = _dot(H[i], x)
+    scale = 0.0
+    for i in range(n):
+        scale = max(scale, abs(residual[i]), abs(f[i]))
+        residual[i] += f[i] + z_box[i]
+    for r in range(G.shape[0]):
+        if z[r] != 0.0:
+            for i in range(n):
+                residual[i] += z[r] * G[r, i]
+    for r in range(A.shape[0]):
+        if y[r] != 0.0:
+            for i in range(n):
+                residual[i] += y[r] * A[r, i]
+    tol = stationarity * (1.0 + scale)
+    stationary = True
+    for i in range(n):
+        if abs(residual[i]) > tol:
+            stationary = False
+    for r in range(G.shape[0]):  # a multiplier on a row with slack (any, on an absent row)
+        slack = h[r] - _dot(G[r], x) if math.isfinite(h[r]) else math.inf
+        if min(z[r], slack) > tol:
+            stationary = False
+    for i in range(n):
+        slack = ub[i] - x[i] if math.isfinite(ub[i]) else math.inf
+        if min(max(z_box[i], 0.0), slack) > tol:
+            stationary = False
+        slack = x[i] - lb[i] if math.isfinite(lb[i]) else math.inf
+        if min(max(-z_box[i], 0.0), slack) > tol:
+            stationary = False
+    return _violation(G, h, A, b, lb, ub, x), stationary
 
 
 def _rows(name: str, value: object, n: int) -> np.ndarray:

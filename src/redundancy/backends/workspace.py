@@ -64,6 +64,11 @@ class Workspace(ABC):
         """The last solution (its ``message`` says why a solve failed)."""
 
     # ------------------------------------------------------------------ public interface
+    @property
+    def problem(self) -> QPProblem | None:
+        """The problem of the last :meth:`setup` or :meth:`update` (None before the first)."""
+        return self._problem
+
     def setup(self, problem: QPProblem) -> None:
         """Build the solver's structures for ``problem`` (forgets any warm start)."""
         self._problem = problem
@@ -112,7 +117,8 @@ class Workspace(ABC):
             self.reset()
             return _failure(problem, QPStatus.FAILED, elapsed, f"{self.name}: non-finite x")
         z, y, z_box = _clean(z), _clean(y), _clean(z_box)
-        if problem.violation(x) > TOLERANCES.verify or not _stationary(problem, x, z, y, z_box):
+        worst, stationary = problem.check(x, z, y, z_box)
+        if worst > TOLERANCES.verify or not stationary:
             repaired, message, duals = self._repair(problem, x)
             if repaired is None:
                 self.reset()
@@ -189,29 +195,6 @@ class Workspace(ABC):
 
 def _dims(problem: QPProblem) -> tuple[int, int, int]:
     return problem.n, int(problem.h.shape[0]), int(problem.b.shape[0])
-
-
-def _stationary(
-    p: QPProblem, x: np.ndarray, z: np.ndarray, y: np.ndarray, z_box: np.ndarray
-) -> bool:
-    """Whether ``x`` with the solver's multipliers meets the KKT conditions (tolerance table).
-
-    Stationarity, and complementarity (no positive multiplier on a row or bound with slack).
-    Solvers that do not report multipliers (zeros of the wrong length) are not checked.
-    """
-    if z.shape[0] != p.h.shape[0] or y.shape[0] != p.b.shape[0] or z_box.shape[0] != p.n:
-        return True
-    Hx = p.H @ x
-    residual = Hx + p.f + z_box + p.G.T @ z + p.A.T @ y
-    scale = 1.0 + float(np.max(np.abs(Hx), initial=0.0)) + float(np.max(np.abs(p.f), initial=0.0))
-    tol = TOLERANCES.stationarity * scale
-    if float(np.max(np.abs(residual), initial=0.0)) > tol:
-        return False
-    with np.errstate(invalid="ignore"):  # inf - x on absent bounds and inactive rows
-        slack = np.concatenate([p.h - p.G @ x, p.ub - x, x - p.lb])
-    duals = np.concatenate([z, np.maximum(z_box, 0.0), np.maximum(-z_box, 0.0)])
-    both = np.minimum(duals, np.where(np.isfinite(slack), slack, np.inf))
-    return float(np.max(both, initial=0.0)) <= tol
 
 
 def _clean(values: np.ndarray) -> np.ndarray:

@@ -206,6 +206,16 @@ class Limit(ABC):
             InvalidInputError: Bad shapes, non-finite values or a step ``<= 0``.
         """
 
+    def rows_at(self, config: Configuration, steps: np.ndarray) -> Constraint:
+        """:meth:`rows` for inputs the caller has checked, without checking them again.
+
+        ``config.q`` is ``(B, n)`` and finite, ``config.levers`` is filled when the limit
+        :attr:`uses_levers`, ``steps`` is ``(B,)`` and positive. Callers that evaluate limits
+        every control period on arrays they built (the MPC's horizon) use it; the default
+        calls :meth:`rows`, compiled limits run their formula directly.
+        """
+        return self.rows(config, steps)
+
 
 class BoxLimit(Limit):
     """A limit that bounds each joint velocity separately: ``lower <= qdot <= upper``."""
@@ -222,6 +232,10 @@ class BoxLimit(Limit):
             InvalidInputError: Bad shapes, non-finite values or a step ``<= 0``.
         """
 
+    def bounds_at(self, config: Configuration, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`bounds` for checked inputs, without checking them again (:meth:`rows_at`)."""
+        return self.bounds(config, steps)
+
     def rows(self, state: object, dt: object) -> Constraint:
         """The ``2 n`` box rows ``[I; -I]``, ``[upper; -lower]`` at each configuration."""
         lower, upper = self.bounds(state, dt)
@@ -235,24 +249,26 @@ class CompiledBoxLimit(BoxLimit):
     """A box limit whose formula is compiled (:mod:`.compiled`); :meth:`bounds` runs it."""
 
     def bounds(self, state: object, dt: object) -> tuple[np.ndarray, np.ndarray]:  # noqa: D102
-        from .compiled import box_bounds_batch
-
         config = self.configuration(state)
-        steps = as_steps(dt, config.batch)
+        return self.bounds_at(config, as_steps(dt, config.batch))
+
+    def bounds_at(  # noqa: D102
+        self, config: Configuration, steps: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         levers = config.levers if config.levers is not None else np.ones_like(config.q)
-        return box_bounds_batch(self.kind, self.parameters(), config.q, levers, steps)
+        return _box_bounds_batch(self.kind, self.parameters(), config.q, levers, steps)
 
 
 class CompiledRowLimit(Limit):
     """A row limit whose formula is compiled (:mod:`.compiled`); :meth:`rows` runs it."""
 
     def rows(self, state: object, dt: object) -> Constraint:  # noqa: D102
-        from .compiled import row_values_batch
-
         config = self.configuration(state)
-        steps = as_steps(dt, config.batch)
+        return self.rows_at(config, as_steps(dt, config.batch))
+
+    def rows_at(self, config: Configuration, steps: np.ndarray) -> Constraint:  # noqa: D102
         levers = config.levers if config.levers is not None else np.ones_like(config.q)
-        G, h = row_values_batch(self.kind, self.parameters(), config.q, levers, steps)
+        G, h = _row_values_batch(self.kind, self.parameters(), config.q, levers, steps)
         return Constraint(G, h)
 
 
@@ -301,3 +317,15 @@ def recovery_speeds(recovery: object, n: int) -> np.ndarray:
             raise InvalidInputError("recovery", f"recovery speeds must be >= 0, got {values}")
     values.flags.writeable = False
     return values
+
+
+def _box_bounds_batch(*args: object) -> tuple[np.ndarray, np.ndarray]:
+    from .compiled import box_bounds_batch  # the formulas' modules import this one
+
+    return box_bounds_batch(*args)  # type: ignore[no-any-return]
+
+
+def _row_values_batch(*args: object) -> tuple[np.ndarray, np.ndarray]:
+    from .compiled import row_values_batch
+
+    return row_values_batch(*args)  # type: ignore[no-any-return]

@@ -36,7 +36,7 @@ from ..controller import Command, Controller, Observation
 from ..errors import InvalidInputError
 from ..limits import Limit, default_limits
 from ..resolvers import Status
-from .formulation import INFINITY, HorizonGrid, HorizonQP, MPCWeights
+from .formulation import INFINITY, HorizonGrid, HorizonQP, MPCWeights, QPData
 
 __all__ = ["MPCController", "MPCPlan", "PlanActivity", "VARIANTS", "make_mpc"]
 
@@ -291,7 +291,7 @@ class MPCController(Controller):
     def _conclude(
         self,
         obs: Observation,
-        data: object,
+        data: QPData,
         z: np.ndarray,
         u: np.ndarray,
         nodes: np.ndarray,
@@ -413,15 +413,15 @@ class MPCController(Controller):
         return qbar
 
     def _activity(
-        self, data: object, z: np.ndarray
+        self, data: QPData, z: np.ndarray
     ) -> tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray]:
         """The rows and simple bounds with a margin at most ``active_tolerance``."""
         qp = self.qp
         # The rows first, then the lower and the upper simple bounds (when a limit sets them).
-        margin = [data.b - data.A @ z]  # type: ignore[attr-defined]
+        margin = [data.b - data.A @ z]
         label, node, index = [qp.row_limit], [qp.row_node], [qp.row_index]
         if qp.fixed:
-            margin += [z - data.lb, data.ub - z]  # type: ignore[attr-defined]
+            margin += [z - data.lb, data.ub - z]
             label.append(qp.bound_limit.ravel() + len(qp.names))
             node.append(qp.bound_node)
             index.append(qp.bound_index)
@@ -440,12 +440,23 @@ class MPCController(Controller):
         )
 
 
-def _problem(data: object) -> QPProblem:
-    """The horizon QP for the solver layer: ``A z <= b`` rows, bounds with ``inf`` absent."""
-    lb = np.where(data.lb <= -INFINITY, -np.inf, data.lb)  # type: ignore[attr-defined]
-    ub = np.where(data.ub >= INFINITY, np.inf, data.ub)  # type: ignore[attr-defined]
-    b = np.where(data.b >= INFINITY, np.inf, data.b)  # type: ignore[attr-defined]
-    return QPProblem(data.H, data.f, data.A, b, lb=lb, ub=ub)  # type: ignore[attr-defined]
+def _problem(data: QPData) -> QPProblem:
+    """The horizon QP for the solver layer: ``A z <= b`` rows, bounds with ``inf`` absent.
+
+    The horizon formed these arrays itself (:meth:`HorizonQP.build`), so they go to the
+    layer unchecked (:meth:`QPProblem.prepared`); every solution is still verified.
+    """
+    n = data.f.shape[0]
+    return QPProblem.prepared(
+        data.H,
+        data.f,
+        data.A,
+        np.where(data.b >= INFINITY, np.inf, data.b),
+        np.zeros((0, n)),
+        np.zeros(0),
+        np.where(data.lb <= -INFINITY, -np.inf, data.lb),
+        np.where(data.ub >= INFINITY, np.inf, data.ub),
+    )
 
 
 def _count(name: str, value: object) -> int:

@@ -57,10 +57,11 @@ from typing import NamedTuple
 import numpy as np
 
 from .._validation import as_scalar
-from ..actuators import CylinderSet
+from ..actuators import CylinderSet, cylinder_levers_batch
 from ..arm import PlanarArm
 from ..errors import InvalidInputError
-from ..limits import POSITION, BoxLimit, Configuration, Limit
+from ..limits import POSITION, BoxLimit, Configuration, Constraint, Limit
+from .assembly import merge_bounds, node_rows, position_rows, tracking_cost
 from .model import HorizonKinematics
 
 INFINITY = 1e20
@@ -225,12 +226,6 @@ class HorizonQP:
                 self.fixed.append(limit)
                 self._constant.append(not limit.varies)
         self._side_sign = np.array([[1.0], [-1.0]])  # (2, 1): +1 upper, -1 lower
-        self._minus_side_sign = -self._side_sign
-        self._side_scale = self._side_sign * self.scale  # the diagonal of the coupled rows
-        self._absent = np.array([[INFINITY], [-INFINITY]])  # upper, lower bound absent
-        self._all_coupled = np.unravel_index(
-            np.arange(2 * len(self.coupled) * nN), (len(self.coupled), 2, nN)
-        )
         self.names = tuple(lim.name for lim in self.coupled + self.general)
         self.fixed_names = tuple(lim.name for lim in self.fixed)
         # Filled by build(): for the residual and the active-limit report.
@@ -257,13 +252,13 @@ class HorizonQP:
         bounds can reach are dropped (exact; the row count then varies between calls).
         """
         n, N = self.n, self.N
+        nN = n * N
         points, jac = self.kinematics.evaluate(qbar[1:])
-        JV = jac * self.scale[:n]
-        M = (JV[:, :, None, :] * self._L[:, None, :, None]).reshape(2 * N, n * N)
-        c = (points + np.einsum("kij,kj->ki", jac, q0 - qbar[1:]) - targets).ravel()
-        MW = M.T * self._w2
-        H = self.H0 + MW @ M
-        f = MW @ c
+        H, f = np.empty((nN, nN)), np.empty(nN)
+        M, c = np.empty((2 * N, nN)), np.empty(2 * N)
+        tracking_cost(
+            points, jac, q0, qbar, targets, self.scale, self._L, self._w2, self.H0, H, f, M, c
+        )
         wt = self.weights
         if wt.posture:
             offset = ((self._posture_target.reshape(N, n) - q0) / self._span.reshape(N, n)).ravel()
@@ -271,17 +266,31 @@ class HorizonQP:
         if wt.smoothness:
             f[:n] -= wt.smoothness * z_prev
         self.M, self.c = M, c
-        lb, ub = self._simple_bounds(qbar)
-        A, b = self._rows(q0, qbar, lb, ub, presolve)
+        nodes = self._node_configurations(qbar[:N])
+        lb, ub = self._simple_bounds(qbar, nodes)
+        A, b = self._rows(q0, qbar, lb, ub, presolve, nodes)
         return QPData(H, f, A, b, lb, ub)
 
-    def _simple_bounds(self, qbar: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _node_configurations(self, lin: np.ndarray) -> tuple[Configuration, Configuration]:
+        """The nodes ``lin (N, n)``, and they followed by their perturbed copies, with levers.
+
+        The levers are computed once, for both (the position-level limits' sensitivities
+        need the perturbed copies; every other limit the nodes alone).
+        """
+        Q = np.concatenate([lin, lin + _SENSITIVITY_STEP])
+        both = self._configuration(Q)
+        levers = None if both.levers is None else both.levers[: self.N]
+        return Configuration(Q[: self.N], levers), both
+
+    def _simple_bounds(
+        self, qbar: np.ndarray, nodes: tuple[Configuration, Configuration] | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         nN = self.n * self.N
         if not self.fixed:
             self.bound_limit = np.full((2, nN), -1)
             return np.full(nN, -INFINITY), np.full(nN, INFINITY)
-        config = self._configuration(qbar[: self.N])
-        los, his = [], []
+        config = (nodes or self._node_configurations(qbar[: self.N]))[0]
+        lo, hi = np.empty((len(self.fixed), nN)), np.empty((len(self.fixed), nN))
         for i, (lim, constant) in enumerate(zip(self.fixed, self._constant, strict=True)):
             if constant:
                 cached = self._constant_cache.get(i)
@@ -289,116 +298,61 @@ class HorizonQP:
                     a, b = lim.bounds(Configuration(qbar[:1]), self._d[0])
                     cached = ((), np.tile(a[0], self.N), np.tile(b[0], self.N))
                     self._constant_cache[i] = cached
-                los.append(cached[1])
-                his.append(cached[2])
+                lo[i], hi[i] = cached[1], cached[2]
             else:
-                a, b = lim.bounds(config, self._durations)
-                los.append(a.ravel())
-                his.append(b.ravel())
-        lo, hi = np.array(los), np.array(his)  # (L, nN)
-        self.bound_limit = np.stack([lo.argmax(axis=0), hi.argmin(axis=0)])
-        lb = np.maximum(lo.max(axis=0) / self.scale, -INFINITY)
-        ub = np.minimum(hi.min(axis=0) / self.scale, INFINITY)
-        return lb, np.maximum(ub, lb)
+                a, b = _bounds(lim, config, self._durations)
+                lo[i], hi[i] = a.ravel(), b.ravel()
+        lb, ub = np.empty(nN), np.empty(nN)
+        self.bound_limit = np.empty((2, nN), dtype=np.int64)
+        merge_bounds(lo, hi, self.scale, INFINITY, lb, ub, self.bound_limit)
+        return lb, ub
 
     def _rows(
-        self, q0: np.ndarray, qbar: np.ndarray, lb: np.ndarray, ub: np.ndarray, presolve: bool
+        self,
+        q0: np.ndarray,
+        qbar: np.ndarray,
+        lb: np.ndarray,
+        ub: np.ndarray,
+        presolve: bool,
+        nodes: tuple[Configuration, Configuration] | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         n, N = self.n, self.N
         nN = n * N
         lin = qbar[:N]
-        mid = 0.5 * (ub + lb)
-        half = 0.5 * (ub - lb)
-        blocks_A, blocks_b, names, nodes, index = [], [], [], [], []
+        config, perturbed = nodes or self._node_configurations(lin)
+        general = []
+        for lim in self.general:
+            G, h = _rows(lim, config, self._durations)  # (N, k, n), (N, k)
+            general.append((np.ascontiguousarray(G, dtype=float), np.asarray(h, dtype=float)))
+        total = 2 * len(self.coupled) * nN + sum(h.size for _, h in general)
+        A, b = np.empty((total, nN)), np.empty(total)
+        limit, node, index = (np.empty(total, dtype=np.int64) for _ in range(3))
+        m = 0
         if self.coupled:
-            A, b, limit, position = self._coupled_rows(lin, q0, lb, ub, mid, half, presolve)
-            if b.shape[0]:
-                blocks_A.append(A)
-                blocks_b.append(b)
-                names.append(limit)
-                nodes.append(self._joint_node[position])
-                index.append(self._joint_index[position])
+            # (L, side, copy, nN) with side 0 = upper bound, 1 = lower bound.
+            values = np.empty((len(self.coupled), 2, 2, nN))
+            for i, lim in enumerate(self.coupled):
+                lower, upper = _bounds(lim, perturbed, self._durations2)
+                values[i, 0], values[i, 1] = upper.reshape(2, nN), lower.reshape(2, nN)
+            m = position_rows(
+                values, q0, lin, self.TV_lim, self.scale, lb, ub, _SENSITIVITY_STEP, INFINITY,
+                presolve, A, b, limit, node,
+            )
+            index[:m] = node[:m] % n
+            node[:m] //= n
         offset = len(self.coupled)
-        config = self._configuration(lin)
-        for gi, lim in enumerate(self.general):
-            G, h = lim.rows(config, self._durations)  # (N, k, n), (N, k)
-            G = G * self.scale[:n]
-            h = np.minimum(h, INFINITY)
-            if presolve:
-                # Row (r, j) touches node r's variables only: its reach within the bounds.
-                reach = (np.abs(G) @ half.reshape(N, n, 1) + G @ mid.reshape(N, n, 1))[..., 0]
-                keep = h < reach + 1e-9 * (1.0 + np.abs(h))
-                node, row = np.nonzero(keep)
-            else:
-                k = h.shape[1]
-                node, row = np.repeat(np.arange(N), k), np.tile(np.arange(k), N)
-            m = node.shape[0]
-            if m:
-                A = np.zeros((m, nN))
-                A[np.arange(m)[:, None], node[:, None] * n + np.arange(n)] = G[node, row]
-                blocks_A.append(A)
-                blocks_b.append(h[node, row])
-                names.append(np.full(m, offset + gi))
-                nodes.append(node)
-                index.append(row)
-        if not blocks_A:
-            self.row_limit = self.row_node = self.row_index = np.zeros(0, dtype=int)
-            return np.zeros((0, nN)), np.zeros(0)
-        self.row_limit = np.concatenate(names)
-        self.row_node = np.concatenate(nodes)
-        self.row_index = np.concatenate(index)
-        if len(blocks_A) == 1:
-            return np.ascontiguousarray(blocks_A[0]), blocks_b[0]
-        return np.vstack(blocks_A), np.concatenate(blocks_b)
-
-    def _coupled_rows(
-        self,
-        lin: np.ndarray,
-        q0: np.ndarray,
-        lb: np.ndarray,
-        ub: np.ndarray,
-        mid: np.ndarray,
-        half: np.ndarray,
-        presolve: bool,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Rows of the position-level box limits, upper then lower side of each limit.
-
-        Returns ``A``, ``b``, the limit index of each row and its variable position in ``z``.
-        """
-        nN = self.n * self.N
-        L = len(self.coupled)
-        # Every node and its perturbed copy in one batch call per limit.
-        Q = np.concatenate([lin, lin + _SENSITIVITY_STEP])
-        # (L, side, copy, nN) with side 0 = upper bound, 1 = lower bound.
-        config = self._configuration(Q)
-        values = np.array([lim.bounds(config, self._durations2)[::-1] for lim in self.coupled])
-        values = values.reshape(L, 2, 2, nN)
-        bound = values[:, :, 0]
-        with np.errstate(invalid="ignore"):
-            sens = (values[:, :, 1] - bound) / _SENSITIVITY_STEP
-        ok = np.isfinite(bound) & np.isfinite(sens)
-        sens = np.where(ok, sens, 0.0)
-        bound = np.where(ok, bound, self._absent)
-        # Upper rows: V e_p - s_hi TV_p <= hi + s_hi dq; lower: s_lo TV_p - V e_p <= -lo - s_lo dq.
-        coef = self._minus_side_sign * sens  # multiplies the row TV_p
-        b = self._side_sign * bound - coef * (q0 - lin).ravel()
-        if presolve:
-            # TV_p >= 0 with a zero at p, so sum |A| half + A mid is closed-form per row.
-            th, tm = self.TV_lim @ half, self.TV_lim @ mid
-            corner = self.scale * np.array((ub, -lb))
-            reach = corner + np.abs(coef) * th + coef * tm
-            keep = b < reach + 1e-9 * (1.0 + np.abs(b))
-            limit, side, position = np.nonzero(keep)
-        else:
-            limit, side, position = self._all_coupled
-        A = coef[limit, side, position][:, None] * self.TV_lim[position]
-        A[np.arange(position.shape[0]), position] = self._side_scale[side, position]
-        return A, b[limit, side, position], limit, position
+        for gi, (G, h) in enumerate(general):
+            end = node_rows(G, h, self.scale, lb, ub, INFINITY, presolve, m, A, b, node, index)
+            limit[m:end] = offset + gi
+            m = end
+        self.row_limit, self.row_node, self.row_index = limit[:m], node[:m], index[:m]
+        return A[:m], b[:m]
 
     def _configuration(self, Q: np.ndarray) -> Configuration:
         """The nodes ``Q (B, n)`` with their cylinder levers, computed once for all limits."""
-        levers = None if self.cylinders is None else self.cylinders.length_rates_batch(Q)
-        return Configuration(Q, levers)
+        if self.cylinders is None:
+            return Configuration(Q)
+        return Configuration(Q, cylinder_levers_batch(self.cylinders.geometry, Q))
 
     # ------------------------------------------------------------------ reading a solution
     def positions(self, q0: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -409,3 +363,19 @@ class HorizonQP:
     def tool_residual(self, z: np.ndarray) -> np.ndarray:
         """Linearised tool error ``p_k - p*_k`` ``(N, 2)`` [m] at nodes 1..N."""
         return (self.M @ z + self.c).reshape(self.N, 2)
+
+
+def _bounds(
+    limit: BoxLimit, config: Configuration, steps: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``limit``'s bounds at the horizon's nodes, which the horizon built and checked."""
+    if limit.uses_levers and config.levers is None:
+        return limit.bounds(config, steps)  # the limit fills in its own levers
+    return limit.bounds_at(config, steps)
+
+
+def _rows(limit: Limit, config: Configuration, steps: np.ndarray) -> Constraint:
+    """``limit``'s rows at the horizon's nodes (:func:`_bounds`)."""
+    if limit.uses_levers and config.levers is None:
+        return limit.rows(config, steps)
+    return limit.rows_at(config, steps)

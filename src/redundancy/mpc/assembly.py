@@ -1,0 +1,232 @@
+r"""The compiled assembly of the condensed horizon QP (:class:`~.formulation.HorizonQP`).
+
+:meth:`HorizonQP.build <redundancy.mpc.formulation.HorizonQP.build>` evaluates the limits at
+the horizon's nodes through their public, batched methods, then hands the node-wise values
+to these functions, which form the QP in one pass each, without temporaries:
+
+* :func:`tracking_cost`: the linearised tool-point rows ``M z + c`` and the cost ``H``, ``f``
+  (the module docstring of :mod:`.formulation`);
+* :func:`merge_bounds`: the tightest velocity-level box bound of every variable, scaled;
+* :func:`position_rows`: the rows of the position-level box limits, their bounds linearised
+  about the nodes with the forward-difference sensitivity;
+* :func:`node_rows`: the rows of a general row limit, each on one node's variables.
+
+Each writes into arrays the caller allocates and returns the number of rows written; with
+``presolve`` the rows that no ``z`` inside the simple bounds can reach are left out (exact).
+They are the only implementation: without numba they run as the same Python.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._jit import njit
+
+__all__ = ["merge_bounds", "node_rows", "position_rows", "tracking_cost"]
+
+
+@njit
+def tracking_cost(
+    points: np.ndarray,
+    jac: np.ndarray,
+    q0: np.ndarray,
+    qbar: np.ndarray,
+    targets: np.ndarray,
+    scale: np.ndarray,
+    lower: np.ndarray,
+    w2: np.ndarray,
+    H0: np.ndarray,
+    H: np.ndarray,
+    f: np.ndarray,
+    M: np.ndarray,
+    c: np.ndarray,
+) -> None:
+    r"""The tracking rows and the cost of the horizon QP, into ``H``, ``f``, ``M``, ``c``.
+
+    With the tool points ``points (N, 2)`` and Jacobians ``jac (N, 2, n)`` at the nodes
+    ``qbar[1:]`` of ``qbar (N + 1, n)``, the speed scale ``scale (n,)`` and the interval
+    matrix ``lower (N, N)`` (``lower[k, r] = d_r`` for ``r <= k``):
+
+    .. math::
+
+        M_{(k,a),(r,j)} = J_{k,a j} V_j \,\mathrm{lower}_{k r}, \quad
+        c_{k,a} = p_{k,a} + \textstyle\sum_j J_{k,aj}(q_{0,j} - \bar q_{k+1,j}) - p^*_{k,a},
+
+        H = H_0 + M^T W M, \qquad f = M^T W c \quad (W = \mathrm{diag}(w2)).
+
+    ``H0`` holds the constant terms (effort, smoothness, posture); the caller adds their
+    linear parts to ``f``.
+    """
+    N, n = jac.shape[0], jac.shape[2]
+    nN = n * N
+    M[:, :] = 0.0
+    for k in range(N):
+        for a in range(2):
+            row = 2 * k + a
+            value = points[k, a] - targets[k, a]
+            for j in range(n):
+                value += jac[k, a, j] * (q0[j] - qbar[k + 1, j])
+            c[row] = value
+            for r in range(k + 1):
+                d = lower[k, r]
+                for j in range(n):
+                    M[row, r * n + j] = jac[k, a, j] * scale[j] * d
+    rows = 2 * N
+    for p in range(nN):
+        total = 0.0
+        for row in range(rows):
+            total += M[row, p] * w2[row] * c[row]
+        f[p] = total
+        for s in range(p, nN):
+            value = 0.0
+            for row in range(rows):
+                value += M[row, p] * w2[row] * M[row, s]
+            H[p, s] = H0[p, s] + value
+            H[s, p] = H[p, s]
+
+
+@njit
+def merge_bounds(
+    lo: np.ndarray,
+    hi: np.ndarray,
+    scale: np.ndarray,
+    infinity: float,
+    lb: np.ndarray,
+    ub: np.ndarray,
+    owner: np.ndarray,
+) -> None:
+    """The tightest of the box bounds ``lo``, ``hi`` ``(L, nN)`` in the scaled variables.
+
+    ``lb = max_l lo / scale``, ``ub = max(min_l hi / scale, lb)``, each clipped to
+    ``+-infinity``; ``owner (2, nN)`` receives the limit setting each (the first on a tie).
+    """
+    L, nN = lo.shape
+    for p in range(nN):
+        low, high = lo[0, p], hi[0, p]
+        low_owner, high_owner = 0, 0
+        for limit in range(1, L):
+            if lo[limit, p] > low:
+                low, low_owner = lo[limit, p], limit
+            if hi[limit, p] < high:
+                high, high_owner = hi[limit, p], limit
+        low = max(low / scale[p], -infinity)
+        high = min(high / scale[p], infinity)
+        lb[p] = low
+        ub[p] = max(high, low)
+        owner[0, p] = low_owner
+        owner[1, p] = high_owner
+
+
+@njit
+def position_rows(
+    values: np.ndarray,
+    q0: np.ndarray,
+    lin: np.ndarray,
+    TV: np.ndarray,
+    scale: np.ndarray,
+    lb: np.ndarray,
+    ub: np.ndarray,
+    step: float,
+    infinity: float,
+    presolve: bool,
+    A: np.ndarray,
+    b: np.ndarray,
+    limit_of: np.ndarray,
+    position_of: np.ndarray,
+) -> int:
+    r"""Rows of the position-level box limits, upper then lower side of each; returns the count.
+
+    ``values (L, 2, 2, nN)`` are each limit's bounds (side 0 the upper, 1 the lower) at the
+    nodes ``lin (N, n)`` (copy 0) and at the nodes with every joint moved by ``step`` (copy
+    1), for each node's interval. With ``s`` the sensitivity of the bound ``hi`` of variable
+    ``p`` and ``T_p`` the row of ``TV (nN, nN)`` giving node ``p``'s position from ``z``:
+
+    .. math::
+
+        V_p z_p - s\,T_p z \le hi + s\,(q_0 - \bar q)_p, \qquad
+        s\,T_p z - V_p z_p \le -lo - s\,(q_0 - \bar q)_p,
+
+    (``T_p`` is zero at ``p``: a node's position does not depend on its own interval). A
+    bound that is not finite, or whose sensitivity is not, gives a row at ``+infinity``.
+    Row ``m`` is written to ``A[m]``, ``b[m]`` with its limit in ``limit_of[m]`` and its
+    variable in ``position_of[m]``. With ``presolve`` a row is kept only if some ``z`` within
+    ``lb, ub`` can reach it: ``TV >= 0``, so its reach is closed-form.
+    """
+    L, nN = values.shape[0], values.shape[3]
+    n = lin.shape[1]
+    m = 0
+    for limit in range(L):
+        for side in range(2):
+            sign = 1.0 if side == 0 else -1.0
+            for p in range(nN):
+                bound = values[limit, side, 0, p]
+                sens = (values[limit, side, 1, p] - bound) / step
+                if not (math.isfinite(bound) and math.isfinite(sens)):
+                    bound, sens = sign * infinity, 0.0
+                coef = -sign * sens  # multiplies the row TV_p
+                dq = q0[p % n] - lin[p // n, p % n]
+                rhs = sign * bound - coef * dq
+                if presolve:
+                    reach_half, reach_mid = 0.0, 0.0
+                    for s in range(nN):
+                        reach_half += TV[p, s] * (0.5 * (ub[s] - lb[s]))
+                        reach_mid += TV[p, s] * (0.5 * (ub[s] + lb[s]))
+                    corner = scale[p] * ub[p] if side == 0 else -scale[p] * lb[p]
+                    reach = corner + abs(coef) * reach_half + coef * reach_mid
+                    if not rhs < reach + 1e-9 * (1.0 + abs(rhs)):
+                        continue
+                for s in range(nN):
+                    A[m, s] = coef * TV[p, s]
+                A[m, p] = sign * scale[p]
+                b[m] = rhs
+                limit_of[m] = limit
+                position_of[m] = p
+                m += 1
+    return m
+
+
+@njit
+def node_rows(
+    G: np.ndarray,
+    h: np.ndarray,
+    scale: np.ndarray,
+    lb: np.ndarray,
+    ub: np.ndarray,
+    infinity: float,
+    presolve: bool,
+    start: int,
+    A: np.ndarray,
+    b: np.ndarray,
+    node_of: np.ndarray,
+    index_of: np.ndarray,
+) -> int:
+    """Rows ``G_r V u_r <= h_r`` of a row limit at each node ``r``; returns the next free row.
+
+    ``G (N, k, n)``, ``h (N, k)`` are the limit's rows at each node for its interval. Row
+    ``(r, j)`` is written at ``start`` onwards, node-major, on node ``r``'s variables only;
+    ``h`` is clipped to ``infinity``. With ``presolve`` a row no ``z`` within ``lb, ub`` can
+    reach is left out.
+    """
+    N, k, n = G.shape
+    m = start
+    for r in range(N):
+        for j in range(k):
+            rhs = min(h[r, j], infinity)
+            if presolve:
+                reach = 0.0
+                for i in range(n):
+                    g = G[r, j, i] * scale[i]
+                    p = r * n + i
+                    reach += abs(g) * (0.5 * (ub[p] - lb[p])) + g * (0.5 * (ub[p] + lb[p]))
+                if not rhs < reach + 1e-9 * (1.0 + abs(rhs)):
+                    continue
+            A[m, :] = 0.0
+            for i in range(n):
+                A[m, r * n + i] = G[r, j, i] * scale[i]
+            b[m] = rhs
+            node_of[m] = r
+            index_of[m] = j
+            m += 1
+    return m

@@ -255,6 +255,8 @@ class CompiledBoxLimit(BoxLimit):
     def bounds_at(  # noqa: D102
         self, config: Configuration, steps: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
+        if self.kind < 0:  # a subclass written in Python: its own bounds()
+            return super().bounds_at(config, steps)
         levers = config.levers if config.levers is not None else np.ones_like(config.q)
         return _box_bounds_batch(self.kind, self.parameters(), config.q, levers, steps)
 
@@ -267,6 +269,8 @@ class CompiledRowLimit(Limit):
         return self.rows_at(config, as_steps(dt, config.batch))
 
     def rows_at(self, config: Configuration, steps: np.ndarray) -> Constraint:  # noqa: D102
+        if self.kind < 0:  # a subclass written in Python: its own rows()
+            return super().rows_at(config, steps)
         levers = config.levers if config.levers is not None else np.ones_like(config.q)
         G, h = _row_values_batch(self.kind, self.parameters(), config.q, levers, steps)
         return Constraint(G, h)

@@ -24,7 +24,7 @@ import numpy as np
 
 from .._validation import as_vector
 from ..errors import InvalidInputError
-from .base import BoxLimit, PlantSignals, as_steps, frozen
+from .base import BoxLimit, Configuration, PlantSignals, as_steps, frozen
 
 __all__ = ["CommandAccelLimit"]
 
@@ -67,7 +67,12 @@ class CommandAccelLimit(BoxLimit):
 
     def bounds(self, state: object, dt: object) -> tuple[np.ndarray, np.ndarray]:  # noqa: D102
         config = self.configuration(state)
-        steps = as_steps(dt, config.batch)[:, None]
+        return self.bounds_at(config, as_steps(dt, config.batch))
+
+    def bounds_at(  # noqa: D102
+        self, config: Configuration, steps: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        steps = steps[:, None]
         change = self.accel[None, :] * steps
         last = self.last_command[None, :]
         lower = np.minimum(last - change, -self.recovery[None, :])

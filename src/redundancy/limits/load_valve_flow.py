@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .._validation import as_scalar, as_vector
-from .base import BoxLimit, PlantSignals, as_steps
+from .base import BoxLimit, Configuration, PlantSignals, as_steps
 
 if TYPE_CHECKING:
     from ..actuators import CylinderSet
@@ -86,7 +86,11 @@ class LoadValveFlowLimit(BoxLimit):
 
     def bounds(self, state: object, dt: object) -> tuple[np.ndarray, np.ndarray]:  # noqa: D102
         config = self.configuration(state)
-        as_steps(dt, config.batch)
+        return self.bounds_at(config, as_steps(dt, config.batch))
+
+    def bounds_at(  # noqa: D102
+        self, config: Configuration, steps: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         levers = config.levers
         assert levers is not None  # uses_levers: configuration() computes them
         extend, retract = self.piston_speeds()

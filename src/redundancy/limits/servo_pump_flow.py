@@ -101,7 +101,9 @@ class ServoPumpFlowLimit(PumpFlowLimit):
 
     def rows(self, state: object, dt: object) -> Constraint:  # noqa: D102
         config = self.configuration(state)
-        as_steps(dt, config.batch)
+        return self.rows_at(config, as_steps(dt, config.batch))
+
+    def rows_at(self, config: Configuration, steps: np.ndarray) -> Constraint:  # noqa: D102
         levers = config.levers
         assert levers is not None  # uses_levers: configuration() computes them
         G = self.coefficients[None, :, :] * levers[:, None, :]

@@ -36,7 +36,7 @@ import numpy as np
 
 from .._jit import COMPILED
 from .._validation import as_matrix, as_scalar, as_vector, check_options
-from ..actuators import CylinderSet, thesis_cylinders
+from ..actuators import CylinderSet, cylinder_levers_batch, thesis_cylinders
 from ..arm import PlanarArm
 from ..backends import TOLERANCES, SolveLimits, Workspace, make_workspace
 from ..errors import InvalidInputError, UnknownChoiceError
@@ -268,6 +268,15 @@ class Resolver:
             for lim in python
             if not isinstance(lim, BoxLimit)
         )
+        # The Python limits are evaluated on one configuration per step with the levers of
+        # one cylinder set computed once (:meth:`Limit.rows_at`); a limit on other cylinders
+        # is given the bare configuration through its checked method, which adds its own.
+        levers = [lim for lim in python if lim.uses_levers]
+        shared = getattr(levers[0], "cylinders", None) if levers else None
+        self._python_cylinders = shared
+        self._python_direct = [
+            not lim.uses_levers or getattr(lim, "cylinders", None) is shared for lim in python
+        ]
 
     def _position_box(self, lower: object, upper: object) -> tuple[np.ndarray, np.ndarray]:
         """The intersection of the position boxes among the limits (and the arm's limits)."""
@@ -401,32 +410,41 @@ class Resolver:
         owner = np.full(2 * n, -1.0)
         rows_G, rows_h, rows_owner = [], [], []
         base = len(self._compiled)
-        config = Configuration(q.reshape(1, n))
-        for index, lim in enumerate(self._python):
+        Q = q.reshape(1, n)
+        cylinders = self._python_cylinders
+        config = Configuration(
+            Q, None if cylinders is None else cylinder_levers_batch(cylinders.geometry, Q)
+        )
+        steps = np.full(1, dt)
+        for index, (lim, direct) in enumerate(zip(self._python, self._python_direct, strict=True)):
             code = base + index
             if isinstance(lim, BoxLimit):
-                a, b = lim.bounds(config, dt)
-                tighter_lo, tighter_hi = a[0] > lo, b[0] < hi
-                lo = np.where(tighter_lo, a[0], lo)
-                hi = np.where(tighter_hi, b[0], hi)
-                owner[:n][tighter_lo] = code
-                owner[n:][tighter_hi] = code
+                a, b = lim.bounds_at(config, steps) if direct else lim.bounds(Q, dt)
+                for i in range(n):
+                    if a[0, i] > lo[i]:
+                        lo[i], owner[i] = a[0, i], code
+                    if b[0, i] < hi[i]:
+                        hi[i], owner[n + i] = b[0, i], code
             else:
-                rows = lim.rows(config, dt)
+                rows = lim.rows_at(config, steps) if direct else lim.rows(Q, dt)
                 rows_G.append(rows.G[0])
                 rows_h.append(rows.h[0])
                 rows_owner.append(np.full(rows.h.shape[1], float(code)))
         k = sum(int(h.shape[0]) for h in rows_h)
         if self._compiled_rows + k > self._capacity:  # a Python limit gave more rows than before
             self._allocate(self._compiled_rows + k)
-        parts = [
-            [0.0 if J is None else 1.0, float(k)],
-            np.zeros(m * n) if J is None else J.ravel(),
-            lo, hi, owner,
-        ]
+        extra = np.empty(2 + m * n + 4 * n + k * (n + 2))
+        extra[0], extra[1] = (0.0 if J is None else 1.0), float(k)
+        end = 2 + m * n
+        extra[2:end] = 0.0 if J is None else J.ravel()
+        extra[end : end + n], extra[end + n : end + 2 * n] = lo, hi
+        extra[end + 2 * n : end + 4 * n] = owner
+        end += 4 * n
         if k:
-            parts += [np.vstack(rows_G).ravel(), np.concatenate(rows_h), np.concatenate(rows_owner)]
-        return np.concatenate([np.asarray(p, dtype=float) for p in parts])
+            extra[end : end + k * n] = (rows_G[0] if len(rows_G) == 1 else np.vstack(rows_G)).ravel()
+            extra[end + k * n : end + k * (n + 1)] = np.concatenate(rows_h)
+            extra[end + k * (n + 1) :] = np.concatenate(rows_owner)
+        return extra
 
     def step(
         self, q: object, xdot: object, dt: float, jacobian: object = None

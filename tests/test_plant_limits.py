@@ -201,6 +201,26 @@ def test_guard_returns_at_the_valve_speed_the_load_allows(arm, cylinders):
     assert recovering
 
 
+def test_a_resolver_follows_what_its_compiled_limits_observe(arm, cylinders):
+    # The plant-aware limits are compiled; their signals are parameters the resolver copies
+    # at each step. A loaded piston side (extending has Ps/10 across the edge) must slow the
+    # commanded extension to the valve speed at that load, worked by hand as above.
+    q = 0.5 * (arm.lower + arm.upper)
+    load = LoadValveFlowLimit(cylinders, headroom=1.0, floor=1e5)
+    resolver = rd.make_resolver("qp-dls", arm, limits=[load])
+    lever = cylinders.length_rates_batch(q[None])[0]
+    ps, kv, a1 = cylinders.supply.supply_pressure, cylinders.supply.valve_gain, cylinders.piston_area
+    J = arm.jacobian(q)
+    extend = np.where(lever > 0, 1.0, -1.0) * 5.0  # ask every joint to extend its cylinder fast
+    xdot = J @ extend
+    before = resolver.step(q, xdot, DT).qdot
+    load.observe(PlantSignals(np.full(3, 0.9 * ps), np.zeros(3), np.zeros(3)))
+    after = resolver.step(q, xdot, DT).qdot
+    cap = kv * math.sqrt(0.1 * ps) / (a1 * np.abs(lever))
+    assert np.all(np.abs(after) <= cap * (1 + 1e-9))
+    assert np.any(np.abs(before) > cap * 1.01)  # the nominal drop allowed more
+
+
 @pytest.fixture(scope="module")
 def plant_controller(arm, cylinders):
     from redundancy.episode.controllers import command_guard

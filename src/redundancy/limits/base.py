@@ -163,6 +163,7 @@ class Limit(ABC):
         kind: Code of the compiled formula (:mod:`.compiled`), ``-1`` for a Python limit.
         uses_levers: Whether the limit needs the cylinder levers of the configuration.
         varies: Whether the rows depend on the configuration or the step.
+        observes: Whether :meth:`observe` changes :meth:`parameters`.
     """
 
     name: str = "limit"
@@ -172,6 +173,9 @@ class Limit(ABC):
     uses_levers: ClassVar[bool] = False
     varies: ClassVar[bool] = True
     """Whether the rows depend on the configuration or the step (False: constant)."""
+    observes: ClassVar[bool] = False
+    """Whether :meth:`observe` changes :meth:`parameters` (a compiled caller that keeps a copy
+    of them, like a resolver, refreshes it every step)."""
 
     def parameters(self) -> np.ndarray:
         """The flat float array the compiled formula reads (empty for a Python limit)."""

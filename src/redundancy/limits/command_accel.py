@@ -15,21 +15,36 @@ which always contains ``[-r, r]``, ``r`` the recovery speeds of the position-typ
 the motion back those limits ask for inside a margin or outside a box, are never limited, so
 the window never contradicts them (their bounds are capped at ``r``). Until the
 plant has reported (:meth:`observe`) the last command is taken as zero (the arm starts at
-rest). The last command comes from the plant each period, so this limit is evaluated in Python.
+rest). The last command comes from the plant each period: :meth:`CommandAccelLimit.observe`
+writes it into the parameters the compiled formula (:func:`accel_box`) reads.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from .._jit import njit
 from .._validation import as_vector
 from ..errors import InvalidInputError
-from .base import BoxLimit, Configuration, PlantSignals, as_steps, frozen
+from .base import CompiledBoxLimit, PlantSignals, frozen
 
-__all__ = ["CommandAccelLimit"]
+__all__ = ["CommandAccelLimit", "accel_box"]
+
+KIND = 7
 
 
-class CommandAccelLimit(BoxLimit):
+@njit
+def accel_box(p: np.ndarray, dt: float, lo: np.ndarray, hi: np.ndarray) -> None:
+    """The module's window; ``p = [a (n), r (n), last command (n)]`` [SI]."""
+    n = lo.shape[0]
+    for i in range(n):
+        change = p[i] * dt
+        last = p[2 * n + i]
+        lo[i] = min(last - change, -p[n + i])
+        hi[i] = max(last + change, p[n + i])
+
+
+class CommandAccelLimit(CompiledBoxLimit):
     """The acceleration window of the module docstring.
 
     Args:
@@ -41,6 +56,9 @@ class CommandAccelLimit(BoxLimit):
     Raises:
         InvalidInputError: A non-positive acceleration or a negative recovery speed.
     """
+
+    kind = KIND
+    observes = True
 
     def __init__(
         self,
@@ -58,23 +76,18 @@ class CommandAccelLimit(BoxLimit):
         if np.any(self.recovery < 0.0):
             raise InvalidInputError("recovery", f"must be >= 0, got {self.recovery}")
         self.name = name
-        self.last_command = np.zeros(size)
-        """The last period's velocity command [rad/s or m/s]."""
+        self._parameters = np.concatenate([self.accel, self.recovery, np.zeros(size)])
+
+    @property
+    def last_command(self) -> np.ndarray:
+        """The last period's velocity command ``(n,)`` [rad/s or m/s] (a copy)."""
+        return self._parameters[2 * self.n :].copy()
 
     def observe(self, signals: PlantSignals) -> None:
         """Use the reported last command from now on."""
-        self.last_command = as_vector("velocity_command", signals.velocity_command, self.n).copy()
+        self._parameters[2 * self.n :] = as_vector(
+            "velocity_command", signals.velocity_command, self.n
+        )
 
-    def bounds(self, state: object, dt: object) -> tuple[np.ndarray, np.ndarray]:  # noqa: D102
-        config = self.configuration(state)
-        return self.bounds_at(config, as_steps(dt, config.batch))
-
-    def bounds_at(  # noqa: D102
-        self, config: Configuration, steps: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        steps = steps[:, None]
-        change = self.accel[None, :] * steps
-        last = self.last_command[None, :]
-        lower = np.minimum(last - change, -self.recovery[None, :])
-        upper = np.maximum(last + change, self.recovery[None, :])
-        return lower, upper
+    def parameters(self) -> np.ndarray:  # noqa: D102
+        return self._parameters

@@ -2,7 +2,9 @@
 
 Each built-in limit's formula lives in its own module (:func:`.joint_position.position_box`,
 :func:`.joint_velocity.speed_box`, :func:`.valve_flow.valve_box`, :func:`.pump_flow.pump_rows`,
-:func:`.joint_damper.damper_box`, :func:`.braking_distance.braking_box`) and reads its
+:func:`.joint_damper.damper_box`, :func:`.braking_distance.braking_box`,
+:func:`.load_valve_flow.load_valve_box`, :func:`.command_accel.accel_box`,
+:func:`.servo_pump_flow.servo_pump_rows`) and reads its
 parameters from one flat array (:meth:`Limit.parameters`). This module calls them by kind code,
 for one configuration or a batch, and stacks a resolver's whole list of limits into merged
 bounds and rows in one pass (:func:`evaluate`). The limits' public
@@ -19,14 +21,20 @@ import numpy as np
 from .._jit import njit
 from .braking_distance import KIND as BRAKING
 from .braking_distance import braking_box
+from .command_accel import KIND as COMMAND_ACCEL
+from .command_accel import accel_box
 from .joint_damper import KIND as DAMPER
 from .joint_damper import damper_box
 from .joint_position import KIND as POSITION_BOX
 from .joint_position import position_box
 from .joint_velocity import KIND as SPEED
 from .joint_velocity import speed_box
+from .load_valve_flow import KIND as LOAD_VALVE_FLOW
+from .load_valve_flow import load_valve_box
 from .pump_flow import KIND as PUMP_FLOW
 from .pump_flow import pump_rows
+from .servo_pump_flow import KIND as SERVO_PUMP_FLOW
+from .servo_pump_flow import servo_pump_rows
 from .valve_flow import KIND as VALVE_FLOW
 from .valve_flow import valve_box
 
@@ -44,7 +52,7 @@ __all__ = [
 @njit
 def is_box(kind: int) -> bool:
     """Whether compiled kind ``kind`` bounds each joint separately."""
-    return kind != PUMP_FLOW
+    return kind != PUMP_FLOW and kind != SERVO_PUMP_FLOW
 
 
 @njit
@@ -63,6 +71,10 @@ def box_bounds(
         damper_box(p, q, lo, hi)
     elif kind == BRAKING:
         braking_box(p, q, dt, lo, hi)
+    elif kind == LOAD_VALVE_FLOW:
+        load_valve_box(p, lever, lo, hi)
+    elif kind == COMMAND_ACCEL:
+        accel_box(p, dt, lo, hi)
     else:
         for i in range(q.shape[0]):
             lo[i] = -math.inf
@@ -74,6 +86,8 @@ def row_count(kind: int, p: np.ndarray, n: int) -> int:
     """Rows per configuration of a row limit of ``kind`` (``2 n`` for a box limit)."""
     if kind == PUMP_FLOW:
         return p.shape[0] // n
+    if kind == SERVO_PUMP_FLOW:
+        return int(p[0])
     return 2 * n
 
 
@@ -85,6 +99,9 @@ def row_values(
     """Rows of a limit of ``kind`` at ``q`` into ``G``, ``h`` (a box limit as ``[I; -I]``)."""
     if kind == PUMP_FLOW:
         pump_rows(p, lever, G, h)
+        return
+    if kind == SERVO_PUMP_FLOW:
+        servo_pump_rows(p, lever, G, h)
         return
     n = q.shape[0]
     lo = np.empty(n)

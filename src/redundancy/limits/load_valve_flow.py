@@ -17,8 +17,10 @@ direction; where the lever is negative the directions swap. The drops are floore
 possible). Until the plant has reported (:meth:`observe`), the nominal drop ``P_s / 2`` of the
 valve rating is used on both edges.
 
-The rows depend on the machine's signals each period, so this limit is evaluated in Python
-(the resolvers' compiled step carries only configuration-dependent data).
+The bounds depend on the machine's signals: :meth:`LoadValveFlowLimit.observe` writes the
+reported pressures into the limit's parameters, which the compiled formula
+(:func:`load_valve_box`) reads; a resolver refreshes its copy of them every step
+(:attr:`~redundancy.limits.Limit.observes`).
 """
 
 from __future__ import annotations
@@ -28,16 +30,40 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._jit import njit
 from .._validation import as_scalar, as_vector
-from .base import BoxLimit, Configuration, PlantSignals, as_steps
+from .base import CompiledBoxLimit, PlantSignals
 
 if TYPE_CHECKING:
     from ..actuators import CylinderSet
 
-__all__ = ["LoadValveFlowLimit"]
+__all__ = ["LoadValveFlowLimit", "load_valve_box"]
+
+KIND = 6
 
 
-class LoadValveFlowLimit(BoxLimit):
+@njit
+def load_valve_box(p: np.ndarray, lever: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+    """The module's bounds; ``p = [eta K_v / A_1 (n), P_s, P_T, floor, P_1 (n)]`` [SI].
+
+    A lever of zero leaves the joint unbounded (the valve does not move it).
+    """
+    n = lever.shape[0]
+    supply, tank, floor = p[n], p[n + 1], p[n + 2]
+    for i in range(n):
+        pressure = p[n + 3 + i]
+        extend = p[i] * math.sqrt(max(supply - pressure, floor))
+        retract = p[i] * math.sqrt(max(pressure - tank, floor))
+        size = abs(lever[i])
+        fwd = extend / size if size > 0.0 else math.inf
+        back = retract / size if size > 0.0 else math.inf
+        if lever[i] >= 0.0:
+            hi[i], lo[i] = fwd, -back
+        else:
+            hi[i], lo[i] = back, -fwd
+
+
+class LoadValveFlowLimit(CompiledBoxLimit):
     """Joint-speed bounds from the valves' capacity at the reported load (module docstring).
 
     Args:
@@ -50,7 +76,9 @@ class LoadValveFlowLimit(BoxLimit):
         InvalidInputError: A headroom outside ``(0, 1]`` or a non-positive floor.
     """
 
+    kind = KIND
     uses_levers = True
+    observes = True
 
     def __init__(
         self,
@@ -70,12 +98,21 @@ class LoadValveFlowLimit(BoxLimit):
         self.area = np.asarray(cylinders.piston_area, dtype=float) * np.ones(self.n)
         self.name = name
         nominal = 0.5 * (self.supply_pressure - self.tank_pressure) + self.tank_pressure
-        self.pressure = np.full(self.n, nominal)
-        """Piston pressures [Pa] the bounds use (the last reported)."""
+        scale = self.headroom * self.kv / self.area
+        pressures = [self.supply_pressure, self.tank_pressure, self.floor]
+        self._parameters = np.concatenate([scale, pressures, np.full(self.n, nominal)])
+
+    @property
+    def pressure(self) -> np.ndarray:
+        """Piston pressures ``(n,)`` [Pa] the bounds use (the last reported; a copy)."""
+        return self._parameters[self.n + 3 :].copy()
 
     def observe(self, signals: PlantSignals) -> None:
         """Use the reported piston pressures from now on."""
-        self.pressure = as_vector("p_piston", signals.p_piston, self.n).copy()
+        self._parameters[self.n + 3 :] = as_vector("p_piston", signals.p_piston, self.n)
+
+    def parameters(self) -> np.ndarray:  # noqa: D102
+        return self._parameters
 
     def piston_speeds(self) -> tuple[np.ndarray, np.ndarray]:
         """Largest extending and retracting piston speeds ``(n,)``, ``(n,)`` [m/s]."""
@@ -83,22 +120,3 @@ class LoadValveFlowLimit(BoxLimit):
         retract = np.maximum(self.pressure - self.tank_pressure, self.floor)
         scale = self.headroom * self.kv / self.area
         return scale * np.sqrt(extend), scale * np.sqrt(retract)
-
-    def bounds(self, state: object, dt: object) -> tuple[np.ndarray, np.ndarray]:  # noqa: D102
-        config = self.configuration(state)
-        return self.bounds_at(config, as_steps(dt, config.batch))
-
-    def bounds_at(  # noqa: D102
-        self, config: Configuration, steps: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        levers = config.levers
-        assert levers is not None  # uses_levers: configuration() computes them
-        extend, retract = self.piston_speeds()
-        size = np.abs(levers)
-        with np.errstate(divide="ignore"):
-            fwd = np.where(size > 0.0, extend / size, math.inf)
-            back = np.where(size > 0.0, retract / size, math.inf)
-        positive = levers >= 0.0
-        upper = np.where(positive, fwd, back)
-        lower = -np.where(positive, back, fwd)
-        return lower, upper

@@ -22,8 +22,8 @@ reserve at that peak:
     \max\!\Big(\text{headroom} - \frac{Q_{servo}}{Q_{pump}} + OS\, G \dot q^-,\; 0\Big) .
 
 The right-hand side is never negative, so standing still always satisfies the rows. The servo
-errors and the last command come from the plant each period (:meth:`observe`), so this limit
-is evaluated in Python.
+errors and the last command come from the plant each period: :meth:`ServoPumpFlowLimit.observe`
+writes them into the parameters the compiled formula (:func:`servo_pump_rows`) reads.
 """
 
 from __future__ import annotations
@@ -32,15 +32,43 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._jit import njit
 from .._validation import as_scalar, as_vector
 from ..errors import InvalidInputError
-from .base import Constraint, PlantSignals, as_steps
+from .base import PlantSignals
 from .pump_flow import PumpFlowLimit
 
 if TYPE_CHECKING:
     from ..actuators import CylinderSet
 
-__all__ = ["ServoPumpFlowLimit"]
+__all__ = ["ServoPumpFlowLimit", "servo_pump_rows"]
+
+KIND = 8
+
+
+@njit
+def servo_pump_rows(p: np.ndarray, lever: np.ndarray, G: np.ndarray, h: np.ndarray) -> None:
+    """The module's rows at levers ``lever (n,)``.
+
+    ``p = [k, G_0 (k n), max(A_1 - A_2, A_2) (n), w_c (n), |e| (n), last command (n),
+    headroom, OS, Q_pump]``, ``G_0`` the pump rows per unit lever [s/m].
+    """
+    n = lever.shape[0]
+    k = int(p[0])
+    at = 1 + k * n
+    reserve = 0.0
+    for i in range(n):
+        reserve += p[at + i] * abs(lever[i]) * p[at + n + i] * p[at + 2 * n + i]
+    last = at + 3 * n
+    headroom, overshoot, budget = p[last + n], p[last + n + 1], p[last + n + 2]
+    base = headroom - reserve / budget
+    for j in range(k):
+        peak = 0.0
+        for i in range(n):
+            g = p[1 + j * n + i] * lever[i]
+            peak += g * p[last + i]
+            G[j, i] = (1.0 + overshoot) * g
+        h[j] = max(base + overshoot * peak, 0.0)
 
 
 class ServoPumpFlowLimit(PumpFlowLimit):
@@ -58,7 +86,8 @@ class ServoPumpFlowLimit(PumpFlowLimit):
         InvalidInputError: Non-positive gain or budget, a headroom outside ``(0, 1]``.
     """
 
-    kind = -1
+    kind = KIND
+    observes = True
 
     def __init__(
         self,
@@ -84,30 +113,32 @@ class ServoPumpFlowLimit(PumpFlowLimit):
         a1 = np.asarray(cylinders.piston_area, dtype=float) * np.ones(self.n)
         a2 = np.asarray(cylinders.annulus_area, dtype=float) * np.ones(self.n)
         self._worst = np.maximum(a1 - a2, a2)
-        self.error = np.zeros(self.n)
-        """Servo errors [rad or m] the reserve uses (the last reported)."""
-        self.last_command = np.zeros(self.n)
-        """The last period's velocity command [rad/s or m/s]."""
+        k = self.coefficients.shape[0]
+        self._at = 1 + k * self.n  # where the per-joint parameters start
+        self._parameters = np.concatenate([
+            [float(k)], self.coefficients.ravel(), self._worst, gain, np.zeros(2 * self.n),
+            [self.headroom, self.overshoot, self.budget],
+        ])
+
+    @property
+    def error(self) -> np.ndarray:
+        """Servo error magnitudes ``(n,)`` [rad or m] the reserve uses (last reported; a copy)."""
+        return self._parameters[self._at + 2 * self.n : self._at + 3 * self.n].copy()
+
+    @property
+    def last_command(self) -> np.ndarray:
+        """The last period's velocity command ``(n,)`` [rad/s or m/s] (a copy)."""
+        return self._parameters[self._at + 3 * self.n : self._at + 4 * self.n].copy()
 
     def observe(self, signals: PlantSignals) -> None:
         """Use the reported servo errors and last command from now on."""
-        self.error = as_vector("tracking_error", signals.tracking_error, self.n).copy()
-        self.last_command = as_vector("velocity_command", signals.velocity_command, self.n).copy()
+        n, at = self.n, self._at
+        error = as_vector("tracking_error", signals.tracking_error, n)
+        command = as_vector("velocity_command", signals.velocity_command, n)
+        self._parameters[at + 2 * n : at + 3 * n] = np.abs(error)
+        self._parameters[at + 3 * n : at + 4 * n] = command
 
     def reserve(self, levers: np.ndarray) -> np.ndarray:
         """Servo correction flow ``(B,)`` [m^3/s] at levers ``(B, n)``."""
         speed = self.correction_gain * np.abs(self.error)
         return np.sum(self._worst * np.abs(levers) * speed, axis=1)
-
-    def rows(self, state: object, dt: object) -> Constraint:  # noqa: D102
-        config = self.configuration(state)
-        return self.rows_at(config, as_steps(dt, config.batch))
-
-    def rows_at(self, config: Configuration, steps: np.ndarray) -> Constraint:  # noqa: D102
-        levers = config.levers
-        assert levers is not None  # uses_levers: configuration() computes them
-        G = self.coefficients[None, :, :] * levers[:, None, :]
-        os_ = self.overshoot
-        base = self.headroom - self.reserve(levers) / self.budget
-        h = np.maximum(base[:, None] + os_ * np.einsum("bkn,n->bk", G, self.last_command), 0.0)
-        return Constraint((1.0 + os_) * G, h)

@@ -47,7 +47,7 @@ from ..actuators import cylinder_levers
 from ..arm import tool_jacobian, tool_point
 from ..backends.bridge import qp_scratch_size, qp_solve
 from ..backends.problem import TOLERANCES
-from ..limits.compiled import evaluate, row_count
+from ..limits.compiled import evaluate, is_box, row_count
 from .classic import adaptive_damping, damped_least_squares, pseudo_inverse
 from .condition import condition_faithful, condition_step
 from .lexicographic import lexicographic, lexicographic_scratch_size
@@ -117,7 +117,7 @@ def row_capacity(kinds: np.ndarray, offsets: np.ndarray, params: np.ndarray, n: 
     """Number of rows the compiled row limits give per configuration."""
     total = 0
     for limit in range(kinds.shape[0]):
-        if kinds[limit] == 3:  # the only compiled row kind: the pump budget
+        if not is_box(kinds[limit]):
             total += row_count(kinds[limit], params[offsets[limit] : offsets[limit + 1]], n)
     return total
 
@@ -529,6 +529,11 @@ def pack(
     ]
     data = np.ascontiguousarray(np.concatenate([np.asarray(p, dtype=float) for p in parts]))
     return data, ints
+
+
+def params_start(n: int) -> int:
+    """Index in :func:`pack`'s ``data`` where the limits' parameters begin."""
+    return 12 * n + OPTION_COUNT
 
 
 @njit

@@ -162,6 +162,12 @@ class Resolver:
             self._static_speed(),
             option_values,
         )
+        start = kernels.params_start(self.n)
+        self._observing = [  # compiled limits whose parameters follow the plant's signals
+            (lim, start + int(self._offsets[i]), start + int(self._offsets[i + 1]))
+            for i, lim in enumerate(self._compiled)
+            if lim.observes
+        ]
         self._allocate(self._compiled_rows + self._python_rows)
         self._no_extra = kernels.no_extra(
             self.n, self.m, None if self.arm is not None else self._jacobian
@@ -441,10 +447,15 @@ class Resolver:
         extra[end + 2 * n : end + 4 * n] = owner
         end += 4 * n
         if k:
-            extra[end : end + k * n] = (rows_G[0] if len(rows_G) == 1 else np.vstack(rows_G)).ravel()
+            extra[end : end + k * n] = np.vstack(rows_G).ravel()
             extra[end + k * n : end + k * (n + 1)] = np.concatenate(rows_h)
             extra[end + k * (n + 1) :] = np.concatenate(rows_owner)
         return extra
+
+    def _refresh(self) -> None:
+        """Copy the current parameters of the limits that observe the plant into the data."""
+        for lim, begin, end in self._observing:
+            self._data[begin:end] = lim.parameters()
 
     def step(
         self, q: object, xdot: object, dt: float, jacobian: object = None
@@ -466,6 +477,7 @@ class Resolver:
         """
         t0 = time.perf_counter()
         q, xdot, dt, J = self._inputs(q, xdot, dt, jacobian)
+        self._refresh()
         extra = self._no_extra if J is None and not self._python else self._extra(q, dt, J)
         out = self._out
         t1 = time.perf_counter()
@@ -523,6 +535,7 @@ class Resolver:
         q, xdot, dt, J_in = self._inputs(q, xdot, dt, jacobian)
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(xdot)) and dt > 0):
             self._reject(q, xdot, dt)
+        self._refresh()
         spec = kernels.unpack(self._data, self._ints)
         n, m, K = self.n, self.m, self._capacity
         J, lo, hi, owner = np.empty((m, n)), np.empty(n), np.empty(n), np.empty(2 * n)

@@ -270,7 +270,7 @@ def test_violation_counts_each_bound_and_row_even_beside_absent_ones():
     assert problem.violation(np.array([0.1, 0.9])) == 0.0
     assert problem.violation(np.array([0.7, 0.9])) == pytest.approx(0.3)
     # A point the sloppy solver would return beside an absent bound is repaired, not passed.
-    worst, _ = problem.check(np.array([0.1, 1.0 + 1e-6]), np.zeros(2), np.zeros(0), np.zeros(2))
+    _, worst, _ = problem.check(np.array([0.1, 1.0 + 1e-6]), np.zeros(2), np.zeros(0), np.zeros(2))
     assert worst > TOLERANCES.verify
 
 

@@ -209,7 +209,8 @@ def test_a_resolver_follows_what_its_compiled_limits_observe(arm, cylinders):
     load = LoadValveFlowLimit(cylinders, headroom=1.0, floor=1e5)
     resolver = rd.make_resolver("qp-dls", arm, limits=[load])
     lever = cylinders.length_rates_batch(q[None])[0]
-    ps, kv, a1 = cylinders.supply.supply_pressure, cylinders.supply.valve_gain, cylinders.piston_area
+    ps, kv = cylinders.supply.supply_pressure, cylinders.supply.valve_gain
+    a1 = cylinders.piston_area
     J = arm.jacobian(q)
     extend = np.where(lever > 0, 1.0, -1.0) * 5.0  # ask every joint to extend its cylinder fast
     xdot = J @ extend

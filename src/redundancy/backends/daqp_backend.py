@@ -38,6 +38,7 @@ class DaqpWorkspace(Workspace):
 
         self._daqp = daqp
         self._sense: np.ndarray | None = None
+        self._upper, self._lower = np.zeros(0), np.zeros(0)
 
     def _reset(self) -> None:
         self._sense = None
@@ -47,12 +48,20 @@ class DaqpWorkspace(Workspace):
 
     def _update(self, problem: QPProblem) -> None:
         n, k, me = problem.n, problem.h.shape[0], problem.b.shape[0]
-        self._rows = np.ascontiguousarray(np.vstack([problem.G, problem.A])) if k + me else (
-            np.zeros((0, n)))
-        self._upper = np.minimum(np.concatenate([problem.ub, problem.h, problem.b]), DAQP_INF)
-        self._lower = np.maximum(
-            np.concatenate([problem.lb, np.full(k, -DAQP_INF), problem.b]), -DAQP_INF
-        )
+        if me == 0:
+            self._rows = problem.G  # C-contiguous float64 (QPProblem's convention)
+        else:
+            self._rows = np.ascontiguousarray(np.vstack([problem.G, problem.A]))
+        total = n + k + me
+        if self._upper.shape[0] != total:
+            self._upper, self._lower = np.empty(total), np.empty(total)
+        upper, lower = self._upper, self._lower
+        np.minimum(problem.ub, DAQP_INF, out=upper[:n])
+        np.minimum(problem.h, DAQP_INF, out=upper[n : n + k])
+        np.maximum(problem.lb, -DAQP_INF, out=lower[:n])
+        lower[n : n + k] = -DAQP_INF
+        upper[n + k :] = problem.b
+        lower[n + k :] = problem.b
         self._me = me
 
     def _solve(self) -> RawSolution:
@@ -75,9 +84,8 @@ class DaqpWorkspace(Workspace):
         status = QPStatus.SOLVED if flag > 0 else _STATUS.get(int(flag), QPStatus.FAILED)
         lam = np.asarray(info.get("lam", np.zeros(total)), dtype=float)
         if status is QPStatus.SOLVED:
-            active = lam != 0.0
-            self._sense = np.where(active, ACTIVE, 0).astype(np.int32) | np.where(
-                lam < 0.0, LOWER, 0
-            ).astype(np.int32)
+            warm = (lam != 0.0).astype(np.int32)  # ACTIVE
+            warm[lam < 0.0] |= LOWER
+            self._sense = warm
         return (np.asarray(x, dtype=float), status, int(info.get("iterations", -1)),
                 np.maximum(lam[n : n + k], 0.0), lam[n + k :], lam[:n])

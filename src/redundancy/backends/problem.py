@@ -217,25 +217,35 @@ class QPProblem:
 
     def check(
         self, x: np.ndarray, z: np.ndarray, y: np.ndarray, z_box: np.ndarray
-    ) -> tuple[float, bool]:
-        """:meth:`violation` of ``x``, and whether it meets the KKT conditions with ``z, y, z_box``.
+    ) -> tuple[bool, float, bool]:
+        """Whether ``x`` is finite, its violation, and the KKT conditions with the multipliers.
 
-        Stationarity ``||H x + f + z_box + G^T z + A^T y||_inf`` within
-        :attr:`Tolerances.stationarity` times ``1 + ||H x||_inf + ||f||_inf``, and
+        Returns ``(finite, violation, stationary)``. Stationarity:
+        ``||H x + f + z_box + G^T z + A^T y||_inf`` within :attr:`Tolerances.stationarity` times ``1 + ||H x||_inf + ||f||_inf``, and
         complementarity (no multiplier above that on a row or bound with more slack than
         that). Multipliers of the wrong length (a solver that does not report them) are not
-        checked.
+        checked; a non-finite ``x`` is neither.
         """
         x = np.asarray(x, dtype=float)
+        if not _all_finite(x):
+            return False, math.inf, False
         if z.shape[0] != self.h.shape[0] or y.shape[0] != self.b.shape[0] or (
             z_box.shape[0] != self.n
         ):
-            return self.violation(x), True
+            return True, self.violation(x), True
         worst, stationary = _check(
             self.H, self.f, self.G, self.h, self.A, self.b, self.lb, self.ub, x, z, y, z_box,
             TOLERANCES.stationarity,
         )
-        return float(worst), bool(stationary)
+        return True, float(worst), bool(stationary)
+
+
+@njit
+def _all_finite(x: np.ndarray) -> bool:
+    for i in range(x.shape[0]):
+        if not math.isfinite(x[i]):
+            return False
+    return True
 
 
 @njit

@@ -25,7 +25,9 @@ Around every solve the base class adds what the solvers do not all do:
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
+import math
 import os
 import sys
 import time
@@ -34,6 +36,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
+from .._jit import njit
 from .problem import TOLERANCES, QPProblem, QPSolution, QPStatus, SolveLimits
 
 __all__ = ["RawSolution", "Workspace", "quiet_output"]
@@ -92,7 +95,10 @@ class Workspace(ABC):
             raise RuntimeError(f"{self.name}: solve() before setup()")
         start = time.perf_counter()
         try:
-            with quiet_output(self.prints):
+            if self.prints:
+                with quiet_output():
+                    x, status, iterations, z, y, z_box = self._solve()
+            else:
                 x, status, iterations, z, y, z_box = self._solve()
         except Exception as error:  # solvers raise their own types on bad data
             self.reset()
@@ -111,13 +117,13 @@ class Workspace(ABC):
                 f"{self.limits.time_budget * 1e3:.3g} ms",
                 iterations,
             )
-        x = np.asarray(x, dtype=float).copy()
-        message = ""
-        if not np.all(np.isfinite(x)):
+        x = np.array(x, dtype=float)
+        z, y, z_box = _clean(z), _clean(y), _clean(z_box)
+        finite, worst, stationary = problem.check(x, z, y, z_box)
+        if not finite:
             self.reset()
             return _failure(problem, QPStatus.FAILED, elapsed, f"{self.name}: non-finite x")
-        z, y, z_box = _clean(z), _clean(y), _clean(z_box)
-        worst, stationary = problem.check(x, z, y, z_box)
+        message = ""
         if worst > TOLERANCES.verify or not stationary:
             repaired, message, duals = self._repair(problem, x)
             if repaired is None:
@@ -138,11 +144,7 @@ class Workspace(ABC):
             self.last = _failure(problem, QPStatus.FAILED, 0.0, repr(error))
             return self.last
         setup = time.perf_counter() - start
-        solution = self.solve()
-        self.last = QPSolution(
-            solution.x, solution.status, solution.iterations, solution.z, solution.y,
-            solution.z_box, setup, solution.solve_time, solution.message,
-        )
+        self.last = dataclasses.replace(self.solve(), setup_time=setup)
         return self.last
 
     def reset(self) -> None:
@@ -198,8 +200,18 @@ def _dims(problem: QPProblem) -> tuple[int, int, int]:
 
 
 def _clean(values: np.ndarray) -> np.ndarray:
+    """Multipliers as a float vector, non-finite entries (a solver's placeholders) as zero."""
     values = np.asarray(values, dtype=float).ravel()
-    return np.where(np.isfinite(values), values, 0.0)
+    return _finite_or_zero(values)
+
+
+@njit
+def _finite_or_zero(values: np.ndarray) -> np.ndarray:
+    out = values.copy()
+    for i in range(out.shape[0]):
+        if not math.isfinite(out[i]):
+            out[i] = 0.0
+    return out
 
 
 def _failure(

@@ -6,6 +6,8 @@ to these functions, which form the QP in one pass each, without temporaries:
 
 * :func:`tracking_cost`: the linearised tool-point rows ``M z + c`` and the cost ``H``, ``f``
   (the module docstring of :mod:`.formulation`);
+* :func:`node_bounds`: the compiled box limits at every node (the other limits are
+  evaluated through their methods);
 * :func:`merge_bounds`: the tightest velocity-level box bound of every variable, scaled;
 * :func:`position_rows`: the rows of the position-level box limits, their bounds linearised
   about the nodes with the forward-difference sensitivity;
@@ -23,8 +25,35 @@ import math
 import numpy as np
 
 from .._jit import njit
+from ..limits.compiled import box_bounds
 
-__all__ = ["merge_bounds", "node_rows", "position_rows", "tracking_cost"]
+__all__ = ["merge_bounds", "node_bounds", "node_rows", "position_rows", "tracking_cost"]
+
+
+@njit
+def node_bounds(
+    kinds: np.ndarray,
+    offsets: np.ndarray,
+    params: np.ndarray,
+    Q: np.ndarray,
+    levers: np.ndarray,
+    steps: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """The bounds of compiled box limits at configurations ``Q (B, n)``, in one call.
+
+    Limit ``l`` has kind ``kinds[l]`` and parameters ``params[offsets[l]:offsets[l + 1]]``
+    (:mod:`redundancy.limits.compiled`); ``levers (B, n)`` and ``steps (B,)`` go with the
+    configurations. ``out (L, 2, B, n)`` receives the upper bounds in ``out[l, 0]`` and the
+    lower ones in ``out[l, 1]``.
+    """
+    for limit in range(kinds.shape[0]):
+        p = params[offsets[limit] : offsets[limit + 1]]
+        for row in range(Q.shape[0]):
+            box_bounds(
+                kinds[limit], p, Q[row], levers[row], steps[row], out[limit, 1, row],
+                out[limit, 0, row],
+            )
 
 
 @njit
@@ -134,7 +163,8 @@ def position_rows(
     A: np.ndarray,
     b: np.ndarray,
     limit_of: np.ndarray,
-    position_of: np.ndarray,
+    node_of: np.ndarray,
+    index_of: np.ndarray,
 ) -> int:
     r"""Rows of the position-level box limits, upper then lower side of each; returns the count.
 
@@ -151,8 +181,9 @@ def position_rows(
     (``T_p`` is zero at ``p``: a node's position does not depend on its own interval). A
     bound that is not finite, or whose sensitivity is not, gives a row at ``+infinity``.
     Row ``m`` is written to ``A[m]``, ``b[m]`` with its limit in ``limit_of[m]`` and its
-    variable in ``position_of[m]``. With ``presolve`` a row is kept only if some ``z`` within
-    ``lb, ub`` can reach it: ``TV >= 0``, so its reach is closed-form.
+    variable's node and joint in ``node_of[m]``, ``index_of[m]``. With ``presolve`` a row
+    is kept only if some ``z`` within ``lb, ub`` can reach it: ``TV >= 0``, so its reach is
+    closed-form.
     """
     L, nN = values.shape[0], values.shape[3]
     n = lin.shape[1]
@@ -182,7 +213,8 @@ def position_rows(
                 A[m, p] = sign * scale[p]
                 b[m] = rhs
                 limit_of[m] = limit
-                position_of[m] = p
+                node_of[m] = p // n
+                index_of[m] = p % n
                 m += 1
     return m
 

@@ -241,7 +241,7 @@ class MPCController(Controller):
         self._decay = np.exp(-self.feedback_gain * self._node_times[1:])
         self._interp_cache: dict[int, tuple[np.ndarray, ...]] = {}
         self.workspace.reset()
-        self.plan = None
+        self.plan: MPCPlan | None = None
 
     def reset(self, q0: np.ndarray) -> None:
         """Forget the plan and the solver's warm start; the next call starts cold at ``q0``."""
@@ -418,14 +418,14 @@ class MPCController(Controller):
         """The rows and simple bounds with a margin at most ``active_tolerance``."""
         qp = self.qp
         # The rows first, then the lower and the upper simple bounds (when a limit sets them).
-        margin = [data.b - data.A @ z]
+        parts = [data.b - data.A @ z]
         label, node, index = [qp.row_limit], [qp.row_node], [qp.row_index]
         if qp.fixed:
-            margin += [z - data.lb, data.ub - z]
+            parts += [z - data.lb, data.ub - z]
             label.append(qp.bound_limit.ravel() + len(qp.names))
             node.append(qp.bound_node)
             index.append(qp.bound_index)
-        margin = np.concatenate(margin)
+        margin = np.concatenate(parts)
         entries = np.flatnonzero(margin <= self.active_tolerance)
         if not entries.shape[0]:
             empty = np.zeros(0, dtype=int)

@@ -61,7 +61,7 @@ from ..actuators import CylinderSet, cylinder_levers_batch
 from ..arm import PlanarArm
 from ..errors import InvalidInputError
 from ..limits import POSITION, BoxLimit, Configuration, Constraint, Limit
-from .assembly import merge_bounds, node_rows, position_rows, tracking_cost
+from .assembly import merge_bounds, node_bounds, node_rows, position_rows, tracking_cost
 from .model import HorizonKinematics
 
 INFINITY = 1e20
@@ -226,6 +226,10 @@ class HorizonQP:
                 self.fixed.append(limit)
                 self._constant.append(not limit.varies)
         self._side_sign = np.array([[1.0], [-1.0]])  # (2, 1): +1 upper, -1 lower
+        levers = cylinders is not None
+        self._varying = [i for i, constant in enumerate(self._constant) if not constant]
+        self._fixed_group = _BoxGroup([self.fixed[i] for i in self._varying], levers)
+        self._coupled_group = _BoxGroup(self.coupled, levers)
         self.names = tuple(lim.name for lim in self.coupled + self.general)
         self.fixed_names = tuple(lim.name for lim in self.fixed)
         # Filled by build(): for the residual and the active-limit report.
@@ -291,17 +295,18 @@ class HorizonQP:
             return np.full(nN, -INFINITY), np.full(nN, INFINITY)
         config = (nodes or self._node_configurations(qbar[: self.N]))[0]
         lo, hi = np.empty((len(self.fixed), nN)), np.empty((len(self.fixed), nN))
-        for i, (lim, constant) in enumerate(zip(self.fixed, self._constant, strict=True)):
+        for i, constant in enumerate(self._constant):
             if constant:
                 cached = self._constant_cache.get(i)
                 if cached is None:
-                    a, b = lim.bounds(Configuration(qbar[:1]), self._d[0])
+                    a, b = self.fixed[i].bounds(Configuration(qbar[:1]), self._d[0])
                     cached = ((), np.tile(a[0], self.N), np.tile(b[0], self.N))
                     self._constant_cache[i] = cached
                 lo[i], hi[i] = cached[1], cached[2]
-            else:
-                a, b = _bounds(lim, config, self._durations)
-                lo[i], hi[i] = a.ravel(), b.ravel()
+        if self._varying:
+            values = self._fixed_group.values(config, self._durations)  # (L, 2, N, n)
+            hi[self._varying] = values[:, 0].reshape(-1, nN)
+            lo[self._varying] = values[:, 1].reshape(-1, nN)
         lb, ub = np.empty(nN), np.empty(nN)
         self.bound_limit = np.empty((2, nN), dtype=np.int64)
         merge_bounds(lo, hi, self.scale, INFINITY, lb, ub, self.bound_limit)
@@ -330,16 +335,12 @@ class HorizonQP:
         m = 0
         if self.coupled:
             # (L, side, copy, nN) with side 0 = upper bound, 1 = lower bound.
-            values = np.empty((len(self.coupled), 2, 2, nN))
-            for i, lim in enumerate(self.coupled):
-                lower, upper = _bounds(lim, perturbed, self._durations2)
-                values[i, 0], values[i, 1] = upper.reshape(2, nN), lower.reshape(2, nN)
+            values = self._coupled_group.values(perturbed, self._durations2)
+            values = values.reshape(len(self.coupled), 2, 2, nN)
             m = position_rows(
                 values, q0, lin, self.TV_lim, self.scale, lb, ub, _SENSITIVITY_STEP, INFINITY,
-                presolve, A, b, limit, node,
+                presolve, A, b, limit, node, index,
             )
-            index[:m] = node[:m] % n
-            node[:m] //= n
         offset = len(self.coupled)
         for gi, (G, h) in enumerate(general):
             end = node_rows(G, h, self.scale, lb, ub, INFINITY, presolve, m, A, b, node, index)
@@ -379,3 +380,46 @@ def _rows(limit: Limit, config: Configuration, steps: np.ndarray) -> Constraint:
     if limit.uses_levers and config.levers is None:
         return limit.rows(config, steps)
     return limit.rows_at(config, steps)
+
+
+class _BoxGroup:
+    """Box limits evaluated together at a batch of nodes (values: upper, lower).
+
+    The compiled ones (:attr:`Limit.kind` >= 0, with the horizon's levers when they use
+    levers) go through one kernel call (:func:`~.assembly.node_bounds`), their parameters
+    refreshed for those that observe the plant; the others through their methods.
+    """
+
+    def __init__(self, limits: list[BoxLimit], levers: bool) -> None:
+        self.limits = limits
+        self.compiled = [
+            i for i, lim in enumerate(limits) if lim.kind >= 0 and (levers or not lim.uses_levers)
+        ]
+        self.python = [i for i in range(len(limits)) if i not in self.compiled]
+        chosen = [limits[i] for i in self.compiled]
+        params = [np.ascontiguousarray(lim.parameters(), dtype=float) for lim in chosen]
+        self.kinds = np.array([lim.kind for lim in chosen], dtype=np.int64)
+        self.offsets = np.concatenate([[0], np.cumsum([p.size for p in params])]).astype(np.int64)
+        self.params = np.concatenate(params) if params else np.zeros(0)
+        self.observing = [
+            (lim, int(self.offsets[j]), int(self.offsets[j + 1]))
+            for j, lim in enumerate(chosen)
+            if lim.observes
+        ]
+
+    def values(self, config: Configuration, steps: np.ndarray) -> np.ndarray:
+        """``(L, 2, B, n)``: each limit's upper (``[l, 0]``) and lower bounds at ``config``."""
+        B, n = config.q.shape
+        out = np.empty((len(self.limits), 2, B, n))
+        if self.compiled:
+            for lim, begin, end in self.observing:
+                self.params[begin:end] = lim.parameters()
+            levers = config.levers if config.levers is not None else np.ones_like(config.q)
+            target = out if not self.python else np.empty((len(self.compiled), 2, B, n))
+            node_bounds(self.kinds, self.offsets, self.params, config.q, levers, steps, target)
+            if self.python:
+                out[self.compiled] = target
+        for i in self.python:
+            lower, upper = _bounds(self.limits[i], config, steps)
+            out[i, 0], out[i, 1] = upper, lower
+        return out

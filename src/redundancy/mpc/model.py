@@ -32,18 +32,18 @@ def symbolic_forward(arm: PlanarArm) -> tuple[ca.SX, ca.SX]:
         r_i = L_i + [i \text{ prismatic}]\, q_i .
     """
     q = ca.SX.sym("q", arm.n)
-    angle = 0
-    x = 0
-    y = 0
+    angle = ca.SX(0.0)
+    x = ca.SX(0.0)
+    y = ca.SX(0.0)
     for i, joint in enumerate(arm.joints):
         if joint.kind == "revolute":
             angle = angle + q[i]
-            reach = joint.length
+            reach = ca.SX(joint.length)
         else:
             reach = joint.length + q[i]
         x = x + reach * ca.cos(angle)
         y = y + reach * ca.sin(angle)
-    return q, ca.vertcat(x, y)
+    return q, ca.SX(ca.vertcat(x, y))
 
 
 class HorizonKinematics:
@@ -69,8 +69,8 @@ class HorizonKinematics:
         self._q = np.zeros((self.nodes, self.n))
         self._out = np.zeros((self.nodes, 2 + 2 * self.n))
         self._buffer, self._eval = self.function.buffer()
-        self._buffer.set_arg(0, memoryview(self._q))
-        self._buffer.set_res(0, memoryview(self._out))
+        self._buffer.set_arg(0, memoryview(self._q))  # type: ignore[call-arg, arg-type]
+        self._buffer.set_res(0, memoryview(self._out))  # type: ignore[call-arg, arg-type]
 
     def points(self, q: np.ndarray) -> np.ndarray:
         """Tool points ``(nodes, 2)`` [m] at ``q (nodes, n)`` (a fresh array)."""

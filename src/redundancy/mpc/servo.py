@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import time as _time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg
@@ -70,7 +71,17 @@ from ..errors import InvalidInputError
 from ..limits import Limit
 from ..resolvers import Status
 from .controller import MPCController, _problem
-from .formulation import _SENSITIVITY_STEP, INFINITY, HorizonGrid, HorizonQP, MPCWeights, QPData
+from .formulation import (
+    _SENSITIVITY_STEP,
+    INFINITY,
+    HorizonGrid,
+    HorizonQP,
+    MPCWeights,
+    QPData,
+)
+
+if TYPE_CHECKING:
+    from ..plant import ServoModel
 
 __all__ = [
     "ServoDynamics",
@@ -123,7 +134,7 @@ class ServoDynamics:
     @classmethod
     def from_model(
         cls,
-        model: object,
+        model: ServoModel,
         dt: float,
         rate_fraction: float = 0.9,
         accel_fraction: float = 0.9,
@@ -142,17 +153,17 @@ class ServoDynamics:
         dt = as_scalar("dt", dt, positive=True)
         rate = as_scalar("rate_fraction", rate_fraction, positive=True, high=1.0)
         accel = as_scalar("accel_fraction", accel_fraction, positive=True, high=1.0)
-        delay = np.asarray(model.delay, dtype=float)  # type: ignore[attr-defined]
+        delay = np.asarray(model.delay, dtype=float)
         if np.any(delay > 0.1 * dt):
             raise InvalidInputError(
                 "model", f"servo delays {delay} s: the model neglects delays over {0.1 * dt} s"
             )
         return cls(
-            np.asarray(model.natural_frequency, dtype=float),  # type: ignore[attr-defined]
-            np.asarray(model.damping, dtype=float),  # type: ignore[attr-defined]
-            rate * np.asarray(model.rate_limit, dtype=float),  # type: ignore[attr-defined]
-            accel * np.asarray(model.accel_limit, dtype=float),  # type: ignore[attr-defined]
-            np.asarray(model.resolution, dtype=float),  # type: ignore[attr-defined]
+            np.asarray(model.natural_frequency, dtype=float),
+            np.asarray(model.damping, dtype=float),
+            rate * np.asarray(model.rate_limit, dtype=float),
+            accel * np.asarray(model.accel_limit, dtype=float),
+            np.asarray(model.resolution, dtype=float),
         )
 
     def continuous(self) -> tuple[np.ndarray, np.ndarray]:
@@ -468,9 +479,10 @@ class ServoHorizonQP(HorizonQP):
         if wt.smoothness:
             f[:n] -= wt.smoothness * z_prev
         self.M, self.c = M, c
-        lb, ub = self._simple_bounds(rbar)
+        nodes = self._node_configurations(rbar[:N])
+        lb, ub = self._simple_bounds(rbar, nodes)
         lb, ub = np.maximum(lb, -self._command_cap), np.minimum(ub, self._command_cap)
-        A, b = self._rows(r0, rbar, lb, ub, False)
+        A, b = self._rows(r0, rbar, lb, ub, False, nodes)
         if not actual:
             return QPData(H, f, A, b, lb, ub)
         A_act, b_act = self._actual_rows(s0, ybar)
@@ -492,9 +504,9 @@ class ServoHorizonQP(HorizonQP):
         if self.coupled:
             Q = np.concatenate([lin, lin + _SENSITIVITY_STEP])
             config = self._configuration(Q)
-            values = np.array(
-                [lim.bounds(config, self._taus2)[::-1] for lim in self.coupled]
-            ).reshape(len(self.coupled), 2, 2, P, n)  # (L, side hi/lo, copy, P, n)
+            values = self._coupled_group.values(config, self._taus2).reshape(
+                len(self.coupled), 2, 2, P, n
+            )  # (L, side hi/lo, copy, P, n)
             bound = values[:, :, 0]
             with np.errstate(invalid="ignore"):
                 sens = (values[:, :, 1] - bound) / _SENSITIVITY_STEP
@@ -564,6 +576,8 @@ class ServoMPCController(MPCController):
         accel_noise: The observer's process noise (:class:`ServoObserver`).
         **options: Those of :class:`MPCController` (the variant is ``"mpc-servo"``).
     """
+
+    qp: ServoHorizonQP
 
     def __init__(
         self,
@@ -669,7 +683,7 @@ class ServoMPCController(MPCController):
             z = outcome.x
             states = self.qp.states(s0, z)
             rbar, ybar = states[:, :, R], states[:, :, Y]
-        if z is None:
+        if z is None or data is None:
             return self._servo_failed(start)
         n = self.arm.n
         u = (z * self.qp.scale).reshape(N, n)
@@ -722,7 +736,7 @@ class ServoMPCController(MPCController):
 
 def identify_command_response(
     plant: object,
-    model: object,
+    model: ServoModel,
     *,
     dt: float = 0.01,
     duration: float = 3.0,
@@ -778,7 +792,7 @@ def identify_command_response(
     per = max(int(round(hold / dt)), 1)
     pairs = max(int(round(duration / (2 * per * dt))), 1)
     rng = np.random.default_rng(seed)
-    rate = np.asarray(model.rate_limit, dtype=float)  # type: ignore[attr-defined]
+    rate = np.asarray(model.rate_limit, dtype=float)
     draws = rng.uniform(-1.0, 1.0, size=(pairs, 3)) * amplitude * rate
     segments = np.stack([draws, -draws], axis=1).reshape(2 * pairs, 3)
     u = np.repeat(segments, per, axis=0)

@@ -221,8 +221,8 @@ class QPProblem:
         """Whether ``x`` is finite, its violation, and the KKT conditions with the multipliers.
 
         Returns ``(finite, violation, stationary)``. Stationarity:
-        ``||H x + f + z_box + G^T z + A^T y||_inf`` within :attr:`Tolerances.stationarity` times ``1 + ||H x||_inf + ||f||_inf``, and
-        complementarity (no multiplier above that on a row or bound with more slack than
+        ``||H x + f + z_box + G^T z + A^T y||_inf`` within :attr:`Tolerances.stationarity`
+        times ``1 + ||H x||_inf + ||f||_inf``, and complementarity (no multiplier above that on a row or bound with more slack than
         that). Multipliers of the wrong length (a solver that does not report them) are not
         checked; a non-finite ``x`` is neither.
         """

@@ -222,9 +222,9 @@ class QPProblem:
 
         Returns ``(finite, violation, stationary)``. Stationarity:
         ``||H x + f + z_box + G^T z + A^T y||_inf`` within :attr:`Tolerances.stationarity`
-        times ``1 + ||H x||_inf + ||f||_inf``, and complementarity (no multiplier above that on a row or bound with more slack than
-        that). Multipliers of the wrong length (a solver that does not report them) are not
-        checked; a non-finite ``x`` is neither.
+        times ``1 + ||H x||_inf + ||f||_inf``, and complementarity (no multiplier above that
+        on a row or bound with more slack than that). Multipliers of the wrong length (a
+        solver that does not report them) are not checked; a non-finite ``x`` is neither.
         """
         x = np.asarray(x, dtype=float)
         if not _all_finite(x):

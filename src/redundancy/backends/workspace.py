@@ -36,7 +36,6 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from .._jit import njit
 from .problem import TOLERANCES, QPProblem, QPSolution, QPStatus, SolveLimits
 
 __all__ = ["RawSolution", "Workspace", "quiet_output"]
@@ -118,7 +117,7 @@ class Workspace(ABC):
                 iterations,
             )
         x = np.array(x, dtype=float)
-        z, y, z_box = _clean(z), _clean(y), _clean(z_box)
+        z, y, z_box = _clean(z, y, z_box)
         finite, worst, stationary = problem.check(x, z, y, z_box)
         if not finite:
             self.reset()
@@ -199,18 +198,11 @@ def _dims(problem: QPProblem) -> tuple[int, int, int]:
     return problem.n, int(problem.h.shape[0]), int(problem.b.shape[0])
 
 
-def _clean(values: np.ndarray) -> np.ndarray:
-    """Multipliers as a float vector, non-finite entries (a solver's placeholders) as zero."""
-    values = np.asarray(values, dtype=float).ravel()
-    return _finite_or_zero(values)
-
-
-@njit
-def _finite_or_zero(values: np.ndarray) -> np.ndarray:
-    out = values.copy()
-    for i in range(out.shape[0]):
-        if not math.isfinite(out[i]):
-            out[i] = 0.0
+def _clean(*values: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Multipliers as float vectors, non-finite entries (a solver's placeholders) as zero."""
+    out = tuple(np.array(v, dtype=float).ravel() for v in values)
+    if not math.isfinite(sum(float(v.sum()) for v in out)):  # rare: any inf or NaN
+        out = tuple(np.where(np.isfinite(v), v, 0.0) for v in out)
     return out
 
 

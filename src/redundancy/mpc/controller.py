@@ -370,7 +370,7 @@ class MPCController(Controller):
         preview = np.asarray(obs.preview, dtype=float)
         if preview.ndim != 2 or preview.shape[1] != 2 or preview.shape[0] == 0:
             raise InvalidInputError("preview", f"expected shape (H, 2), got {preview.shape}")
-        if not np.all(np.isfinite(preview)):
+        if not math.isfinite(float(preview.sum())):  # any inf or NaN (the sum never overflows)
             raise InvalidInputError("preview", "has non-finite entries")
         H = preview.shape[0]
         current = target
@@ -404,10 +404,11 @@ class MPCController(Controller):
         rel_prev = plan.times - plan.t
         rel = shift + self._node_times
         end = rel_prev[-1]
-        qbar = np.empty((rel.shape[0], self.arm.n))
-        for j in range(self.arm.n):
-            qbar[:, j] = np.interp(rel, rel_prev, plan.q[:, j])
-        # Beyond the old plan's end its last velocity is held (adds exactly zero before it).
+        # Linear interpolation of every joint at once (np.interp's, held at the end) ...
+        i = np.clip(np.searchsorted(rel_prev, rel, side="right") - 1, 0, rel_prev.shape[0] - 2)
+        w = np.clip((rel - rel_prev[i]) / (rel_prev[i + 1] - rel_prev[i]), 0.0, 1.0)[:, None]
+        qbar = (1.0 - w) * plan.q[i] + w * plan.q[i + 1]
+        # ... and beyond the old plan's end its last velocity is held (zero before it).
         qbar += np.maximum(rel - end, 0.0)[:, None] * self._plan_u[-1]
         qbar += q0 - qbar[0]
         return qbar

@@ -26,16 +26,20 @@ def precompile() -> float:
     """Compile (or load from the cache) every kernel; returns the seconds it took.
 
     Covers the resolvers' step and batch kernels (every method shares one kernel per path),
-    the project's QP solver, and the motion reference unit's filter. Without numba, or with
+    the project's QP solver, the MPC's horizon assembly and the solver layer's check (one
+    MPC step on the thesis arm with its cylinders), and the motion reference unit's filter. Without numba, or with
     ``NUMBA_DISABLE_JIT=1``, there is nothing to compile and it returns at once; so it does
     on a second call in the same process.
     """
     global _DONE
     if not COMPILED or _DONE:
         return 0.0
+    from .actuators import thesis_cylinders
     from .arm import thesis_arm
     from .backends import QPProblem, make_workspace
+    from .controller import Observation
     from .estimation.mru import MotionReferenceUnit
+    from .mpc import make_mpc
     from .resolvers import make_resolver, resolve_batch
 
     start = time.perf_counter()
@@ -44,6 +48,8 @@ def precompile() -> float:
     make_resolver("qp-dls", arm).step(q, xdot, 0.01)
     resolve_batch("qp-dls", arm, q[None], xdot[None], 0.01)
     make_workspace("exact").solve_problem(QPProblem(np.eye(2), np.zeros(2)))
+    mpc = make_mpc(arm, thesis_cylinders())
+    mpc.command(Observation(0.0, 0.01, mpc.arm.middle, arm.forward(mpc.arm.middle), np.zeros(2)))
     samples = np.zeros((4, 3))
     samples[:, 2] = 9.81
     MotionReferenceUnit(0.01).run(np.zeros((4, 3)), samples)

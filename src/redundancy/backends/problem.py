@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._jit import njit
+from .._linalg import dot
 from .._validation import as_scalar
 from ..errors import InvalidInputError
 
@@ -249,15 +250,6 @@ def _all_finite(x: np.ndarray) -> bool:
 
 
 @njit
-def _dot(a: np.ndarray, b: np.ndarray) -> float:
-    """``a @ b`` of two short vectors as a loop (a BLAS call per row costs more here)."""
-    total = 0.0
-    for i in range(a.shape[0]):
-        total += a[i] * b[i]
-    return total
-
-
-@njit
 def _violation(
     G: np.ndarray, h: np.ndarray, A: np.ndarray, b: np.ndarray, lb: np.ndarray, ub: np.ndarray,
     x: np.ndarray,
@@ -271,9 +263,9 @@ def _violation(
             worst = max(worst, (x[i] - ub[i]) / (1.0 + abs(ub[i])))
     for r in range(G.shape[0]):
         if math.isfinite(h[r]):
-            worst = max(worst, (_dot(G[r], x) - h[r]) / (1.0 + abs(h[r])))
+            worst = max(worst, (dot(G[r], x) - h[r]) / (1.0 + abs(h[r])))
     for r in range(A.shape[0]):
-        worst = max(worst, abs(_dot(A[r], x) - b[r]) / (1.0 + abs(b[r])))
+        worst = max(worst, abs(dot(A[r], x) - b[r]) / (1.0 + abs(b[r])))
     return worst if worst == worst else 0.0  # NaN (non-finite x) is the caller's to reject
 
 
@@ -287,7 +279,7 @@ def _check(
     n = x.shape[0]
     residual = np.empty(n)
     for i in range(n):
-        residual[i] = _dot(H[i], x)
+        residual[i] = dot(H[i], x)
     scale = 0.0
     for i in range(n):
         scale = max(scale, abs(residual[i]), abs(f[i]))
@@ -306,7 +298,7 @@ def _check(
         if abs(residual[i]) > tol:
             stationary = False
     for r in range(G.shape[0]):  # a multiplier on a row with slack (any, on an absent row)
-        slack = h[r] - _dot(G[r], x) if math.isfinite(h[r]) else math.inf
+        slack = h[r] - dot(G[r], x) if math.isfinite(h[r]) else math.inf
         if min(z[r], slack) > tol:
             stationary = False
     for i in range(n):

@@ -27,9 +27,9 @@ def precompile() -> float:
 
     Covers the resolvers' step and batch kernels (every method shares one kernel per path),
     the project's QP solver, the MPC's horizon assembly and the solver layer's check (one
-    MPC step on the thesis arm with its cylinders), and the motion reference unit's filter. Without numba, or with
-    ``NUMBA_DISABLE_JIT=1``, there is nothing to compile and it returns at once; so it does
-    on a second call in the same process.
+    MPC step on the thesis arm with its cylinders), and the motion reference unit's filter.
+    Without numba, or with ``NUMBA_DISABLE_JIT=1``, there is nothing to compile and it
+    returns at once; so it does on a second call in the same process.
     """
     global _DONE
     if not COMPILED or _DONE:

@@ -398,20 +398,27 @@ class MPCController(Controller):
         plan = self.plan
         if not self.warm_start or plan is None or self._plan_u is None:
             return None
+        shifted = self._shifted(t, plan.q)
+        return None if shifted is None else shifted + (q0 - shifted[0])
+
+    def _shifted(self, t: float, series: np.ndarray) -> np.ndarray | None:
+        """A planned node series ``(N + 1, n)`` of the last plan at this tick's node times.
+
+        Interpolated linearly between the old nodes (every joint at once), and beyond the old
+        plan's end extended with its last velocity. ``None`` when ``t`` is outside the old plan.
+        """
+        plan = self.plan
+        assert plan is not None and self._plan_u is not None
         shift = float(t) - plan.t
         if shift < 0.0 or shift > plan.times[-1] - plan.t:
             return None
         rel_prev = plan.times - plan.t
         rel = shift + self._node_times
-        end = rel_prev[-1]
-        # Linear interpolation of every joint at once (np.interp's, held at the end) ...
         i = np.clip(np.searchsorted(rel_prev, rel, side="right") - 1, 0, rel_prev.shape[0] - 2)
         w = np.clip((rel - rel_prev[i]) / (rel_prev[i + 1] - rel_prev[i]), 0.0, 1.0)[:, None]
-        qbar = (1.0 - w) * plan.q[i] + w * plan.q[i + 1]
-        # ... and beyond the old plan's end its last velocity is held (zero before it).
-        qbar += np.maximum(rel - end, 0.0)[:, None] * self._plan_u[-1]
-        qbar += q0 - qbar[0]
-        return qbar
+        out = (1.0 - w) * series[i] + w * series[i + 1]
+        out += np.maximum(rel - rel_prev[-1], 0.0)[:, None] * self._plan_u[-1]
+        return out
 
     def _activity(
         self, data: QPData, z: np.ndarray

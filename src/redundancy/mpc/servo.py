@@ -717,21 +717,11 @@ class ServoMPCController(MPCController):
         plan = self.plan
         if not self.warm_start or plan is None or self._plan_u is None or plan.reference is None:
             return None
-        shift = float(t) - plan.t
-        if shift < 0.0 or shift > plan.times[-1] - plan.t:
+        reference = self._shifted(t, plan.reference)
+        actual = self._shifted(t, plan.q)
+        if reference is None or actual is None:
             return None
-        rel_prev = plan.times - plan.t
-        rel = shift + self._node_times
-        end = rel_prev[-1]
-        out = []
-        for series, first in ((plan.reference, s0[:, R]), (plan.q, s0[:, Y])):
-            shifted = np.empty((rel.shape[0], self.arm.n))
-            for j in range(self.arm.n):
-                shifted[:, j] = np.interp(rel, rel_prev, series[:, j])
-            shifted += np.maximum(rel - end, 0.0)[:, None] * self._plan_u[-1]
-            shifted += first - shifted[0]
-            out.append(shifted)
-        return out[0], out[1]
+        return reference + (s0[:, R] - reference[0]), actual + (s0[:, Y] - actual[0])
 
 
 def identify_command_response(

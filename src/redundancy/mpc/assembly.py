@@ -27,7 +27,14 @@ import numpy as np
 from .._jit import njit
 from ..limits.compiled import box_bounds
 
-__all__ = ["merge_bounds", "node_bounds", "node_rows", "position_rows", "tracking_cost"]
+__all__ = [
+    "actual_position_rows",
+    "merge_bounds",
+    "node_bounds",
+    "node_rows",
+    "position_rows",
+    "tracking_cost",
+]
 
 
 @njit
@@ -262,3 +269,52 @@ def node_rows(
             index_of[m] = j
             m += 1
     return m
+
+
+@njit
+def actual_position_rows(
+    values: np.ndarray,
+    lin: np.ndarray,
+    start: np.ndarray,
+    mean: np.ndarray,
+    start_z: np.ndarray,
+    mean_z: np.ndarray,
+    step: float,
+    infinity: float,
+    A: np.ndarray,
+    b: np.ndarray,
+) -> None:
+    r"""The position-level limits on the predicted actual motion at the check points.
+
+    For the machine-aware MPC (:class:`~redundancy.mpc.servo.ServoHorizonQP`):
+    ``values (L, 2, 2, P, n)`` are the limits' bounds (side 0 upper, 1 lower) at the points'
+    linearisation ``lin (P, n)`` (copy 0) and moved by ``step`` (copy 1), for a step of each
+    point's offset. Per side, point and joint the tightest limit at ``lin`` (the first on a
+    tie; its bound and slope ``s``) gives, with the actual interval start ``y_k = start +
+    start_z z`` and mean speed ``\bar v = mean + mean_z z`` (affine in ``z``),
+
+    .. math::
+
+        \pm\left(\bar v - s\,(y_k - \bar y)\right) \le \pm\,bound ,
+
+    written as row ``(side, point, joint)`` of ``A (2 P n, nz)``, ``b`` (clipped to
+    ``infinity``; ``+infinity`` with no finite bound).
+    """
+    L, P, n = values.shape[0], lin.shape[0], lin.shape[1]
+    nz = start_z.shape[2]
+    row = 0
+    for side in range(2):
+        sign = 1.0 if side == 0 else -1.0
+        for p in range(P):
+            for j in range(n):
+                rhs, slope = infinity, 0.0
+                for limit in range(L):
+                    bound = values[limit, side, 0, p, j]
+                    sens = (values[limit, side, 1, p, j] - bound) / step
+                    if math.isfinite(bound) and math.isfinite(sens) and sign * bound < rhs:
+                        rhs, slope = sign * bound, sens
+                for s in range(nz):
+                    A[row, s] = sign * (mean_z[p, j, s] - slope * start_z[p, j, s])
+                value = rhs - sign * (mean[p, j] - slope * (start[p, j] - lin[p, j]))
+                b[row] = min(value, infinity)
+                row += 1

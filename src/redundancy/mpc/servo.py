@@ -70,6 +70,7 @@ from ..controller import Command, Observation
 from ..errors import InvalidInputError
 from ..limits import Limit
 from ..resolvers import Status
+from .assembly import actual_position_rows
 from .controller import MPCController, _problem
 from .formulation import (
     _SENSITIVITY_STEP,
@@ -501,34 +502,24 @@ class ServoHorizonQP(HorizonQP):
         start = np.einsum("pnj,nj->pn", self._start_s0, s0)
         mean = np.einsum("pnj,nj->pn", self._mean_s0, s0)
         P = lin.shape[0]
-        if self.coupled:
+        rows = 2 * P * n
+        A = np.empty((rows + self._validity_A.shape[0], nz))
+        b = np.empty(A.shape[0])
+        L = len(self.coupled)
+        if L:
             Q = np.concatenate([lin, lin + _SENSITIVITY_STEP])
-            config = self._configuration(Q)
-            values = self._coupled_group.values(config, self._taus2).reshape(
-                len(self.coupled), 2, 2, P, n
-            )  # (L, side hi/lo, copy, P, n)
-            bound = values[:, :, 0]
-            with np.errstate(invalid="ignore"):
-                sens = (values[:, :, 1] - bound) / _SENSITIVITY_STEP
-            ok = np.isfinite(bound) & np.isfinite(sens)
-            sens = np.where(ok, sens, 0.0)
-            # Tightest per point, joint and side at the linearisation point.
-            signed = np.where(ok, self._side_sign[None, :, :, None] * bound, INFINITY)
-            pick = signed.argmin(axis=0)  # (2, P, n)
-            rhs = np.take_along_axis(signed, pick[None], 0)[0]
-            slope = np.take_along_axis(sens, pick[None], 0)[0]
+            values = self._coupled_group.values(self._configuration(Q), self._taus2)
+            values = values.reshape(L, 2, 2, P, n)  # (L, side hi/lo, copy, P, n)
         else:
-            rhs = np.full((2, P, n), INFINITY)
-            slope = np.zeros((2, P, n))
-        # side s: sign_s * (mean - slope (start - lin)) <= rhs.
-        sign = self._side_sign[:, :, None]  # (2, 1, 1)
-        coef = sign[..., None] * (
-            self._mean_z[None] - slope[..., None] * self._start_z[None]
-        )  # (2, P, n, nz)
-        b_pos = rhs - sign * (mean - slope * (start - lin))
+            values = np.zeros((0, 2, 2, P, n))
+        actual_position_rows(
+            values, lin, start, mean, self._start_z, self._mean_z, _SENSITIVITY_STEP, INFINITY,
+            A, b,
+        )
         rate0 = np.einsum("knj,nj->kn", self._rate_s0, s0).ravel()
         accel0 = np.einsum("knj,nj->kn", self._accel_s0, s0).ravel()
-        b_val = np.concatenate(
+        A[rows:] = self._validity_A
+        b[rows:] = np.concatenate(
             [
                 self._rate_limit - rate0,
                 self._rate_limit + rate0,
@@ -536,8 +527,6 @@ class ServoHorizonQP(HorizonQP):
                 self._accel_limit + accel0,
             ]
         )
-        A = np.vstack([coef.reshape(2 * P * n, nz), self._validity_A])
-        b = np.concatenate([np.minimum(b_pos.ravel(), INFINITY), b_val])
         return A, b
 
     # ------------------------------------------------------------------ reading a solution

@@ -41,11 +41,13 @@ Hard constraints (the limits of :mod:`redundancy.limits` at every interval ``k``
 
     An exact presolve drops the rows no ``z`` inside the simple bounds can reach.
 
-    Each limit is evaluated for all nodes at once (:meth:`~redundancy.limits.Limit.rows`,
-    :meth:`~redundancy.limits.BoxLimit.bounds` are batched; for the position-level limits the
-    nodes and their perturbed copies in one call), with the cylinder levers of every node
-    computed once per build and shared by the limits (:class:`~redundancy.limits.Configuration`).
-    Whether a box limit is position-level is what it declares (:attr:`Limit.level`).
+    Each limit is evaluated for all nodes at once, with the cylinder levers of every node
+    computed once per build and shared by the limits (:class:`~redundancy.limits.Configuration`):
+    the compiled box limits in one kernel call (:func:`~redundancy.mpc.assembly.node_bounds`),
+    the others through their batched ``bounds_at`` / ``rows_at``; for the position-level limits
+    the nodes and their perturbed copies in one call. Whether a box limit is position-level is
+    what it declares (:attr:`Limit.level`). The QP is then formed by the compiled kernels of
+    :mod:`redundancy.mpc.assembly`.
 """
 
 from __future__ import annotations

@@ -41,6 +41,7 @@ from .valve_flow import valve_box
 __all__ = [
     "box_bounds",
     "box_bounds_batch",
+    "PackedLimits",
     "evaluate",
     "is_box",
     "row_count",
@@ -193,3 +194,35 @@ def evaluate(
                 row_owner[k + j] = limit
             k += m
     return k
+
+
+class PackedLimits:
+    """Compiled limits laid out for the kernels: kinds, parameter offsets, one parameter array.
+
+    Limit ``l`` has kind ``kinds[l]`` and parameters ``params[offsets[l]:offsets[l + 1]]``
+    (the layout :func:`evaluate` and the batched formulas read). The limits whose
+    :meth:`~.base.Limit.observe` changes their parameters are copied in again by
+    :meth:`refresh`, into ``params`` or into a copy of it the caller keeps elsewhere.
+
+    Args:
+        limits: Compiled limits (``kind >= 0``).
+    """
+
+    def __init__(self, limits: list) -> None:  # noqa: ANN001 - list[Limit] (import cycle)
+        params = [np.ascontiguousarray(lim.parameters(), dtype=float) for lim in limits]
+        self.kinds = np.array([lim.kind for lim in limits], dtype=np.int64)
+        self.offsets = np.concatenate([[0], np.cumsum([p.size for p in params])]).astype(
+            np.int64
+        )
+        self.params = np.concatenate(params) if params else np.zeros(0)
+        self._observing = [
+            (lim, int(self.offsets[i]), int(self.offsets[i + 1]))
+            for i, lim in enumerate(limits)
+            if lim.observes
+        ]
+
+    def refresh(self, params: np.ndarray | None = None) -> None:
+        """Copy the current parameters of the observing limits into ``params`` (default own)."""
+        target = self.params if params is None else params
+        for lim, begin, end in self._observing:
+            target[begin:end] = lim.parameters()

@@ -63,6 +63,7 @@ from ..actuators import CylinderSet, cylinder_levers_batch
 from ..arm import PlanarArm
 from ..errors import InvalidInputError
 from ..limits import POSITION, BoxLimit, Configuration, Constraint, Limit
+from ..limits.compiled import PackedLimits
 from .assembly import merge_bounds, node_bounds, node_rows, position_rows, tracking_cost
 from .model import HorizonKinematics
 
@@ -398,27 +399,20 @@ class _BoxGroup:
             i for i, lim in enumerate(limits) if lim.kind >= 0 and (levers or not lim.uses_levers)
         ]
         self.python = [i for i in range(len(limits)) if i not in self.compiled]
-        chosen = [limits[i] for i in self.compiled]
-        params = [np.ascontiguousarray(lim.parameters(), dtype=float) for lim in chosen]
-        self.kinds = np.array([lim.kind for lim in chosen], dtype=np.int64)
-        self.offsets = np.concatenate([[0], np.cumsum([p.size for p in params])]).astype(np.int64)
-        self.params = np.concatenate(params) if params else np.zeros(0)
-        self.observing = [
-            (lim, int(self.offsets[j]), int(self.offsets[j + 1]))
-            for j, lim in enumerate(chosen)
-            if lim.observes
-        ]
+        self.packed = PackedLimits([limits[i] for i in self.compiled])
 
     def values(self, config: Configuration, steps: np.ndarray) -> np.ndarray:
         """``(L, 2, B, n)``: each limit's upper (``[l, 0]``) and lower bounds at ``config``."""
         B, n = config.q.shape
         out = np.empty((len(self.limits), 2, B, n))
         if self.compiled:
-            for lim, begin, end in self.observing:
-                self.params[begin:end] = lim.parameters()
+            packed = self.packed
+            packed.refresh()
             levers = config.levers if config.levers is not None else np.ones_like(config.q)
             target = out if not self.python else np.empty((len(self.compiled), 2, B, n))
-            node_bounds(self.kinds, self.offsets, self.params, config.q, levers, steps, target)
+            node_bounds(
+                packed.kinds, packed.offsets, packed.params, config.q, levers, steps, target
+            )
             if self.python:
                 out[self.compiled] = target
         for i in self.python:

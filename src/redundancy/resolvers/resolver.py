@@ -51,6 +51,7 @@ from ..limits import (
     PositionLimit,
     default_limits,
 )
+from ..limits.compiled import PackedLimits
 from . import kernels
 from .classic import FIXED, MANIPULABILITY, SINGULAR_VALUE
 from .problem import ResolverProblem
@@ -162,12 +163,8 @@ class Resolver:
             self._static_speed(),
             option_values,
         )
-        start = kernels.params_start(self.n)
-        self._observing = [  # compiled limits whose parameters follow the plant's signals
-            (lim, start + int(self._offsets[i]), start + int(self._offsets[i + 1]))
-            for i, lim in enumerate(self._compiled)
-            if lim.observes
-        ]
+        start = kernels.params_start(self.n)  # the kernel's copy of the parameters
+        self._kernel_params = self._data[start : start + self._params.shape[0]]
         self._allocate(self._compiled_rows + self._python_rows)
         self._no_extra = kernels.no_extra(
             self.n, self.m, None if self.arm is not None else self._jacobian
@@ -255,10 +252,9 @@ class Resolver:
         self._geometry = (
             np.zeros((0, 5)) if geometry is None else np.ascontiguousarray(geometry, dtype=float)
         )
-        params = [np.ascontiguousarray(lim.parameters(), dtype=float) for lim in compiled]
-        self._kinds = np.array([lim.kind for lim in compiled], dtype=np.int64)
-        self._offsets = np.concatenate([[0], np.cumsum([p.size for p in params])]).astype(np.int64)
-        self._params = np.concatenate(params) if params else np.zeros(0)
+        self._packed = PackedLimits(compiled)
+        self._kinds, self._offsets = self._packed.kinds, self._packed.offsets
+        self._params = self._packed.params
         rows = kernels.row_capacity(self._kinds, self._offsets, self._params, self.n)
         # Where each compiled row limit's rows start (row indices within a limit).
         starts = {}
@@ -454,8 +450,7 @@ class Resolver:
 
     def _refresh(self) -> None:
         """Copy the current parameters of the limits that observe the plant into the data."""
-        for lim, begin, end in self._observing:
-            self._data[begin:end] = lim.parameters()
+        self._packed.refresh(self._kernel_params)
 
     def step(
         self, q: object, xdot: object, dt: float, jacobian: object = None

@@ -157,6 +157,23 @@ def test_preview_is_interpolated_onto_the_nodes_and_held_beyond_its_end():
     np.testing.assert_allclose(mpc.plan.target, expected, atol=1e-12)
 
 
+@pytest.mark.parametrize("shift", [0.0, DT, 0.037, 0.5, 0.95])
+def test_the_last_plan_is_shifted_by_linear_interpolation_and_extended_past_its_end(shift):
+    mpc = patient_mpc(ARM, CYL)
+    q0 = ARM.inverse(circle(0.0), delta=0.2)
+    mpc.reset(q0)
+    mpc.command(observe(mpc, 0.0, q0, circle))
+    plan = mpc.plan
+    old = plan.times - plan.t
+    at = shift + old
+    expected = np.column_stack(
+        [np.interp(at, old, plan.q[:, j]) for j in range(ARM.n)]
+    ) + np.maximum(at - old[-1], 0.0)[:, None] * plan.qdot[-1]
+    np.testing.assert_allclose(mpc._shifted(plan.t + shift, plan.q), expected, atol=1e-12)
+    assert mpc._shifted(plan.t - 0.001, plan.q) is None
+    assert mpc._shifted(plan.t + old[-1] + 0.001, plan.q) is None
+
+
 def test_no_preview_holds_the_current_target():
     mpc = patient_mpc(ARM, CYL)
     q0 = ARM.inverse([1.2, 1.0], delta=0.2)

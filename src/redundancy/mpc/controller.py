@@ -38,7 +38,7 @@ from ..limits import Limit, default_limits
 from ..resolvers import Status
 from .formulation import INFINITY, HorizonGrid, HorizonQP, MPCWeights, QPData
 
-__all__ = ["MPCController", "MPCPlan", "PlanActivity", "VARIANTS", "make_mpc"]
+__all__ = ["MPCController", "MPCPlan", "PlanActivity", "PlanMargins", "VARIANTS", "make_mpc"]
 
 VARIANTS: dict[str, str] = {
     "mpc": "preview from the heave predictor (redundancy.estimation.HeavePredictor)",
@@ -109,8 +109,8 @@ class MPCPlan:
         target: ``(N, 2)`` targets at nodes 1..N [m].
         iterations: QP solver iterations of this tick (summed over the SQP iterations).
         status: The command's status.
-        activity: ``(names, nodes, indices, margins)`` of the limit rows at their bound; read
-            them through :attr:`active`.
+        margins: The plan's :class:`PlanMargins`: which limit rows are at their bound; read
+            them through :attr:`activity` or :attr:`active`.
         reference: ``(N + 1, n)`` planned position references (the machine-aware variant,
             whose :attr:`q` are the predicted actual positions), or ``None``.
     """
@@ -123,8 +123,13 @@ class MPCPlan:
     target: np.ndarray
     iterations: int
     status: Status
-    activity: tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray]
+    margins: PlanMargins
     reference: np.ndarray | None = None
+
+    @property
+    def activity(self) -> tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray]:
+        """``(names, nodes, indices, margins)`` of the limit rows at their bound."""
+        return self.margins.activity
 
     @property
     def active(self) -> tuple[PlanActivity, ...]:
@@ -133,6 +138,54 @@ class MPCPlan:
         return tuple(
             PlanActivity(name, int(k), int(i), float(m))
             for name, k, i, m in zip(names, nodes, index, margin, strict=True)
+        )
+
+
+class PlanMargins:
+    """The margins of a plan's hard-limit rows and simple bounds, named on demand.
+
+    A control tick needs only whether a limit is at its bound on the commanded interval
+    (:attr:`commanded_active`); the names, nodes and indices of every active row are formed
+    when asked for (:attr:`activity`), from the labels the horizon gave its rows.
+
+    Args:
+        margin: ``(m,)`` margins ``b - A z`` of the rows, then ``z - lb`` and ``ub - z`` of the
+            simple bounds that a limit sets.
+        labels: ``(m,)`` limit of each entry, an index into ``names``.
+        nodes: ``(m,)`` horizon interval of each entry.
+        indices: ``(m,)`` joint (box limits) or row index (row limits) of each entry.
+        names: The limits' names.
+        tolerance: Margin at or below which an entry counts as active.
+    """
+
+    def __init__(
+        self,
+        margin: np.ndarray,
+        labels: np.ndarray,
+        nodes: np.ndarray,
+        indices: np.ndarray,
+        names: tuple[str, ...],
+        tolerance: float,
+    ) -> None:
+        self._entries = np.flatnonzero(margin <= tolerance)
+        self._margin = margin
+        self._labels, self._nodes, self._indices, self._names = labels, nodes, indices, names
+
+    @property
+    def commanded_active(self) -> bool:
+        """Whether a limit is at its bound on the commanded interval (node 0)."""
+        return bool(np.any(self._nodes[self._entries] == 0))
+
+    @property
+    def activity(self) -> tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray]:
+        """``(names, nodes, indices, margins)`` of the active entries (margins clipped at 0)."""
+        entries = self._entries
+        names = tuple(self._names[i] for i in self._labels[entries].tolist())
+        return (
+            names,
+            self._nodes[entries],
+            self._indices[entries],
+            np.maximum(self._margin[entries], 0.0),
         )
 
 
@@ -239,7 +292,8 @@ class MPCController(Controller):
         self.horizon = int(math.ceil(self.horizon_time / dt - 1e-9))
         self._node_times = self.grid.times
         self._decay = np.exp(-self.feedback_gain * self._node_times[1:])
-        self._interp_cache: dict[int, tuple[np.ndarray, ...]] = {}
+        self._interp_cache: dict[int, np.ndarray] = {}
+        self._shift_cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         self.workspace.reset()
         self.plan: MPCPlan | None = None
 
@@ -313,12 +367,12 @@ class MPCController(Controller):
         """
         tool = self.qp.kinematics.points(nodes[1:])
         miss = float(np.hypot(*(tool[0] - targets[0])))
-        activity = self._activity(data, z)
+        margins = self._margins(data, z)
         if recovering:
             status = Status.RECOVERING
         elif miss > self.task_tolerance:
             status = Status.TASK_RELAXED
-        elif np.any(activity[1] == 0):
+        elif margins.commanded_active:
             status = Status.LIMITED
         else:
             status = Status.MET
@@ -333,7 +387,7 @@ class MPCController(Controller):
             target=targets,
             iterations=iterations,
             status=status,
-            activity=activity,
+            margins=margins,
             reference=reference,
         )
         return Command(
@@ -378,14 +432,12 @@ class MPCController(Controller):
             current = 3.0 * preview[0] - 3.0 * preview[1] + preview[2]
         elif self.variant == "mpc-oracle" and H == 2:
             current = 2.0 * preview[0] - preview[1]
-        if H not in self._interp_cache:
-            x = np.minimum(self._node_times[1:] / self.dt, float(H))  # sample index, 0 = now
-            i = np.minimum(np.floor(x).astype(int), H - 1)
-            w = (x - i)[:, None]
-            self._interp_cache[H] = (i, i + 1, 1.0 - w, w)
-        i, j, v, w = self._interp_cache[H]
-        samples = np.concatenate([current[None], preview])
-        return current, v * samples[i] + w * samples[j]
+        weights = self._interp_cache.get(H)
+        if weights is None:  # sample index of each node time (0 = now), held beyond the end
+            samples = np.arange(H + 1, dtype=float)
+            weights = _interpolation(samples, np.minimum(self._node_times[1:] / self.dt, H))
+            self._interp_cache[H] = weights
+        return current, weights[:, :1] * current + weights[:, 1:] @ preview
 
     def _linearisation(
         self, t: float, q0: np.ndarray
@@ -406,46 +458,55 @@ class MPCController(Controller):
 
         Interpolated linearly between the old nodes (every joint at once), and beyond the old
         plan's end extended with its last velocity. ``None`` when ``t`` is outside the old plan.
+        The interpolation depends only on the shift since the last plan (one period in steady
+        state), so its matrix is made once per shift (:func:`_interpolation`).
         """
         plan = self.plan
         assert plan is not None and self._plan_u is not None
         shift = float(t) - plan.t
-        if shift < 0.0 or shift > plan.times[-1] - plan.t:
+        if shift < 0.0 or shift > self._node_times[-1]:
             return None
-        rel_prev = plan.times - plan.t
-        rel = shift + self._node_times
-        i = np.clip(np.searchsorted(rel_prev, rel, side="right") - 1, 0, rel_prev.shape[0] - 2)
-        w = np.clip((rel - rel_prev[i]) / (rel_prev[i + 1] - rel_prev[i]), 0.0, 1.0)[:, None]
-        out = (1.0 - w) * series[i] + w * series[i + 1]
-        out += np.maximum(rel - rel_prev[-1], 0.0)[:, None] * self._plan_u[-1]
-        return out
+        key = round(shift, 12)
+        cached = self._shift_cache.get(key)
+        if cached is None:
+            weights = _interpolation(self._node_times, key + self._node_times)
+            beyond = np.maximum(key + self._node_times - self._node_times[-1], 0.0)[:, None]
+            cached = self._shift_cache[key] = (weights, beyond)
+            if len(self._shift_cache) > 64:  # irregular ticks: keep the cache small
+                self._shift_cache.pop(next(iter(self._shift_cache)))
+        weights, beyond = cached
+        return weights @ series + beyond * self._plan_u[-1]
 
-    def _activity(
-        self, data: QPData, z: np.ndarray
-    ) -> tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray]:
-        """The rows and simple bounds with a margin at most ``active_tolerance``."""
+    def _margins(self, data: QPData, z: np.ndarray) -> PlanMargins:
+        """The margins of the rows, then of the simple bounds a limit sets (when any does)."""
         qp = self.qp
-        # The rows first, then the lower and the upper simple bounds (when a limit sets them).
-        parts = [data.b - data.A @ z]
-        label, node, index = [qp.row_limit], [qp.row_node], [qp.row_index]
-        if qp.fixed:
-            parts += [z - data.lb, data.ub - z]
-            label.append(qp.bound_limit.ravel() + len(qp.names))
-            node.append(qp.bound_node)
-            index.append(qp.bound_index)
-        margin = np.concatenate(parts)
-        entries = np.flatnonzero(margin <= self.active_tolerance)
-        if not entries.shape[0]:
-            empty = np.zeros(0, dtype=int)
-            return (), empty, empty, np.zeros(0)
-        labels = qp.names + qp.fixed_names
-        names = tuple(labels[i] for i in np.concatenate(label)[entries].tolist())
-        return (
-            names,
-            np.concatenate(node)[entries],
-            np.concatenate(index)[entries],
-            np.maximum(margin[entries], 0.0),
+        rows = data.b - data.A @ z
+        if not qp.fixed:
+            margin = rows
+        else:
+            margin = np.concatenate([rows, z - data.lb, data.ub - z])
+        labels, nodes, indices = qp.entry_labels()
+        return PlanMargins(
+            margin, labels, nodes, indices, qp.names + qp.fixed_names, self.active_tolerance
         )
+
+
+def _interpolation(knots: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """The matrix ``W (len(at), len(knots))`` of linear interpolation: ``W @ values``.
+
+    ``knots`` increase; a point outside them takes the nearest end value.
+    """
+    last = knots.shape[0] - 1
+    index = np.clip(np.searchsorted(knots, at, side="right") - 1, 0, max(last - 1, 0))
+    weights = np.zeros((at.shape[0], knots.shape[0]))
+    rows = np.arange(at.shape[0])
+    if last == 0:
+        weights[:, 0] = 1.0
+        return weights
+    w = np.clip((at - knots[index]) / (knots[index + 1] - knots[index]), 0.0, 1.0)
+    weights[rows, index] = 1.0 - w
+    weights[rows, index + 1] += w
+    return weights
 
 
 def _problem(data: QPData) -> QPProblem:

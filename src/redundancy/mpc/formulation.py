@@ -359,6 +359,20 @@ class HorizonQP:
         return Configuration(Q, cylinder_levers_batch(self.cylinders.geometry, Q))
 
     # ------------------------------------------------------------------ reading a solution
+    def entry_labels(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Limit, node and index of the last build's rows, then of its simple bounds.
+
+        The limit is an index into :attr:`names` followed by :attr:`fixed_names`; the simple
+        bounds (lower, then upper) are included when a limit sets them (:attr:`fixed`).
+        """
+        if not self.fixed:
+            return self.row_limit, self.row_node, self.row_index
+        return (
+            np.concatenate([self.row_limit, self.bound_limit.ravel() + len(self.names)]),
+            np.concatenate([self.row_node, self.bound_node]),
+            np.concatenate([self.row_index, self.bound_index]),
+        )
+
     def positions(self, q0: np.ndarray, z: np.ndarray) -> np.ndarray:
         """Planned positions ``(N + 1, n)`` at the nodes, ``q0`` first."""
         nodes = q0 + (self.TV @ z).reshape(self.N, self.n)

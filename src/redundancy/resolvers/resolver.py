@@ -509,12 +509,16 @@ class Resolver:
                 active.append(ActiveLimit(names[int(lo_owner[i])], i, float(x[i] - lo[i])))
         for j in np.flatnonzero(z > tol).tolist() if by_dual else ():
             owner = int(row_owner[j])
-            first = self._row_start.get(owner, self._first_python_row(owner, row_owner))
+            first = self._first_row(owner, row_owner)
             active.append(ActiveLimit(names[owner], j - first, float(h[j] - G[j] @ x)))
         return tuple(active)
 
-    def _first_python_row(self, owner: int, row_owner: np.ndarray) -> int:
-        return int(np.flatnonzero(row_owner.astype(np.int64) == owner)[0])
+    def _first_row(self, owner: int, row_owner: np.ndarray) -> int:
+        """Index of limit ``owner``'s first row among this step's rows ``row_owner``."""
+        first = self._row_start.get(owner)  # compiled row limits: fixed; Python ones: search
+        if first is None:
+            first = int(np.flatnonzero(row_owner.astype(np.int64) == owner)[0])
+        return first
 
     # ------------------------------------------------------------------ building
     def build(self, q: object, xdot: object, dt: float, jacobian: object = None) -> ResolverProblem:
@@ -561,8 +565,7 @@ class Resolver:
         names = self._names
         label = [names[i] if i >= 0 else "" for i in lo_owner.tolist()]
         label_hi = [names[i] if i >= 0 else "" for i in hi_owner.tolist()]
-        index = [j - self._row_start.get(int(o), self._first_python_row(int(o), row_owner))
-                 for j, o in enumerate(row_owner.tolist())]
+        index = [j - self._first_row(int(o), row_owner) for j, o in enumerate(row_owner.tolist())]
         return ResolverProblem(
             problem, J, u, xs, tuple(label), tuple(label_hi),
             tuple(names[int(i)] for i in row_owner.tolist()), tuple(index),

@@ -191,6 +191,40 @@ def test_a_warm_resolve_of_the_same_problem_takes_at_most_one_iteration(backend)
     assert with_active >= 3  # the problems do exercise the active set
 
 
+@pytest.mark.parametrize("backend", [b for b in WARM if b == "daqp"])
+def test_a_warm_start_follows_its_rows_by_key_when_rows_come_and_go(backend):
+    rng = np.random.default_rng(11)
+    carried, cold = [], []
+    for _ in range(12):
+        full = _random_problem(rng, n=4, k=10, pull=5.0)
+        reference = make_workspace("exact", GENEROUS).solve_problem(full)
+        if not reference.found or reference.iterations < 2:
+            continue
+        keys = np.arange(10) * 3 + 7
+        slack = full.h - full.G @ reference.x
+        keep = (slack < 1e-6) | (np.arange(10) % 2 == 0)  # every active row, some others
+        for named, out in ((True, carried), (False, cold)):
+            ws = make_workspace(backend, GENEROUS)
+            first = ws.solve_problem(QPProblem(**{**vars(full), "row_keys": keys}))
+            fewer = QPProblem(full.H, full.f, full.G[keep], full.h[keep], lb=full.lb, ub=full.ub,
+                              row_keys=keys[keep] if named else None)
+            again = ws.solve_problem(fewer)
+            assert first.found and again.found
+            np.testing.assert_allclose(again.x, reference.x, atol=1e-8)
+            out.append(again.iterations)
+    assert len(carried) >= 4
+    assert max(carried) <= 1  # the rows it kept kept their place in the active set
+    assert max(cold) > 1  # without keys the changed problem starts cold
+
+
+@pytest.mark.parametrize(
+    "keys", [np.array([0, 2, 1]), np.array([0, 1]), np.array([0.0, 1.0, 2.0])]
+)
+def test_row_keys_must_be_increasing_integers_one_per_row(keys):
+    with pytest.raises(InvalidInputError, match="row_keys"):
+        QPProblem(np.eye(2), np.zeros(2), np.eye(3, 2), np.ones(3), row_keys=keys)
+
+
 def test_daqp_warm_start_marks_lower_bounds_lower():
     pytest.importorskip("daqp")
     ws = make_workspace("daqp", GENEROUS)

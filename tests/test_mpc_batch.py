@@ -12,9 +12,11 @@ import numpy as np
 import pytest
 
 import redundancy as rd
+from redundancy.backends import make_workspace
 from redundancy.controller import Observation
 from redundancy.limits import BoxLimit, Constraint, Limit, default_limits
 from redundancy.mpc import make_mpc
+from redundancy.mpc.controller import _problem
 from redundancy.mpc.formulation import INFINITY
 
 ARM = rd.thesis_arm()
@@ -128,3 +130,32 @@ def test_user_limits_written_in_python_hold_over_the_plan():
         seen.update(a.name for a in plan.active)
         q = cmd.q_ref
     assert {"pair_speed", "slow_extension"} <= seen  # the path needs both: they bind
+
+
+@pytest.mark.parametrize("where", [0.5, 0.03, 0.97])
+def test_the_presolve_drops_only_rows_the_bounds_keep_out_of_reach(where):
+    mpc = make_mpc(ARM, CYL, limits=LIMITS)
+    qp = mpc.qp
+    n, N = qp.n, qp.N
+    q0 = np.asarray(ARM.lower) + where * SPAN
+    qbar = np.tile(q0, (N + 1, 1))
+    targets = np.tile(ARM.forward(q0) + [0.05, -0.03], (N, 1))
+    full = qp.build(q0, qbar, targets, np.zeros(n), presolve=False)
+    kept = qp.build(q0, qbar, targets, np.zeros(n), presolve=True)
+    assert full.keys is None and kept.keys is not None
+    assert kept.b.shape[0] < full.b.shape[0]
+    assert np.all(np.diff(kept.keys) > 0)
+    # Each kept row is the full build's row of the same key; the others cannot be reached.
+    qp.build(q0, qbar, targets, np.zeros(n), presolve=False)
+    full_keys = qp.row_key
+    at = np.searchsorted(full_keys, kept.keys)
+    np.testing.assert_array_equal(full_keys[at], kept.keys)
+    np.testing.assert_array_equal(full.A[at], kept.A)
+    np.testing.assert_array_equal(full.b[at], kept.b)
+    dropped = np.setdiff1d(np.arange(full.b.shape[0]), at)
+    lb, ub = full.lb, full.ub
+    reach = np.maximum(full.A[dropped], 0) @ ub + np.minimum(full.A[dropped], 0) @ lb
+    assert np.all(reach <= full.b[dropped] + 1e-9)
+    x_full = make_workspace("daqp").solve_problem(_problem(full)).x
+    x_kept = make_workspace("daqp").solve_problem(_problem(kept)).x
+    np.testing.assert_allclose(x_kept, x_full, atol=1e-9)

@@ -4,7 +4,9 @@ The warm start is DAQP's own: every bound and row active at the previous solutio
 as active in ``sense``, at its lower side when its multiplier is negative (DAQP's constants
 ``ACTIVE = 1``, ``LOWER = 2``, so ``3`` for a lower bound and ``1`` for an upper one);
 equality rows are ``ACTIVE | IMMUTABLE = 5``. Re-solving the same problem then takes one
-iteration. Absent bounds are DAQP's infinity, ``1e30``.
+iteration; when rows come and go between solves (a presolve), the rows are matched by their
+keys (:attr:`~redundancy.backends.QPProblem.row_keys`) and keep theirs. Absent bounds are
+DAQP's infinity, ``1e30``.
 """
 
 from __future__ import annotations
@@ -45,6 +47,20 @@ class DaqpWorkspace(Workspace):
 
     def _setup(self, problem: QPProblem) -> None:
         self._update(problem)
+
+    def _carry(self, old: np.ndarray, new: np.ndarray) -> bool:
+        sense = self._sense
+        if sense is None:
+            return True  # nothing to carry: the next solve starts cold either way
+        n, k = sense.shape[0] - old.shape[0] - self._me, old.shape[0]
+        carried = np.zeros(n + new.shape[0] + self._me, dtype=np.int32)
+        carried[:n] = sense[:n]
+        if k:
+            at = np.minimum(np.searchsorted(old, new), k - 1)
+            seen = old[at] == new
+            carried[n + np.flatnonzero(seen)] = sense[n + at[seen]]
+        self._sense = carried
+        return True
 
     def _update(self, problem: QPProblem) -> None:
         n, k, me = problem.n, problem.h.shape[0], problem.b.shape[0]

@@ -145,6 +145,11 @@ class QPProblem:
         b: ``(me,)`` their right-hand sides.
         lb: ``(n,)`` lower bounds (``-inf``: none).
         ub: ``(n,)`` upper bounds (``+inf``: none).
+        row_keys: ``(k,)`` increasing integer identity of each inequality row, or ``None``.
+            A caller whose row set changes between solves of one workspace (a presolve that
+            drops the rows no point inside the bounds can reach) names the rows the same way
+            every time; a workspace then carries its warm start over to the rows it has seen
+            (:meth:`~redundancy.backends.Workspace.update`) instead of starting cold.
     """
 
     H: np.ndarray
@@ -155,6 +160,7 @@ class QPProblem:
     b: np.ndarray = field(default_factory=lambda: np.zeros(0))
     lb: np.ndarray = None  # type: ignore[assignment]  # None: no bounds; an array after init
     ub: np.ndarray = None  # type: ignore[assignment]
+    row_keys: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.H = np.ascontiguousarray(self.H, dtype=float)
@@ -177,6 +183,16 @@ class QPProblem:
                 raise InvalidInputError(name, "has non-finite entries")
         if np.any(np.isnan(self.h)) or np.any(self.h == -INFINITY):
             raise InvalidInputError("h", "entries must be finite or +inf")
+        if self.row_keys is not None:
+            keys = np.ascontiguousarray(self.row_keys).ravel()
+            if keys.dtype.kind not in "iu" or keys.shape[0] != self.G.shape[0]:
+                raise InvalidInputError(
+                    "row_keys", f"expected {self.G.shape[0]} integers, got {keys.dtype} "
+                    f"{keys.shape}"
+                )
+            if np.any(np.diff(keys) <= 0):
+                raise InvalidInputError("row_keys", "must be strictly increasing")
+            self.row_keys = keys.astype(np.int64)
 
     @property
     def n(self) -> int:
@@ -194,6 +210,7 @@ class QPProblem:
         b: np.ndarray,
         lb: np.ndarray,
         ub: np.ndarray,
+        row_keys: np.ndarray | None = None,
     ) -> QPProblem:
         """A problem from arrays the caller formed in this class's conventions, unchecked.
 
@@ -205,6 +222,7 @@ class QPProblem:
         problem = cls.__new__(cls)
         problem.H, problem.f, problem.G, problem.h = H, f, G, h
         problem.A, problem.b, problem.lb, problem.ub = A, b, lb, ub
+        problem.row_keys = row_keys
         return problem
 
     def violation(self, x: np.ndarray) -> float:

@@ -80,10 +80,26 @@ class Workspace(ABC):
             self._setup(problem)
 
     def update(self, problem: QPProblem) -> None:
-        """New data for the next solve; sets up again when the dimensions changed."""
-        if self._dims != _dims(problem):
-            self.setup(problem)
-            return
+        """New data for the next solve; sets up again when the dimensions changed.
+
+        When only the number of inequality rows changed and both problems name their rows
+        (:attr:`~redundancy.backends.QPProblem.row_keys`), a backend that can
+        (:meth:`_carry`) keeps the warm start of the rows the two share.
+        """
+        dims = _dims(problem)
+        if self._dims != dims:
+            old = self._problem
+            if not (
+                old is not None
+                and old.row_keys is not None
+                and problem.row_keys is not None
+                and self._dims is not None
+                and (self._dims[0], self._dims[2]) == (dims[0], dims[2])
+                and self._carry(old.row_keys, problem.row_keys)
+            ):
+                self.setup(problem)
+                return
+            self._dims = dims
         self._problem = problem
         self._update(problem)
 
@@ -168,6 +184,15 @@ class Workspace(ABC):
 
     def _reset(self) -> None:  # noqa: B027  (stateless backends keep it empty)
         """Forget the warm start."""
+
+    def _carry(self, old: np.ndarray, new: np.ndarray) -> bool:
+        """Map the warm start from rows keyed ``old`` to rows keyed ``new`` (both increasing).
+
+        Called by :meth:`update` before it takes a problem whose row count changed; the
+        new problem's data then arrives through :meth:`_update`. Returns whether the backend
+        did (the default: no, so :meth:`update` sets up afresh).
+        """
+        return False
 
     # ------------------------------------------------------------------ repair
     def _repair(

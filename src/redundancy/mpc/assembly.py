@@ -172,6 +172,7 @@ def position_rows(
     limit_of: np.ndarray,
     node_of: np.ndarray,
     index_of: np.ndarray,
+    key_of: np.ndarray,
 ) -> int:
     r"""Rows of the position-level box limits, upper then lower side of each; returns the count.
 
@@ -187,10 +188,12 @@ def position_rows(
 
     (``T_p`` is zero at ``p``: a node's position does not depend on its own interval). A
     bound that is not finite, or whose sensitivity is not, gives a row at ``+infinity``.
-    Row ``m`` is written to ``A[m]``, ``b[m]`` with its limit in ``limit_of[m]`` and its
-    variable's node and joint in ``node_of[m]``, ``index_of[m]``. With ``presolve`` a row
-    is kept only if some ``z`` within ``lb, ub`` can reach it: ``TV >= 0``, so its reach is
-    closed-form.
+    Row ``m`` is written to ``A[m]``, ``b[m]`` with its limit in ``limit_of[m]``, its
+    variable's node and joint in ``node_of[m]``, ``index_of[m]``, and in ``key_of[m]`` its
+    identity ``(2 limit + side) nN + p``, the same whichever rows are kept (it carries a
+    solver's warm start over a presolve, :attr:`~redundancy.backends.QPProblem.row_keys`).
+    With ``presolve`` a row is kept only if some ``z`` within ``lb, ub`` can reach it:
+    ``TV >= 0``, so its reach is closed-form.
     """
     L, nN = values.shape[0], values.shape[3]
     n = lin.shape[1]
@@ -222,6 +225,7 @@ def position_rows(
                 limit_of[m] = limit
                 node_of[m] = p // n
                 index_of[m] = p % n
+                key_of[m] = (2 * limit + side) * nN + p
                 m += 1
     return m
 
@@ -236,17 +240,20 @@ def node_rows(
     infinity: float,
     presolve: bool,
     start: int,
+    key_start: int,
     A: np.ndarray,
     b: np.ndarray,
     node_of: np.ndarray,
     index_of: np.ndarray,
+    key_of: np.ndarray,
 ) -> int:
     """Rows ``G_r V u_r <= h_r`` of a row limit at each node ``r``; returns the next free row.
 
     ``G (N, k, n)``, ``h (N, k)`` are the limit's rows at each node for its interval. Row
-    ``(r, j)`` is written at ``start`` onwards, node-major, on node ``r``'s variables only;
-    ``h`` is clipped to ``infinity``. With ``presolve`` a row no ``z`` within ``lb, ub`` can
-    reach is left out.
+    ``(r, j)`` is written at ``start`` onwards, node-major, on node ``r``'s variables only,
+    with the identity ``key_start + r k + j`` in ``key_of`` (:func:`position_rows`); ``h``
+    is clipped to ``infinity``. With ``presolve`` a row no ``z`` within ``lb, ub`` can reach
+    is left out.
     """
     N, k, n = G.shape
     m = start
@@ -267,6 +274,7 @@ def node_rows(
             b[m] = rhs
             node_of[m] = r
             index_of[m] = j
+            key_of[m] = key_start + r * k + j
             m += 1
     return m
 

@@ -9,8 +9,9 @@ Each call of :meth:`MPCController.command`:
 2. shifts the previous plan to the current time, offsets it to start at the measured joints and
    uses it as the linearisation trajectory (a cold start linearises about the measured joints and
    iterates ``cold_iterations`` times, sequential QP);
-3. builds the condensed QP (:class:`~redundancy.mpc.formulation.HorizonQP`) and solves it in the
-   persistent warm-started workspace of the shared solver layer (:mod:`redundancy.backends`);
+3. builds the condensed QP (:class:`~redundancy.mpc.formulation.HorizonQP`, presolved, its
+   rows keyed) and solves it in the persistent warm-started workspace of the shared solver
+   layer (:mod:`redundancy.backends`), which carries the warm start over by the rows' keys;
 4. commands the first planned interval: ``qdot = u_0`` and ``q_ref = q + u_0 dt``.
 
 Status (the resolvers' :class:`~redundancy.resolvers.Status`): ``FAILED`` when the QP fails
@@ -324,7 +325,7 @@ class MPCController(Controller):
         total = 0
         z = None
         for _ in range(rounds):
-            data = self.qp.build(q0, qbar, targets, self._z_prev, presolve=False)
+            data = self.qp.build(q0, qbar, targets, self._z_prev)
             if not self.warm_start:
                 self.workspace.reset()
             outcome = self.workspace.solve_problem(_problem(data))
@@ -525,6 +526,7 @@ def _problem(data: QPData) -> QPProblem:
         np.zeros(0),
         np.where(data.lb <= -INFINITY, -np.inf, data.lb),
         np.where(data.ub >= INFINITY, np.inf, data.ub),
+        data.keys,
     )
 
 

@@ -39,7 +39,10 @@ Hard constraints (the limits of :mod:`redundancy.limits` at every interval ``k``
     * General row limits (pump flow) give ``G(\bar q_k) u_k \le h(\bar q_k)``: exact on the
       commanded interval.
 
-    An exact presolve drops the rows no ``z`` inside the simple bounds can reach.
+    An exact presolve drops the rows no ``z`` inside the simple bounds can reach (on the
+    hydraulic plant's limit set about two thirds of them). Each row keeps one key whichever
+    rows are kept (:attr:`QPData.keys`), so the solver's warm start carries over between
+    ticks whose presolves keep different rows.
 
     Each limit is evaluated for all nodes at once, with the cylinder levers of every node
     computed once per build and shared by the limits (:class:`~redundancy.limits.Configuration`):
@@ -139,7 +142,12 @@ class MPCWeights:
 
 
 class QPData(NamedTuple):
-    """One horizon QP in the scaled velocities ``z`` (see :mod:`.workspace`)."""
+    """One horizon QP in the scaled velocities ``z``: ``A z <= b``, ``lb <= z <= ub``.
+
+    ``keys`` (a presolved build's) names each row of ``A`` the same way in every build
+    (:attr:`redundancy.backends.QPProblem.row_keys`), so a solver's warm start survives rows
+    that the presolve drops or brings back; ``None`` when the row set is fixed.
+    """
 
     H: np.ndarray
     f: np.ndarray
@@ -147,6 +155,7 @@ class QPData(NamedTuple):
     b: np.ndarray
     lb: np.ndarray
     ub: np.ndarray
+    keys: np.ndarray | None = None
 
 
 class HorizonQP:
@@ -241,6 +250,7 @@ class HorizonQP:
         self.row_limit = np.zeros(0, dtype=int)
         self.row_node = np.zeros(0, dtype=int)
         self.row_index = np.zeros(0, dtype=int)
+        self.row_key = np.zeros(0, dtype=np.int64)
         self.bound_limit = np.zeros((2, nN), dtype=int)
 
     # ------------------------------------------------------------------ building
@@ -276,7 +286,7 @@ class HorizonQP:
         nodes = self._node_configurations(qbar[:N])
         lb, ub = self._simple_bounds(qbar, nodes)
         A, b = self._rows(q0, qbar, lb, ub, presolve, nodes)
-        return QPData(H, f, A, b, lb, ub)
+        return QPData(H, f, A, b, lb, ub, self.row_key if presolve else None)
 
     def _node_configurations(self, lin: np.ndarray) -> tuple[Configuration, Configuration]:
         """The nodes ``lin (N, n)``, and they followed by their perturbed copies, with levers.
@@ -334,7 +344,7 @@ class HorizonQP:
             general.append((np.ascontiguousarray(G, dtype=float), np.asarray(h, dtype=float)))
         total = 2 * len(self.coupled) * nN + sum(h.size for _, h in general)
         A, b = np.empty((total, nN)), np.empty(total)
-        limit, node, index = (np.empty(total, dtype=np.int64) for _ in range(3))
+        limit, node, index, key = (np.empty(total, dtype=np.int64) for _ in range(4))
         m = 0
         if self.coupled:
             # (L, side, copy, nN) with side 0 = upper bound, 1 = lower bound.
@@ -342,14 +352,20 @@ class HorizonQP:
             values = values.reshape(len(self.coupled), 2, 2, nN)
             m = position_rows(
                 values, q0, lin, self.TV_lim, self.scale, lb, ub, _SENSITIVITY_STEP, INFINITY,
-                presolve, A, b, limit, node, index,
+                presolve, A, b, limit, node, index, key,
             )
         offset = len(self.coupled)
+        key_start = 2 * len(self.coupled) * nN
         for gi, (G, h) in enumerate(general):
-            end = node_rows(G, h, self.scale, lb, ub, INFINITY, presolve, m, A, b, node, index)
+            end = node_rows(
+                G, h, self.scale, lb, ub, INFINITY, presolve, m, key_start, A, b, node, index,
+                key,
+            )
             limit[m:end] = offset + gi
+            key_start += h.size
             m = end
         self.row_limit, self.row_node, self.row_index = limit[:m], node[:m], index[:m]
+        self.row_key = key[:m]
         return A[:m], b[:m]
 
     def _configuration(self, Q: np.ndarray) -> Configuration:

@@ -76,6 +76,11 @@ def test_velocities_against_finite_differences():
     )
     single = MOUNT.world_to_arm_velocity(s.pose[0], s.velocity[0], target(t)[0], target_v(t)[0])
     assert single.shape == (2,)
+    position, velocity = MOUNT.world_to_arm_motion(s.pose, s.velocity, target(t), target_v(t))
+    np.testing.assert_array_equal(position, MOUNT.world_to_arm(s.pose, target(t)))
+    np.testing.assert_array_equal(
+        velocity, MOUNT.world_to_arm_velocity(s.pose, s.velocity, target(t), target_v(t))
+    )
 
 
 def test_world_fixed_point_seen_from_a_heaving_arm():

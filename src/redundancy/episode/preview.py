@@ -100,7 +100,7 @@ def episode_targets(
 
     Args:
         path: The trajectory (arm frame at the neutral pose).
-        time: Control instants ``(N,)`` [s].
+        time: Control instants ``(N,)`` [s], every ``truth.dt``.
         truth: True base motion (the oracle preview and the neutral pose).
         sensed: Sensed base motion.
         mount: The arm mount.
@@ -108,21 +108,26 @@ def episode_targets(
         preview: One of :data:`PREVIEW_SOURCES`.
     """
     neutral = truth.neutral
-    ref_world, vel_world = _world_reference(path, time, neutral, mount)
-    target = np.asarray(mount.world_to_arm(sensed.pose, ref_world))
-    target_velocity = np.asarray(
-        mount.world_to_arm_velocity(sensed.pose, sensed.rate, ref_world, vel_world)
+    n, dt = time.shape[0], truth.dt
+    if n > 1 and np.max(np.abs(np.diff(time) - dt)) > 1e-9 * dt:
+        raise InvalidInputError("time", f"expected control instants every {dt} s")
+    # The world reference on the control grid extended by the horizon: the preview's instants
+    # t_k + j dt are its samples k + j, so the path is evaluated once per instant.
+    grid = time[0] + dt * np.arange(n + max(horizon, 0))
+    grid_world, grid_velocity = _world_reference(path, grid, neutral, mount)
+    ref_world, vel_world = grid_world[:n], grid_velocity[:n]
+    target, target_velocity = (
+        np.asarray(a)
+        for a in mount.world_to_arm_motion(sensed.pose, sensed.rate, ref_world, vel_world)
     )
     if horizon <= 0:
         return Targets(ref_world, target, target_velocity, None, None)
-    n, dt = time.shape[0], truth.dt
-    ahead = (time[:, None] + np.arange(1, horizon + 1)[None, :] * dt).ravel()
-    ahead_world, ahead_velocity = _world_reference(path, ahead, neutral, mount)
+    ahead = (np.arange(n)[:, None] + np.arange(1, horizon + 1)[None, :]).ravel()
     poses, rates = _preview_poses(preview, truth, sensed, horizon)
     poses, rates = poses.reshape(-1, 6), rates.reshape(-1, 6)
-    preview_target = np.asarray(mount.world_to_arm(poses, ahead_world))
-    preview_velocity = np.asarray(
-        mount.world_to_arm_velocity(poses, rates, ahead_world, ahead_velocity)
+    preview_target, preview_velocity = (
+        np.asarray(a)
+        for a in mount.world_to_arm_motion(poses, rates, grid_world[ahead], grid_velocity[ahead])
     )
     return Targets(
         ref_world,

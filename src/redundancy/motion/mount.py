@@ -125,6 +125,19 @@ class ArmMount:
         Returns:
             ``(2,)`` or ``(N, 2)`` arm-frame velocity (dX/dt, dY/dt) [m/s].
         """
+        return self.world_to_arm_motion(pose, pose_rate, p_world, v_world)[1]
+
+    def world_to_arm_motion(
+        self, pose: object, pose_rate: object, p_world: object, v_world: object
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`world_to_arm` and :meth:`world_to_arm_velocity` together, one rotation each.
+
+        Args:
+            pose, pose_rate, p_world, v_world: As in :meth:`world_to_arm_velocity`.
+
+        Returns:
+            The arm-frame point and its velocity, each ``(2,)`` or ``(N, 2)`` [m, m/s].
+        """
         (poses, rates, points, velocities), single = _broadcast(
             _rows("pose", pose, 6),
             _rows("pose_rate", pose_rate, 6),
@@ -138,8 +151,9 @@ class ArmMount:
         omega = body_rates(poses[:, 3:], rates[:, 3:])
         relative = np.einsum("nji,nj->ni", rot, points - poses[:, :3])
         rate = np.einsum("nji,nj->ni", rot, velocities - rates[:, :3]) - np.cross(omega, relative)
-        out = rate[:, [0, 2]]
-        return out[0] if single else out
+        position = (relative - self.offset)[:, [0, 2]]
+        velocity = rate[:, [0, 2]]
+        return (position[0], velocity[0]) if single else (position, velocity)
 
     def arm_to_world_velocity(
         self, pose: object, pose_rate: object, p_arm: object, v_arm: object

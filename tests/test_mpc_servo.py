@@ -100,6 +100,8 @@ def test_the_plan_keeps_the_predicted_actual_positions_inside(seed):
         cmd = mpc.command(Observation(k * DT, DT, s[:, 1], target, np.zeros(2), None, None))
         plan = mpc.plan
         assert plan is not None
+        solved = mpc.workspace.problem  # presolved: its rows keyed, one key per row
+        assert solved.row_keys.shape == solved.h.shape and np.all(np.diff(solved.row_keys) > 0)
         tol = 1e-9
         for series in (plan.q, plan.reference):
             assert np.all(series >= LOWER - tol) and np.all(series <= UPPER + tol)

@@ -12,7 +12,15 @@
   the horizon, its observer, and the rows that keep the predicted actual motion inside.
 """
 
-from .controller import PREVIEW_OF, VARIANTS, MPCController, MPCPlan, PlanActivity, make_mpc
+from .controller import (
+    PREVIEW_OF,
+    VARIANTS,
+    MPCController,
+    MPCPlan,
+    PlanActivity,
+    PlanMargins,
+    make_mpc,
+)
 from .formulation import HorizonGrid, HorizonQP, MPCWeights
 from .model import HorizonKinematics
 from .servo import (
@@ -33,6 +41,7 @@ __all__ = [
     "MPCWeights",
     "PREVIEW_OF",
     "PlanActivity",
+    "PlanMargins",
     "ServoDynamics",
     "ServoHorizonQP",
     "ServoMPCController",

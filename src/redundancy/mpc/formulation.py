@@ -251,6 +251,8 @@ class HorizonQP:
         self.row_node = np.zeros(0, dtype=int)
         self.row_index = np.zeros(0, dtype=int)
         self.row_key = np.zeros(0, dtype=np.int64)
+        self.key_count = 0
+        """Keys the rows of the limits can take (:attr:`QPData.keys` are below it)."""
         self.bound_limit = np.zeros((2, nN), dtype=int)
 
     # ------------------------------------------------------------------ building
@@ -366,6 +368,7 @@ class HorizonQP:
             m = end
         self.row_limit, self.row_node, self.row_index = limit[:m], node[:m], index[:m]
         self.row_key = key[:m]
+        self.key_count = key_start
         return A[:m], b[:m]
 
     def _configuration(self, Q: np.ndarray) -> Configuration:

@@ -375,7 +375,8 @@ class ServoHorizonQP(HorizonQP):
 
     With ``actual=False`` in :meth:`build` the last two are left out (the controller's
     fallback when the measured state makes them infeasible); the rows on the commands then
-    still hold.
+    still hold. The rows on the commands are presolved, as in the base class; the rows on
+    the actual motion are all kept, each keyed after the former (:attr:`QPData.keys`).
     """
 
     def __init__(
@@ -483,14 +484,19 @@ class ServoHorizonQP(HorizonQP):
         nodes = self._node_configurations(rbar[:N])
         lb, ub = self._simple_bounds(rbar, nodes)
         lb, ub = np.maximum(lb, -self._command_cap), np.minimum(ub, self._command_cap)
-        A, b = self._rows(r0, rbar, lb, ub, False, nodes)
+        A, b = self._rows(r0, rbar, lb, ub, True, nodes)
         if not actual:
-            return QPData(H, f, A, b, lb, ub)
+            return QPData(H, f, A, b, lb, ub, self.row_key)
         A_act, b_act = self._actual_rows(s0, ybar)
         self.row_limit = np.concatenate([self.row_limit, self._extra_limit])
         self.row_node = np.concatenate([self.row_node, self._extra_node])
         self.row_index = np.concatenate([self.row_index, self._extra_index])
-        return QPData(H, f, np.vstack([A, A_act]), np.concatenate([b, b_act]), lb, ub)
+        self.row_key = np.concatenate(
+            [self.row_key, self.key_count + np.arange(b_act.shape[0], dtype=np.int64)]
+        )
+        return QPData(
+            H, f, np.vstack([A, A_act]), np.concatenate([b, b_act]), lb, ub, self.row_key
+        )
 
     def _actual_rows(self, s0: np.ndarray, ybar: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Rows on the predicted actual positions, speeds and accelerations (class docstring)."""

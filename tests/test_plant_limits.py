@@ -344,3 +344,28 @@ def test_short_stretched_episode_keeps_the_machine_inside():
     assert m["pump_peak_ratio"] <= 1.0
     assert result.excursions == []
     assert m["failed_steps"] == 0
+
+
+def test_the_hydraulic_mpc_plans_with_the_limits_of_the_configuration_alone(arm, cylinders):
+    from redundancy.episode.controllers import build_controller
+
+    scenario = Scenario(method="mpc", controller="mpc", plant="hydraulic")
+    mpc = build_controller(scenario, arm, cylinders).inner
+    names = {lim.name for lim in mpc.limits}
+    assert {"braking_distance", "servo_margin", "joint_position", "pump_flow"} <= names
+    # The limits that read this period's signals would hold every node to them.
+    assert not any(lim.observes for lim in mpc.limits)
+
+
+def test_the_hydraulic_mpc_tracks_a_path_inside_its_limits():
+    from redundancy.episode import run_episode
+
+    scenario = Scenario(
+        method="mpc", controller="mpc", plant="hydraulic", trajectory="line-horizontal",
+        size="nominal", sea_state="still", duration=6.0, settle=2.0,
+    )
+    m = run_episode(scenario).metrics
+    # The reactive QP methods reach ~3 mm here; a plan held to the last command's one-period
+    # window (the observing limits at every node) lagged ~165 mm behind.
+    assert m["rms_error_m"] < 5e-3
+    assert m["violation_steps"] == 0 and m["cmd_violation_steps"] == 0

@@ -159,3 +159,54 @@ def test_the_presolve_drops_only_rows_the_bounds_keep_out_of_reach(where):
     x_full = make_workspace("daqp").solve_problem(_problem(full)).x
     x_kept = make_workspace("daqp").solve_problem(_problem(kept)).x
     np.testing.assert_allclose(x_kept, x_full, atol=1e-9)
+
+
+def test_commanded_limits_bound_the_commanded_interval_and_nothing_later():
+    plain = make_mpc(ARM, CYL, limits=default_limits(ARM, CYL))
+    mpc = make_mpc(
+        ARM, CYL, limits=default_limits(ARM, CYL),
+        commanded_limits=[SlowExtension(0.01), PairSpeed(0.05)],
+    )
+    qp, ref = mpc.qp, plain.qp
+    n, N, d = qp.n, qp.N, mpc.grid.durations
+    V = qp.scale[:n]
+    q0 = np.asarray(ARM.lower) + 0.5 * SPAN
+    q0[0] = 0.6  # PairSpeed's second row binds
+    qbar = np.tile(q0, (N + 1, 1))
+    targets = np.tile(ARM.forward(q0), (N, 1))
+    data = qp.build(q0, qbar, targets, np.zeros(n), presolve=False)
+    base = ref.build(q0, qbar, targets, np.zeros(n), presolve=False)
+    # Simple bounds: node 0's prismatic joint at the commanded cap; the rest as without it.
+    np.testing.assert_array_equal(data.ub[n:], base.ub[n:])
+    np.testing.assert_array_equal(data.lb[n:], base.lb[n:])
+    assert data.ub[2] == min(base.ub[2], 0.01 / V[2])
+    assert data.lb[2] == max(base.lb[2], -0.01 / V[2])
+    assert qp.fixed_names[qp.bound_limit[1, 2]] == "slow_extension"
+    # Rows: those of the limits at every node, then PairSpeed's two, on node 0 only.
+    k = base.b.shape[0]
+    np.testing.assert_array_equal(data.A[:k], base.A[:k])
+    assert data.b.shape[0] == k + 2
+    G = PairSpeed(0.05).rows(q0, d[0]).G[0]
+    np.testing.assert_array_equal(data.A[k:, :n], G * V)
+    np.testing.assert_array_equal(data.A[k:, n:], 0.0)
+    np.testing.assert_array_equal(data.b[k:], [0.05, 0.3])
+    assert {qp.names[i] for i in qp.row_limit[k:]} == {"pair_speed"}
+    assert set(qp.row_node[k:].tolist()) == {0}
+
+
+def test_the_mpc_passes_the_signals_to_its_commanded_limits():
+    from redundancy.limits import CommandAccelLimit, PlantSignals
+
+    window = CommandAccelLimit(np.full(3, 2.0))
+    mpc = make_mpc(ARM, CYL, commanded_limits=[window])
+    q0 = np.asarray(ARM.lower) + 0.5 * SPAN
+    mpc.reset(q0)
+    last = np.array([0.05, -0.02, 0.01])
+    signals = PlantSignals(np.full(3, 5e6), np.zeros(3), last)
+    target = ARM.forward(q0) + [0.2, 0.0]  # far: the window binds the command
+    cmd = mpc.command(Observation(0.0, DT, q0, target, np.zeros(2), None, None, signals))
+    np.testing.assert_array_equal(window.last_command, last)
+    # The window of the last command (hand-worked: recovery 0 keeps zero speed inside).
+    lo, hi = np.minimum(last - 2.0 * DT, 0.0), np.maximum(last + 2.0 * DT, 0.0)
+    assert np.all(cmd.qdot >= lo - 1e-9) and np.all(cmd.qdot <= hi + 1e-9)
+    assert cmd.qdot[2] == pytest.approx(hi[2], abs=1e-9)  # the far target pulls it to the edge

@@ -330,12 +330,13 @@ def test_identified_servo_matches_the_plant(arm, cylinders):
 
 
 # ---------------------------------------------------------------- closed loop
-def test_short_stretched_episode_keeps_the_machine_inside():
+@pytest.mark.parametrize("method, controller", [("qp-dls", "reactive"), ("mpc", "mpc")])
+def test_short_stretched_episode_keeps_the_machine_inside(method, controller):
     from redundancy.episode import run_episode
 
     scenario = Scenario(
-        method="qp-dls", plant="hydraulic", trajectory="circle", size="stretched",
-        sea_state="still", duration=3.0, settle=1.0,
+        method=method, controller=controller, plant="hydraulic", trajectory="circle",
+        size="stretched", sea_state="still", duration=3.0, settle=1.0,
     )
     result = run_episode(scenario)  # the hydraulic plant's default: plant-aware limits
     m = result.metrics
@@ -346,15 +347,19 @@ def test_short_stretched_episode_keeps_the_machine_inside():
     assert m["failed_steps"] == 0
 
 
-def test_the_hydraulic_mpc_plans_with_the_limits_of_the_configuration_alone(arm, cylinders):
+def test_the_hydraulic_mpc_plans_its_nodes_with_the_configuration_limits(arm, cylinders):
     from redundancy.episode.controllers import build_controller
 
     scenario = Scenario(method="mpc", controller="mpc", plant="hydraulic")
     mpc = build_controller(scenario, arm, cylinders).inner
     names = {lim.name for lim in mpc.limits}
     assert {"braking_distance", "servo_margin", "joint_position", "pump_flow"} <= names
-    # The limits that read this period's signals would hold every node to them.
+    # The limits that read this period's signals hold for the commanded interval only; at
+    # every node they would hold the whole plan to them.
     assert not any(lim.observes for lim in mpc.limits)
+    assert {lim.name for lim in mpc.commanded_limits} == {
+        "load_valve_flow", "servo_pump_flow", "command_accel"
+    }
 
 
 def test_the_hydraulic_mpc_tracks_a_path_inside_its_limits():
@@ -369,3 +374,4 @@ def test_the_hydraulic_mpc_tracks_a_path_inside_its_limits():
     # window (the observing limits at every node) lagged ~165 mm behind.
     assert m["rms_error_m"] < 5e-3
     assert m["violation_steps"] == 0 and m["cmd_violation_steps"] == 0
+    assert m["pump_peak_ratio"] <= 1.0

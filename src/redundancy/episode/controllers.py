@@ -229,13 +229,16 @@ def build_controller(
         if not plant_aware:
             return make_mpc(scenario.controller, arm, cylinders=cylinders, dt=scenario.dt)
         # At every node, the plant-aware limits that depend on the configuration alone (the
-        # servo margin and the braking distance, with the standard ones): the others observe
-        # the machine's signals of the current period (Limit.observes), which the horizon's
-        # nodes do not have. (A one-period command window at every node would hold the whole
-        # plan to the last command's neighbourhood: the tracking error grows a hundredfold.)
-        limits = [lim for lim in _plant_limits(scenario, arm, cylinders) if not lim.observes]
+        # servo margin and the braking distance, with the standard ones); the others observe
+        # the machine's signals of the current period (Limit.observes), which hold for the
+        # commanded interval only. (The one-period command window at every node would hold
+        # the whole plan to the last command's neighbourhood: the tracking error grows a
+        # hundredfold.)
+        every = _plant_limits(scenario, arm, cylinders)
         mpc = make_mpc(
-            scenario.controller, arm, cylinders=cylinders, dt=scenario.dt, limits=limits
+            scenario.controller, arm, cylinders=cylinders, dt=scenario.dt,
+            limits=[lim for lim in every if not lim.observes],
+            commanded_limits=[lim for lim in every if lim.observes],
         )
         return GuardedController(mpc, command_guard(arm, cylinders))
     plants = method_plants(scenario.method)

@@ -133,7 +133,10 @@ class ArmMount:
         """:meth:`world_to_arm` and :meth:`world_to_arm_velocity` together, one rotation each.
 
         Args:
-            pose, pose_rate, p_world, v_world: As in :meth:`world_to_arm_velocity`.
+            pose: ``(6,)`` or ``(N, 6)`` platform pose [m, rad].
+            pose_rate: Same shape: time derivative of the pose vector [m/s, rad/s].
+            p_world: ``(3,)`` or ``(N, 3)`` world point [m].
+            v_world: ``(3,)`` or ``(N, 3)`` its world velocity [m/s].
 
         Returns:
             The arm-frame point and its velocity, each ``(2,)`` or ``(N, 2)`` [m, m/s].

@@ -60,6 +60,7 @@ PREVIEW_OF: dict[str, str] = {
 OPTIONS: tuple[str, ...] = (
     "active_tolerance",
     "cold_iterations",
+    "commanded_limits",
     "effort",
     "feedback_gain",
     "iterations",
@@ -206,7 +207,11 @@ class MPCController(Controller):
             layer; DAQP by default).
         solve_limits: Iteration cap and time budget of each horizon solve
             (:class:`redundancy.backends.SolveLimits`).
-        limits: Hard limits; default :func:`redundancy.limits.default_limits`.
+        limits: Hard limits at every horizon interval; default
+            :func:`redundancy.limits.default_limits`.
+        commanded_limits: Hard limits on the commanded interval only: those that read the
+            machine's signals (:attr:`Limit.observes`), which each call passes them from
+            ``obs.signals`` (:class:`~redundancy.mpc.formulation.HorizonQP`).
         tracking, terminal, effort, smoothness, posture: Cost weights
             (:class:`~redundancy.mpc.formulation.MPCWeights`).
         task_tolerance: Tool error [m] at ``t + dt`` above which the task counts as relaxed.
@@ -236,6 +241,7 @@ class MPCController(Controller):
         step: float = 0.1,
         backend: str = "daqp",
         limits: list[Limit] | None = None,
+        commanded_limits: list[Limit] | None = None,
         tracking: float = MPCWeights.tracking,
         terminal: float = MPCWeights.terminal,
         effort: float = MPCWeights.effort,
@@ -269,6 +275,7 @@ class MPCController(Controller):
         self.cold_iterations = _count("cold_iterations", cold_iterations)
         self.warm_start = bool(warm_start)
         self.limits = list(limits) if limits is not None else default_limits(arm, cylinders)
+        self.commanded_limits = list(commanded_limits or [])
         self.backend = backend
         self.workspace = make_workspace(backend, solve_limits)
         lo, hi = np.asarray(arm.lower, float), np.asarray(arm.upper, float)
@@ -288,7 +295,7 @@ class MPCController(Controller):
         self.grid = HorizonGrid.build(dt, self.horizon_time, self.step)
         self.qp = HorizonQP(
             self.arm, self.limits, self.grid, self.weights, self._centre, self._span,
-            self.cylinders,
+            self.cylinders, commanded=self.commanded_limits,
         )
         self.horizon = int(math.ceil(self.horizon_time / dt - 1e-9))
         self._node_times = self.grid.times
@@ -313,6 +320,9 @@ class MPCController(Controller):
         q0 = as_vector("q", obs.q, self.arm.n)
         if abs(obs.dt - self.dt) > 1e-12:
             self._configure(as_scalar("dt", obs.dt, positive=True))
+        if obs.signals is not None:
+            for lim in self.commanded_limits:
+                lim.observe(obs.signals)
         current, targets = self._node_targets(obs)
         # Error shaping: the measured tool error is asked to decay as exp(-K tau), not at once.
         error = self.arm._forward(q0) - current

@@ -38,6 +38,10 @@ Hard constraints (the limits of :mod:`redundancy.limits` at every interval ``k``
       zero-order accurate along the rest of the plan.
     * General row limits (pump flow) give ``G(\bar q_k) u_k \le h(\bar q_k)``: exact on the
       commanded interval.
+    * Limits that read the machine's signals of this period (``commanded``: the valve flow
+      at the reported load, the command window, the pump budget with the servos' correction
+      flow) hold on the commanded interval only, as bounds or rows on ``u_0``: their signals
+      describe now, and at a later node they would hold the plan to this period's command.
 
     An exact presolve drops the rows no ``z`` inside the simple bounds can reach (on the
     hydraulic plant's limit set about two thirds of them). Each row keeps one key whichever
@@ -169,6 +173,10 @@ class HorizonQP:
         weights: Cost weights.
         centre: ``(n,)`` posture centre [rad, m].
         span: ``(n,)`` posture normalisation (box widths) [rad, m].
+        commanded: Limits imposed on the commanded interval only: those that read the
+            machine's signals of this period (:attr:`Limit.observes`: the load pressure, the
+            last command, the servo error), which hold for the command sent now and say
+            nothing of the later nodes. Box limits bound ``u_0``, row limits give rows on it.
     """
 
     def __init__(
@@ -180,6 +188,7 @@ class HorizonQP:
         centre: np.ndarray,
         span: np.ndarray,
         cylinders: CylinderSet | None = None,
+        commanded: list[Limit] | None = None,
     ) -> None:
         self.n = n = arm.n
         self.cylinders = cylinders
@@ -225,11 +234,16 @@ class HorizonQP:
         self.general: list[Limit] = []
         self._constant: list[bool] = []
         self._constant_cache: dict[int, tuple[tuple, np.ndarray, np.ndarray]] = {}
+        self.commanded_box: list[BoxLimit] = []
+        self.commanded_rows: list[Limit] = []
+        for limit in commanded or []:
+            _check_limit("commanded", limit, n)
+            if isinstance(limit, BoxLimit):
+                self.commanded_box.append(limit)
+            else:
+                self.commanded_rows.append(limit)
         for limit in limits:
-            if not isinstance(limit, Limit):
-                raise InvalidInputError("limits", f"{limit!r} is not a redundancy.limits.Limit")
-            if limit.n != n:
-                raise InvalidInputError("limits", f"{limit.name} is for {limit.n} joints, not {n}")
+            _check_limit("limits", limit, n)
             if not isinstance(limit, BoxLimit):
                 self.general.append(limit)
             elif limit.level == POSITION:
@@ -242,8 +256,11 @@ class HorizonQP:
         self._varying = [i for i, constant in enumerate(self._constant) if not constant]
         self._fixed_group = _BoxGroup([self.fixed[i] for i in self._varying], levers)
         self._coupled_group = _BoxGroup(self.coupled, levers)
-        self.names = tuple(lim.name for lim in self.coupled + self.general)
-        self.fixed_names = tuple(lim.name for lim in self.fixed)
+        self._commanded_group = _BoxGroup(self.commanded_box, levers)
+        self.names = tuple(lim.name for lim in self.coupled + self.general + self.commanded_rows)
+        """Names of the row limits, in the order of :attr:`row_limit`."""
+        self.fixed_names = tuple(lim.name for lim in self.fixed + self.commanded_box)
+        """Names of the limits that set simple bounds, in the order of :attr:`bound_limit`."""
         # Filled by build(): for the residual and the active-limit report.
         self.M = np.zeros((2 * N, nN))
         self.c = np.zeros(2 * N)
@@ -304,12 +321,13 @@ class HorizonQP:
     def _simple_bounds(
         self, qbar: np.ndarray, nodes: tuple[Configuration, Configuration] | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
-        nN = self.n * self.N
-        if not self.fixed:
+        nN, n = self.n * self.N, self.n
+        count = len(self.fixed) + len(self.commanded_box)
+        if not count:
             self.bound_limit = np.full((2, nN), -1)
             return np.full(nN, -INFINITY), np.full(nN, INFINITY)
         config = (nodes or self._node_configurations(qbar[: self.N]))[0]
-        lo, hi = np.empty((len(self.fixed), nN)), np.empty((len(self.fixed), nN))
+        lo, hi = np.empty((count, nN)), np.empty((count, nN))
         for i, constant in enumerate(self._constant):
             if constant:
                 cached = self._constant_cache.get(i)
@@ -322,6 +340,12 @@ class HorizonQP:
             values = self._fixed_group.values(config, self._durations)  # (L, 2, N, n)
             hi[self._varying] = values[:, 0].reshape(-1, nN)
             lo[self._varying] = values[:, 1].reshape(-1, nN)
+        if self.commanded_box:
+            first = len(self.fixed)
+            lo[first:], hi[first:] = -np.inf, np.inf  # the later intervals: not bounded
+            values = self._commanded_group.values(_first(config), self._durations[:1])
+            hi[first:, :n] = values[:, 0, 0]
+            lo[first:, :n] = values[:, 1, 0]
         lb, ub = np.empty(nN), np.empty(nN)
         self.bound_limit = np.empty((2, nN), dtype=np.int64)
         merge_bounds(lo, hi, self.scale, INFINITY, lb, ub, self.bound_limit)
@@ -343,6 +367,9 @@ class HorizonQP:
         general = []
         for lim in self.general:
             G, h = _rows(lim, config, self._durations)  # (N, k, n), (N, k)
+            general.append((np.ascontiguousarray(G, dtype=float), np.asarray(h, dtype=float)))
+        for lim in self.commanded_rows:  # on the commanded interval: node 0's rows only
+            G, h = _rows(lim, _first(config), self._durations[:1])  # (1, k, n), (1, k)
             general.append((np.ascontiguousarray(G, dtype=float), np.asarray(h, dtype=float)))
         total = 2 * len(self.coupled) * nN + sum(h.size for _, h in general)
         A, b = np.empty((total, nN)), np.empty(total)
@@ -400,6 +427,18 @@ class HorizonQP:
     def tool_residual(self, z: np.ndarray) -> np.ndarray:
         """Linearised tool error ``p_k - p*_k`` ``(N, 2)`` [m] at nodes 1..N."""
         return (self.M @ z + self.c).reshape(self.N, 2)
+
+
+def _check_limit(name: str, limit: object, n: int) -> None:
+    if not isinstance(limit, Limit):
+        raise InvalidInputError(name, f"{limit!r} is not a redundancy.limits.Limit")
+    if limit.n != n:
+        raise InvalidInputError(name, f"{limit.name} is for {limit.n} joints, not {n}")
+
+
+def _first(config: Configuration) -> Configuration:
+    """The commanded interval's configuration (node 0, the measured joints) of ``config``."""
+    return Configuration(config.q[:1], None if config.levers is None else config.levers[:1])
 
 
 def _bounds(

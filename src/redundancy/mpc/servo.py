@@ -391,8 +391,9 @@ class ServoHorizonQP(HorizonQP):
         *,
         dynamics: ServoDynamics,
         subsamples: int = 1,
+        commanded: list[Limit] | None = None,
     ) -> None:
-        super().__init__(arm, limits, grid, weights, centre, span, cylinders)
+        super().__init__(arm, limits, grid, weights, centre, span, cylinders, commanded)
         if dynamics.n != self.n:
             raise InvalidInputError("dynamics", f"is for {dynamics.n} joints, not {self.n}")
         n, N = self.n, self.N
@@ -617,6 +618,7 @@ class ServoMPCController(MPCController):
             self.cylinders,
             dynamics=self.dynamics,
             subsamples=self.subsamples,
+            commanded=self.commanded_limits,
         )
         self.observer = ServoObserver(self.dynamics, dt, self.accel_noise)
 
@@ -638,7 +640,7 @@ class ServoMPCController(MPCController):
             self._configure(as_scalar("dt", obs.dt, positive=True))
             self.observer.reset(q_meas)
         if obs.signals is not None:
-            for lim in self.limits:  # the load-dependent limits take the latest signals
+            for lim in self.limits + self.commanded_limits:  # the latest signals
                 lim.observe(obs.signals)
         if self._started:
             s0 = self.observer.update(self._last_u, self._reference, q_meas)

@@ -16,10 +16,15 @@ faults. One table row per episode:
   clearing, and after how long [s];
 * ``false``: alarms not attributable to the fault.
 
+With ``--false-alarms`` it runs instead the monitors' false-alarm check: fault-free episodes
+of 60 s with the monitors on (ten per method, ``qp-dls`` and the MPC, each a different path,
+sea and seed), one row per episode with every alarm raised; the target is none.
+
 Usage::
 
     python benchmarks/fault_campaign.py            # the full campaign (~10 min on 2 cores)
     python benchmarks/fault_campaign.py --quick    # one size per kind, circle, qp-dls only
+    python benchmarks/fault_campaign.py --false-alarms --workers 2
 """
 
 from __future__ import annotations
@@ -79,14 +84,28 @@ def _cases(quick: bool) -> list[tuple[str, str, Fault | None]]:
     return cases
 
 
-def _scenario(path: str, method: str, fault: Fault | None, duration: float) -> Scenario:
+FALSE_ALARM_PATHS = ("hold", "circle", "square", "line-vertical", "line-horizontal")
+FALSE_ALARM_SEAS = ("calm", "moderate", "rough")
+FALSE_ALARM_EPISODES = 10
+"""Fault-free episodes per method of the false-alarm check (path, sea and seed vary)."""
+
+
+def _scenario(
+    path: str,
+    method: str,
+    fault: Fault | None,
+    duration: float,
+    sea: str = "moderate",
+    seed: int = 0,
+) -> Scenario:
     controller = "mpc" if method == "mpc" else "reactive"
     return Scenario(
         method=method,
         controller=controller,
         plant="hydraulic",
         trajectory=path,
-        sea_state="moderate",
+        sea_state=sea,
+        seed=seed,
         duration=duration,
         settle=2.0,
         warmup=60.0,
@@ -94,9 +113,9 @@ def _scenario(path: str, method: str, fault: Fault | None, duration: float) -> S
     )
 
 
-def _run(args: tuple[str, str, Fault | None, float]) -> dict:
-    path, method, fault, duration = args
-    scenario = _scenario(path, method, fault, duration)
+def _run(args: tuple) -> dict:
+    path, method, fault, duration, *where = args
+    scenario = _scenario(path, method, fault, duration, *where)
     row: dict = {"path": path, "method": method, "fault": "" if fault is None else fault.spec}
     try:
         result = run_episode(scenario, monitor=True)
@@ -164,21 +183,66 @@ def _fmt(value: float, scale: float = 1.0, digits: int = 0) -> str:
     return "-" if not math.isfinite(value) else f"{value * scale:.{digits}f}"
 
 
+def _map(jobs: list[tuple], workers: int) -> list[dict]:
+    if workers > 1:
+        with ProcessPoolExecutor(workers) as pool:
+            return list(pool.map(_run, jobs))
+    return [_run(job) for job in jobs]
+
+
+def false_alarms(workers: int, duration: float) -> None:
+    """The false-alarm check of the module docstring: prints one row per episode."""
+    start = time.perf_counter()
+    jobs = [
+        (
+            FALSE_ALARM_PATHS[i % len(FALSE_ALARM_PATHS)], method, None, duration,
+            FALSE_ALARM_SEAS[i % len(FALSE_ALARM_SEAS)], i,
+        )
+        for method in ("qp-dls", "mpc")
+        for i in range(FALSE_ALARM_EPISODES)
+    ]
+    rows = _map(jobs, workers)
+    header = f"{'method':7} {'path':16} {'sea':9} {'seed':>4} {'alarms':>6}  reasons"
+    print(header)
+    print("-" * len(header))
+    total = 0
+    for job, row in zip(jobs, rows, strict=True):
+        if "exception" in row:
+            print(f"{row['method']:7} {row['path']:16} {job[4]:9} {job[5]:>4} EXCEPTION "
+                  f"{row['exception']}")
+            total += 1
+            continue
+        events = row["events"]
+        total += len(events)
+        reasons = ", ".join(sorted({e.detector for e in events})) or "-"
+        print(f"{row['method']:7} {row['path']:16} {job[4]:9} {job[5]:>4} {len(events):>6}  "
+              f"{reasons}")
+    verdict = "met" if total == 0 else "SHORT"
+    print(
+        f"\nfalse alarms over {len(rows)} fault-free episodes of {duration:g} s: {total} "
+        f"(target 0: {verdict}); {time.perf_counter() - start:.0f} s, "
+        f"load {os.getloadavg()[0]:.2f}"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="one size per kind, circle, qp-dls")
+    parser.add_argument(
+        "--false-alarms", action="store_true",
+        help="fault-free 60 s episodes with the monitors on, instead of the campaign",
+    )
     parser.add_argument("--workers", type=int, default=1, help="worker processes")
     parser.add_argument("--duration", type=float, default=None, help="episode length [s]")
     args = parser.parse_args()
+    if args.false_alarms:
+        false_alarms(args.workers, args.duration or 60.0)
+        return
     duration = args.duration or (10.0 if args.quick else 14.0)
     cases = _cases(args.quick)
     start = time.perf_counter()
     jobs = [(p, m, f, duration) for p, m, f in cases]
-    if args.workers > 1:
-        with ProcessPoolExecutor(args.workers) as pool:
-            rows = list(pool.map(_run, jobs))
-    else:
-        rows = [_run(job) for job in jobs]
+    rows = _map(jobs, args.workers)
     baselines = {(r["path"], r["method"]): r for r in rows if not r["fault"]}
     cylinders = thesis_cylinders()
     rated = cylinders.piston_area * cylinders.supply.supply_pressure

@@ -210,3 +210,16 @@ def test_the_mpc_passes_the_signals_to_its_commanded_limits():
     lo, hi = np.minimum(last - 2.0 * DT, 0.0), np.maximum(last + 2.0 * DT, 0.0)
     assert np.all(cmd.qdot >= lo - 1e-9) and np.all(cmd.qdot <= hi + 1e-9)
     assert cmd.qdot[2] == pytest.approx(hi[2], abs=1e-9)  # the far target pulls it to the edge
+
+
+def test_a_commanded_box_limit_alone_is_reported_when_it_binds():
+    from redundancy.limits import JointPositionLimit
+
+    position = JointPositionLimit(ARM.lower, ARM.upper)  # no velocity-level limit at all
+    mpc = make_mpc(ARM, CYL, limits=[position], commanded_limits=[SlowExtension(0.001)])
+    q0 = np.asarray(ARM.lower) + 0.5 * SPAN
+    mpc.reset(q0)
+    target = ARM.forward(q0) + [0.0, 0.3]  # straight up: the prismatic joint wants to extend
+    mpc.command(Observation(0.0, DT, q0, target, np.zeros(2), None, None))
+    active = [(a.name, a.node, a.index) for a in mpc.plan.active]
+    assert ("slow_extension", 0, 2) in active

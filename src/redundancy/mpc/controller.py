@@ -492,7 +492,7 @@ class MPCController(Controller):
         """The margins of the rows, then of the simple bounds a limit sets (when any does)."""
         qp = self.qp
         rows = data.b - data.A @ z
-        if not qp.fixed:
+        if not qp.sets_bounds:
             margin = rows
         else:
             margin = np.concatenate([rows, z - data.lb, data.ub - z])

@@ -404,14 +404,19 @@ class HorizonQP:
             return Configuration(Q)
         return Configuration(Q, cylinder_levers_batch(self.cylinders.geometry, Q))
 
+    @property
+    def sets_bounds(self) -> bool:
+        """Whether a limit sets simple bounds (:attr:`fixed` or :attr:`commanded_box`)."""
+        return bool(self.fixed or self.commanded_box)
+
     # ------------------------------------------------------------------ reading a solution
     def entry_labels(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Limit, node and index of the last build's rows, then of its simple bounds.
 
         The limit is an index into :attr:`names` followed by :attr:`fixed_names`; the simple
-        bounds (lower, then upper) are included when a limit sets them (:attr:`fixed`).
+        bounds (lower, then upper) are included when a limit sets them (:attr:`sets_bounds`).
         """
-        if not self.fixed:
+        if not self.sets_bounds:
             return self.row_limit, self.row_node, self.row_index
         return (
             np.concatenate([self.row_limit, self.bound_limit.ravel() + len(self.names)]),

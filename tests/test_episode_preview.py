@@ -18,7 +18,7 @@ from redundancy.trajectories import make_trajectory
 def _episode(horizon):
     scenario = Scenario(
         method="mpc", controller="mpc", trajectory="circle", sea_state="moderate",
-        duration=2.0, settle=0.5,
+        duration=2.0, settle=0.5, warmup=10.0,  # the estimators need not converge here
     )
     n, dt = scenario.steps, scenario.dt
     truth = true_base_motion(scenario.sea_state, scenario.seed, dt, n, scenario.warmup)

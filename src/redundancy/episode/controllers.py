@@ -232,8 +232,8 @@ def build_controller(
         # servo margin and the braking distance, with the standard ones); the others observe
         # the machine's signals of the current period (Limit.observes), which hold for the
         # commanded interval only. (The one-period command window at every node would hold
-        # the whole plan to the last command's neighbourhood: the tracking error grows a
-        # hundredfold.)
+        # the whole plan to the last command's neighbourhood: the tracking error grew 5x on
+        # the stretched paths and 200x on the nominal horizontal line.)
         every = _plant_limits(scenario, arm, cylinders)
         mpc = make_mpc(
             scenario.controller, arm, cylinders=cylinders, dt=scenario.dt,

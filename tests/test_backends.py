@@ -217,6 +217,37 @@ def test_a_warm_start_follows_its_rows_by_key_when_rows_come_and_go(backend):
     assert max(cold) > 1  # without keys the changed problem starts cold
 
 
+@pytest.mark.parametrize("backend", [b for b in WARM if b == "daqp"])
+def test_a_warm_start_follows_its_rows_by_key_when_as_many_other_rows_are_kept(backend):
+    rng = np.random.default_rng(12)
+    tried = 0
+    for _ in range(40):
+        full = _random_problem(rng, n=4, k=12, pull=5.0)
+        reference = make_workspace("exact", GENEROUS).solve_problem(full)
+        if not reference.found or reference.iterations < 2:
+            continue
+        active = np.flatnonzero(full.h - full.G @ reference.x < 1e-6)
+        idle = np.setdiff1d(np.arange(12), active)
+        if active.size == 0 or idle.size < 4 or active.min() < idle.min():
+            continue
+        half = idle.size // 2
+        # The same number of rows each time, the active ones shifted in position: the idle
+        # rows kept first are before them, those kept next after them.
+        first = np.sort(np.concatenate([active, idle[:half]]))
+        second = np.sort(np.concatenate([active, idle[-half:]]))
+        ws = make_workspace(backend, GENEROUS)
+        for rows in (first, second):
+            again = ws.solve_problem(QPProblem(
+                full.H, full.f, full.G[rows], full.h[rows], lb=full.lb, ub=full.ub,
+                row_keys=rows,
+            ))
+            assert again.found
+            np.testing.assert_allclose(again.x, reference.x, atol=1e-8)
+        assert again.iterations <= 1  # the active rows found again by their keys
+        tried += 1
+    assert tried >= 3
+
+
 @pytest.mark.parametrize(
     "keys", [np.array([0, 2, 1]), np.array([0, 1]), np.array([0.0, 1.0, 2.0])]
 )

@@ -82,24 +82,27 @@ class Workspace(ABC):
     def update(self, problem: QPProblem) -> None:
         """New data for the next solve; sets up again when the dimensions changed.
 
-        When only the number of inequality rows changed and both problems name their rows
-        (:attr:`~redundancy.backends.QPProblem.row_keys`), a backend that can
-        (:meth:`_carry`) keeps the warm start of the rows the two share.
+        When both problems name their rows (:attr:`~redundancy.backends.QPProblem.row_keys`)
+        and the rows differ (in number or in which ones), a backend that can (:meth:`_carry`)
+        keeps the warm start of the rows the two share; one that cannot sets up again.
         """
         dims = _dims(problem)
-        if self._dims != dims:
-            old = self._problem
-            if not (
-                old is not None
-                and old.row_keys is not None
-                and problem.row_keys is not None
-                and self._dims is not None
-                and (self._dims[0], self._dims[2]) == (dims[0], dims[2])
-                and self._carry(old.row_keys, problem.row_keys)
-            ):
-                self.setup(problem)
-                return
-            self._dims = dims
+        old_keys = None if self._problem is None else self._problem.row_keys
+        new_keys = problem.row_keys
+        if (
+            old_keys is not None
+            and new_keys is not None
+            and self._dims is not None
+            and (self._dims[0], self._dims[2]) == (dims[0], dims[2])
+        ):
+            if not np.array_equal(old_keys, new_keys):
+                if not self._carry(old_keys, new_keys):
+                    self.setup(problem)
+                    return
+                self._dims = dims
+        elif self._dims != dims:
+            self.setup(problem)
+            return
         self._problem = problem
         self._update(problem)
 
@@ -188,8 +191,8 @@ class Workspace(ABC):
     def _carry(self, old: np.ndarray, new: np.ndarray) -> bool:
         """Map the warm start from rows keyed ``old`` to rows keyed ``new`` (both increasing).
 
-        Called by :meth:`update` before it takes a problem whose row count changed; the
-        new problem's data then arrives through :meth:`_update`. Returns whether the backend
+        Called by :meth:`update` before it takes a problem whose rows differ from the last
+        one's; the new problem's data then arrives through :meth:`_update`. Returns whether the backend
         did (the default: no, so :meth:`update` sets up afresh).
         """
         return False

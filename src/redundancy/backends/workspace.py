@@ -192,8 +192,8 @@ class Workspace(ABC):
         """Map the warm start from rows keyed ``old`` to rows keyed ``new`` (both increasing).
 
         Called by :meth:`update` before it takes a problem whose rows differ from the last
-        one's; the new problem's data then arrives through :meth:`_update`. Returns whether the backend
-        did (the default: no, so :meth:`update` sets up afresh).
+        one's; the new problem's data then arrives through :meth:`_update`. Returns whether
+        the backend did (the default: no, so :meth:`update` sets up afresh).
         """
         return False
 

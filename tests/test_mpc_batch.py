@@ -141,13 +141,12 @@ def test_the_presolve_drops_only_rows_the_bounds_keep_out_of_reach(where):
     qbar = np.tile(q0, (N + 1, 1))
     targets = np.tile(ARM.forward(q0) + [0.05, -0.03], (N, 1))
     full = qp.build(q0, qbar, targets, np.zeros(n), presolve=False)
+    full_keys = qp.row_key
     kept = qp.build(q0, qbar, targets, np.zeros(n), presolve=True)
     assert full.keys is None and kept.keys is not None
     assert kept.b.shape[0] < full.b.shape[0]
     assert np.all(np.diff(kept.keys) > 0)
     # Each kept row is the full build's row of the same key; the others cannot be reached.
-    qp.build(q0, qbar, targets, np.zeros(n), presolve=False)
-    full_keys = qp.row_key
     at = np.searchsorted(full_keys, kept.keys)
     np.testing.assert_array_equal(full_keys[at], kept.keys)
     np.testing.assert_array_equal(full.A[at], kept.A)

@@ -461,8 +461,12 @@ class MPCController(Controller):
         plan = self.plan
         if not self.warm_start or plan is None or self._plan_u is None:
             return None
-        shifted = self._shifted(t, plan.q)
-        return None if shifted is None else shifted + (q0 - shifted[0])
+        return self._anchored(t, plan.q, q0)
+
+    def _anchored(self, t: float, series: np.ndarray, start: np.ndarray) -> np.ndarray | None:
+        """:meth:`_shifted`, offset so that its first node is ``start`` (or ``None``)."""
+        shifted = self._shifted(t, series)
+        return None if shifted is None else shifted + (start - shifted[0])
 
     def _shifted(self, t: float, series: np.ndarray) -> np.ndarray | None:
         """A planned node series ``(N + 1, n)`` of the last plan at this tick's node times.
@@ -505,19 +509,11 @@ class MPCController(Controller):
 def _interpolation(knots: np.ndarray, at: np.ndarray) -> np.ndarray:
     """The matrix ``W (len(at), len(knots))`` of linear interpolation: ``W @ values``.
 
-    ``knots`` increase; a point outside them takes the nearest end value.
+    Column ``j`` is :func:`numpy.interp` of the ``j``-th unit vector, so ``W @ values`` is
+    ``numpy.interp(at, knots, values)`` column by column (a point outside the knots takes
+    the nearest end value).
     """
-    last = knots.shape[0] - 1
-    index = np.clip(np.searchsorted(knots, at, side="right") - 1, 0, max(last - 1, 0))
-    weights = np.zeros((at.shape[0], knots.shape[0]))
-    rows = np.arange(at.shape[0])
-    if last == 0:
-        weights[:, 0] = 1.0
-        return weights
-    w = np.clip((at - knots[index]) / (knots[index + 1] - knots[index]), 0.0, 1.0)
-    weights[rows, index] = 1.0 - w
-    weights[rows, index + 1] += w
-    return weights
+    return np.stack([np.interp(at, knots, unit) for unit in np.eye(knots.shape[0])], axis=1)
 
 
 def _problem(data: QPData) -> QPProblem:

@@ -233,7 +233,7 @@ class HorizonQP:
         self.coupled: list[BoxLimit] = []
         self.general: list[Limit] = []
         self._constant: list[bool] = []
-        self._constant_cache: dict[int, tuple[tuple, np.ndarray, np.ndarray]] = {}
+        self._constant_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.commanded_box: list[BoxLimit] = []
         self.commanded_rows: list[Limit] = []
         for limit in commanded or []:
@@ -251,7 +251,6 @@ class HorizonQP:
             else:
                 self.fixed.append(limit)
                 self._constant.append(not limit.varies)
-        self._side_sign = np.array([[1.0], [-1.0]])  # (2, 1): +1 upper, -1 lower
         levers = cylinders is not None
         self._varying = [i for i, constant in enumerate(self._constant) if not constant]
         self._fixed_group = _BoxGroup([self.fixed[i] for i in self._varying], levers)
@@ -333,9 +332,9 @@ class HorizonQP:
                 cached = self._constant_cache.get(i)
                 if cached is None:
                     a, b = self.fixed[i].bounds(Configuration(qbar[:1]), self._d[0])
-                    cached = ((), np.tile(a[0], self.N), np.tile(b[0], self.N))
+                    cached = (np.tile(a[0], self.N), np.tile(b[0], self.N))
                     self._constant_cache[i] = cached
-                lo[i], hi[i] = cached[1], cached[2]
+                lo[i], hi[i] = cached
         if self._varying:
             values = self._fixed_group.values(config, self._durations)  # (L, 2, N, n)
             hi[self._varying] = values[:, 0].reshape(-1, nN)

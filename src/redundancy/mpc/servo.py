@@ -714,11 +714,9 @@ class ServoMPCController(MPCController):
         plan = self.plan
         if not self.warm_start or plan is None or self._plan_u is None or plan.reference is None:
             return None
-        reference = self._shifted(t, plan.reference)
-        actual = self._shifted(t, plan.q)
-        if reference is None or actual is None:
-            return None
-        return reference + (s0[:, R] - reference[0]), actual + (s0[:, Y] - actual[0])
+        reference = self._anchored(t, plan.reference, s0[:, R])
+        actual = self._anchored(t, plan.q, s0[:, Y])
+        return None if reference is None or actual is None else (reference, actual)
 
 
 def identify_command_response(

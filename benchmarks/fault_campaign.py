@@ -190,13 +190,17 @@ def _map(jobs: list[tuple], workers: int) -> list[dict]:
     return [_run(job) for job in jobs]
 
 
-def false_alarms(workers: int, duration: float) -> None:
-    """The false-alarm check of the module docstring: prints one row per episode."""
+def false_alarms(workers: int, duration: float, first_seed: int = 0) -> None:
+    """The false-alarm check of the module docstring: prints one row per episode.
+
+    Episode ``i`` uses seed ``first_seed + i``: the reported check is seeds 0-9; the monitors'
+    limits were tuned on seeds 10-19 (``--first-seed 10``).
+    """
     start = time.perf_counter()
     jobs = [
         (
             FALSE_ALARM_PATHS[i % len(FALSE_ALARM_PATHS)], method, None, duration,
-            FALSE_ALARM_SEAS[i % len(FALSE_ALARM_SEAS)], i,
+            FALSE_ALARM_SEAS[i % len(FALSE_ALARM_SEAS)], first_seed + i,
         )
         for method in ("qp-dls", "mpc")
         for i in range(FALSE_ALARM_EPISODES)
@@ -232,11 +236,15 @@ def main() -> None:
         "--false-alarms", action="store_true",
         help="fault-free 60 s episodes with the monitors on, instead of the campaign",
     )
+    parser.add_argument(
+        "--first-seed", type=int, default=0,
+        help="seed of the false-alarm check's first episode (default 0; tuned on 10)",
+    )
     parser.add_argument("--workers", type=int, default=1, help="worker processes")
     parser.add_argument("--duration", type=float, default=None, help="episode length [s]")
     args = parser.parse_args()
     if args.false_alarms:
-        false_alarms(args.workers, args.duration or 60.0)
+        false_alarms(args.workers, args.duration or 60.0, args.first_seed)
         return
     duration = args.duration or (10.0 if args.quick else 14.0)
     cases = _cases(args.quick)

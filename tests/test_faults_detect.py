@@ -109,7 +109,7 @@ def _joint_run(faults, steps=600):
             if r:
                 first.setdefault(j, (t, r))
         qdot = np.array([0.3 * np.cos(t), 0.2 * np.sin(2 * t), 0.0])
-        prediction, motion = monitor.predict(reading, q + qdot * DT, qdot), qdot * DT
+        prediction, motion = monitor.predict(reading, [(DT, q + qdot * DT, qdot)]), qdot * DT
         q = q + qdot * DT
     return first
 

@@ -97,17 +97,21 @@ def _fault_session(
     from ..faults.session import FaultSession
     from ..limits import working_box
     from ..plant.sensors import Sensors
-    from .controllers import thesis_servo_model
 
     lower, upper = working_box(arm, cylinders)
     sensors = Sensors()
     resolution = np.array(
         [sensors.encoder_resolution] * 2 + [sensors.potentiometer_gain * sensors.adc_lsb]
     )
-    lag = None if plant is None else np.asarray(thesis_servo_model().lag, dtype=float)
+    bandwidth = brake = None
+    if plant is not None:
+        from .controllers import thesis_servo_model
+
+        bandwidth = np.full(3, plant.parameters.servo.bandwidth)
+        brake = thesis_servo_model().braking_accel(1.0)
     return FaultSession(
         scenario.faults, scenario.seed, scenario.dt, n, lower, upper, arm.velocity_limit,
-        resolution, plant=plant, lag=lag,
+        resolution, plant=plant, bandwidth=bandwidth, brake=brake,
     )
 
 

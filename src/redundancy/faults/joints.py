@@ -22,18 +22,40 @@ same sensors, which these faults leave alone:
   periods while the commands over them add up to more than :data:`STALE_STEPS` sensor steps of
   motion (a reading that stopped: with the readings fed back, the servo goes where the
   commands say, so the model residual alone cannot see it);
-* **residual**: the reading off what the plant was told to do, summed with its sign over the
-  last :data:`RESIDUAL_SAMPLES` periods, beyond the joint's :data:`RESIDUAL_LIMIT`: on the
-  hydraulic plant the servo reaches its reference within its tracking lag, so the prediction
-  is ``q_ref - lag qdot`` of the command delivered last period (:class:`redundancy.plant.
-  ServoModel`'s ``lag``); on the kinematic plant ``q + qdot dt``. A stuck or weak valve and a
-  leaking cylinder show here: a joint drifting away from its commands, a tracking error the
-  model cannot explain (the sum makes a steady drift stand out of the per-period error).
+* **residual**: the reading off where the last period's command should have taken the joint
+  from the reading it started at, summed with its sign over the last
+  :data:`RESIDUAL_SAMPLES` periods, beyond the joint's :data:`RESIDUAL_LIMIT`. The prediction
+  is the joint servo's position loop with velocity feed-forward (sec. 5.2, eq. 5.4-5.6):
+  ``dy/dt = u + omega_c (r - y)`` for the reference ``r`` ramping at ``u`` to the command's
+  ``q_ref`` (:mod:`redundancy.plant.servo`: ``K_p = omega_c / K_q`` puts the loop's crossover
+  at ``omega_c``, and the feed-forward makes the valve pass the commanded speed). The tracking
+  error ``e = r - y`` then obeys ``de/dt = -omega_c e``, so over a piece of length ``d``
+
+  .. math::
+
+      y(d) = r(d) - (r(0) - y(0))\, e^{-\omega_c d},
+
+  applied piece by piece over what the delivery handed the servos (a late or jittered command
+  arrives in pieces, :mod:`~redundancy.faults.timing`). On the kinematic plant ``omega_c = 0``
+  and this is ``y + u d``. The prediction starts from the reading, so a fault-free joint's
+  residual is its servo's unmodelled transient (the oil column's ~16 Hz mode after a sharp
+  change of speed) and the sensor's quantisation, both of which sum to near zero over the
+  window, while a stuck or weak valve or a leaking cylinder moves the joint the same wrong way
+  every period: the sum makes the drift stand out, a tracking error the model cannot explain.
+  What the servo does not follow at once is a change of its commanded speed: the valve and the
+  oil column take a few milliseconds to accelerate the load, and a sharp change rings the
+  column's mode. So the limit widens with the command: it is :data:`RESIDUAL_LIMIT` plus
+  :data:`TRANSIENT_TIME` times the sum of ``|u_k - u_{k-1}|`` over the same window (an
+  adaptive threshold); a drifting joint under a steady command meets the bare limit.
+  While a reading has not changed for fewer than :data:`STALE_PERIODS` periods the residual
+  waits for the stale check, so that a frozen sensor is reported as one (and substituted)
+  rather than as a joint that stopped.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -48,23 +70,36 @@ __all__ = [
     "SPEED_MARGIN",
     "STALE_PERIODS",
     "STALE_STEPS",
+    "TRANSIENT_TIME",
 ]
 
 RANGE_MARGIN = (0.02, 0.02, 0.005)
 """How far past the hard box a reading may be before it is implausible [rad, rad, m]."""
 SPEED_MARGIN = 1.5
 """A joint may move this many times its speed limit in one period before it is a jump."""
-RESIDUAL_LIMIT = (0.009, 0.005, 0.002)
+RESIDUAL_LIMIT = (0.004, 0.005, 0.0015)
 """Largest plausible sum of ``reading - prediction`` over :data:`RESIDUAL_SAMPLES` periods
-[rad, rad, m]. Measured fault-free on the hydraulic plant (10 s, circle and square, moderate
-and rough seas, QP and MPC): at most 0.0054, 0.0023 and 0.0009; a valve stuck at 0.2 on joint 1
-sums to 0.0105 in its first period."""
-RESIDUAL_SAMPLES = 5
-"""Periods the residual is summed over (50 ms)."""
+under a steady command [rad, rad, m]. Tuned on twenty fault-free 60 s episodes of the
+hydraulic plant (seeds 10-19; qp-dls and the MPC; hold, circle, square and both lines; calm,
+moderate and rough seas), where the sums less :data:`TRANSIENT_TIME` times the speed changes
+reach 0.0022, 0.0028 and 0.0008 (without the allowance: 0.0036, 0.0111 and 0.0009, the MPC
+setting off from rest in a rough sea). On joint 1 in a moderate sea, a valve stuck at 0.2 sums
+to about 0.1 within 0.1 s, a cylinder leaking 1 L/(min bar) to 0.1 and one leaking
+0.1 L/(min bar) to 0.009."""
+TRANSIENT_TIME = 0.02
+"""Residual a fault-free servo may leave per unit change of its commanded speed [s]
+(``RESIDUAL_LIMIT + TRANSIENT_TIME sum |u_k - u_{k-1}|``; the value that brings the tuning
+episodes' largest theta2 sum from 0.0111 to 0.0028 rad)."""
+RESIDUAL_SAMPLES = 10
+"""Periods the residual is summed over (100 ms: longer than one period of the oil column's
+mode, over which a fault-free transient sums to near zero)."""
 STALE_PERIODS = 10
 """Periods without a change of the reading that make it stale (if commanded to move)."""
-STALE_STEPS = 6.0
-"""Commanded motion over those periods [sensor steps] that a healthy joint would show."""
+STALE_STEPS = 10.0
+"""Commanded motion over those periods [sensor steps] that a healthy joint would show. A
+healthy joint can stick for a while at a slow command (friction, with a reactive controller's
+reference anchored to the reading): over the fault-free episodes of the limits' tuning the
+commands moved up to 6.2 steps under a still reading."""
 
 _SEED_OFFSET = 5279
 """The noise generator is seeded with the scenario's seed plus this."""
@@ -108,7 +143,9 @@ class JointMonitor:
         speed_limit: Joint speed limits ``(3,)``.
         resolution: Sensor steps ``(3,)`` [rad, rad, m].
         dt: Control period [s].
-        lag: Servo tracking lag per joint ``(3,)`` [s], or ``None`` for the kinematic plant.
+        bandwidth: The joint servos' position-loop crossover ``omega_c`` ``(3,)`` [rad/s]
+            (:attr:`redundancy.plant.JointServo.bandwidth`), or ``None`` for the kinematic
+            plant (``omega_c = 0``: the joints move at the commanded speed).
     """
 
     def __init__(
@@ -118,7 +155,7 @@ class JointMonitor:
         speed_limit: np.ndarray,
         resolution: np.ndarray,
         dt: float,
-        lag: np.ndarray | None,
+        bandwidth: np.ndarray | None,
     ) -> None:
         self.lower = np.asarray(lower, dtype=float) - np.asarray(RANGE_MARGIN)
         self.upper = np.asarray(upper, dtype=float) + np.asarray(RANGE_MARGIN)
@@ -126,26 +163,46 @@ class JointMonitor:
             resolution, dtype=float
         )
         self.dt = float(dt)
-        self.lag = None if lag is None else np.asarray(lag, dtype=float)
+        omega = np.zeros(3) if bandwidth is None else np.asarray(bandwidth, dtype=float)
+        self.bandwidth = np.broadcast_to(omega, (3,))
         self.residual_limit = np.asarray(RESIDUAL_LIMIT, dtype=float)
         self.resolution = np.asarray(resolution, dtype=float)
         self.reset()
 
     def reset(self) -> None:
-        """Forget the readings seen."""
+        """Forget the readings seen (the arm at rest)."""
         self._last: np.ndarray | None = None
         self._jumped = np.zeros(3, dtype=bool)
         self._still = np.zeros(3, dtype=int)
         self._moved = np.zeros(3)
         self._window = np.zeros((RESIDUAL_SAMPLES, 3))
+        self._changes = np.zeros((RESIDUAL_SAMPLES, 3))
+        self._speed = np.zeros(3)  # the arm starts at rest
+        self._change = np.zeros(3)
         self._count = 0
         self.residual = np.zeros(3)
 
-    def predict(self, q_last: np.ndarray, q_ref: np.ndarray, qdot: np.ndarray) -> np.ndarray:
-        """Where the joints should be one period after the command ``(q_ref, qdot)``."""
-        if self.lag is None:
-            return np.asarray(q_last, dtype=float) + np.asarray(qdot, dtype=float) * self.dt
-        return np.asarray(q_ref, dtype=float) - self.lag * np.asarray(qdot, dtype=float)
+    def predict(
+        self, q_last: np.ndarray, pieces: Sequence[tuple[float, np.ndarray, np.ndarray]]
+    ) -> np.ndarray:
+        """Where the joints should be after the command's pieces, from the reading ``q_last``.
+
+        Args:
+            q_last: The reading ``(3,)`` the command started from.
+            pieces: ``(span, q_ref, qdot)`` in delivery order: the reference ramps at ``qdot``
+                to ``q_ref`` over ``span`` seconds (module docstring).
+        """
+        y = np.array(q_last, dtype=float)
+        change = np.zeros(3)
+        for span, q_ref, qdot in pieces:
+            end = np.asarray(q_ref, dtype=float)
+            speed = np.asarray(qdot, dtype=float)
+            start = end - speed * span
+            y = end - (start - y) * np.exp(-self.bandwidth * span)
+            change += np.abs(speed - self._speed)
+            self._speed = speed
+        self._change = change
+        return y
 
     def check(
         self, q: np.ndarray, prediction: np.ndarray | None, motion: np.ndarray | None = None
@@ -194,13 +251,17 @@ class JointMonitor:
                 reasons[j] = "range"
         if residual is not None:
             signed = np.where(np.isfinite(q), q - np.asarray(prediction, dtype=float), 0.0)
-            self._window[self._count % RESIDUAL_SAMPLES] = np.where(
+            slot = self._count % RESIDUAL_SAMPLES
+            self._window[slot] = np.where(
                 np.array([r in ("", "residual") for r in reasons]), signed, 0.0
             )
+            self._changes[slot] = self._change
             self._count += 1
             drift = np.abs(self._window.sum(axis=0))
+            limit = self.residual_limit + TRANSIENT_TIME * self._changes.sum(axis=0)
             for j in range(3):
-                if not reasons[j] and drift[j] > self.residual_limit[j]:
+                pending = 0 < self._still[j] < STALE_PERIODS  # a frozen reading is stale's
+                if not reasons[j] and not pending and drift[j] > limit[j]:
                     reasons[j] = "residual"
         self._last = q.copy()
         return reasons

@@ -10,9 +10,13 @@ Degraded modes, the most restrictive winning (each: what raises it, then the res
 
 ``hold``
     A joint reading missing, out of range, jumping or off the model; or the supply below
-    :data:`~redundancy.faults.hydraulics.SUPPLY_HOLD` of nominal. The position reference is
-    frozen where it was when the alarm came, at zero speed: the servos hold the arm; the faulty
-    reading is replaced by the model's prediction for the controller.
+    :data:`~redundancy.faults.hydraulics.SUPPLY_HOLD` of nominal. The arm brakes to rest and
+    holds there: from the last reference and speed sent, each joint's speed falls at its
+    braking deceleration (``brake``; on the hydraulic plant the identified servo's
+    :meth:`~redundancy.plant.ServoModel.braking_accel` at full fraction, on the kinematic plant
+    at once) with the reference ramping on at that speed, so the servos are never asked for a
+    speed step they cannot follow (one that rings the oil column and overshoots the hold
+    point); the faulty reading is replaced by the model's prediction for the controller.
 ``substitute``
     A joint reading stale (not changing while commanded to move). Control goes on with the
     model's prediction in place of the reading (the servos read their own channel and still
@@ -79,7 +83,10 @@ class FaultSession:
         speed_limit: Joint speed limits ``(3,)``.
         resolution: Joint sensor steps ``(3,)``.
         plant: The hydraulic plant, or ``None`` (kinematic).
-        lag: The servos' tracking lag ``(3,)`` [s] (hydraulic plant), else ``None``.
+        bandwidth: The joint servos' position-loop crossover ``(3,)`` [rad/s] (hydraulic
+            plant), else ``None``.
+        brake: Joint deceleration ``(3,)`` of the ``hold`` mode [rad/s^2, rad/s^2, m/s^2], or
+            ``None`` to stop at once (the kinematic plant).
     """
 
     def __init__(
@@ -93,13 +100,14 @@ class FaultSession:
         speed_limit: np.ndarray,
         resolution: np.ndarray,
         plant: Any = None,
-        lag: np.ndarray | None = None,
+        bandwidth: np.ndarray | None = None,
+        brake: np.ndarray | None = None,
     ) -> None:
         self.faults = tuple(faults)
         self.dt = float(dt)
         self.n = int(n)
         self.joint_faults = JointSensorFaults(self.faults, seed)
-        self.joints = JointMonitor(lower, upper, speed_limit, resolution, dt, lag)
+        self.joints = JointMonitor(lower, upper, speed_limit, resolution, dt, bandwidth)
         self.hydraulics = HydraulicFaults(plant, self.faults) if plant is not None else None
         self.supply = SupplyMonitor(plant.supply_pressure) if plant is not None else None
         self.delivery = CommandDelivery(self.faults, dt, plant.dt if plant else None, seed)
@@ -110,8 +118,10 @@ class FaultSession:
         self._last_alarm: dict[str, float] = {}
         self._prediction: np.ndarray | None = None
         self._motion: np.ndarray | None = None
-        self._q_hold: np.ndarray | None = None
+        self.brake = None if brake is None else np.broadcast_to(np.asarray(brake, float), (3,))
+        self._hold: tuple[np.ndarray, np.ndarray] | None = None
         self._last_ref: np.ndarray | None = None
+        self._last_speed = np.zeros(3)
         self._recover_until = -math.inf
         self._bad_joint = np.zeros(3, dtype=bool)
 
@@ -223,12 +233,9 @@ class FaultSession:
         mode = self._mode(k, t)
         q_ref, qdot = np.asarray(cmd.q_ref, float), np.asarray(cmd.qdot, float)
         if mode == "hold":
-            if self._q_hold is None:
-                last = self._last_ref if self._last_ref is not None else q_obs
-                self._q_hold = np.array(last, dtype=float)
-            q_ref, qdot = self._q_hold.copy(), np.zeros(3)
+            q_ref, qdot = self._braked(q_obs)
         else:
-            self._q_hold = None
+            self._hold = None
             if mode == "slow" and self.supply is not None:
                 scale = SLOW_MARGIN * math.sqrt(max(self.supply.fraction, 0.0))
                 q_ref = q_ref - (1.0 - scale) * qdot * self.dt
@@ -237,6 +244,20 @@ class FaultSession:
         if mode:
             self._recover_until = t + RECOVERY_TIME
         return Command(qdot=qdot, q_ref=q_ref, status=cmd.status, solve_time=cmd.solve_time)
+
+    def _braked(self, q_obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The ``hold`` mode's next ``(q_ref, qdot)``: braking to rest, then at rest."""
+        if self._hold is None:
+            start = self._last_ref if self._last_ref is not None else q_obs
+            self._hold = (np.array(start, dtype=float), self._last_speed.copy())
+        ref, speed = self._hold
+        if self.brake is None:
+            speed = np.zeros(3)
+        else:
+            speed = np.sign(speed) * np.maximum(np.abs(speed) - self.brake * self.dt, 0.0)
+        ref = ref + speed * self.dt
+        self._hold = (ref, speed)
+        return ref.copy(), speed.copy()
 
     def deliver(self, k: int, t: float, cmd: Command) -> list[Segment]:
         """The pieces of period ``k`` and the references the servos track over them."""
@@ -252,15 +273,16 @@ class FaultSession:
             self._recover_until = t + RECOVERY_TIME
         q_ref, qdot = segments[-1][1], segments[-1][2]
         self._last_ref = np.array(q_ref, dtype=float)
+        self._last_speed = np.array(qdot, dtype=float)
         self._prediction = None  # set by the loop with the state the command started from
-        self._delivered = (q_ref, qdot)
+        self._delivered = segments
         return segments
 
     def expect(self, q_obs: np.ndarray) -> None:
         """Predict the next reading from the command just delivered and the reading it met."""
-        q_ref, qdot = self._delivered
-        self._prediction = self.joints.predict(q_obs, q_ref, qdot)
-        self._motion = np.asarray(qdot, dtype=float) * self.dt
+        pieces = self._delivered
+        self._prediction = self.joints.predict(q_obs, pieces)
+        self._motion = np.sum([np.asarray(qdot, float) * span for span, _, qdot in pieces], axis=0)
 
     def status(self, k: int, t: float, default: str) -> str:
         """The step's status name (module docstring)."""

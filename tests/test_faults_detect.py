@@ -34,12 +34,9 @@ def imu_records():
     return out
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known shortfall: the jump test false-alarms on the tactical grade in a moderate sea "
-    "(its step limits are set for the ADIS16350's noise); to be tuned per grade",
-)
 def test_imu_monitor_raises_no_alarm_on_fault_free_records(imu_records):
+    # the tactical grade in the moderate sea steps its vertical specific force by 0.49 m/s^2
+    # in one sample: the jump test measures steps against the trend, not against zero
     for sea, imu, data in imu_records:
         *_, report = monitor_imu(data.gyro, data.accel, imu.spec.accel_sigma, imu.spec.gyro_sigma)
         assert not report.bad.any(), (sea, imu.name, report.reason[report.bad][:3])
@@ -79,6 +76,26 @@ def test_imu_faults_are_detected_within_half_a_second_and_clear(imu_records, kin
     assert alarms.size and 20.0 - 1e-9 <= alarms[0] <= 20.5
     assert not report.bad[time < 20.0 - 1e-9].any()
     assert not report.bad[time > 23.6].any()  # cleared after the fault
+
+
+@pytest.mark.parametrize(
+    ("kind", "size", "target"),
+    [("imu-accel-bias", 0.5, 2), ("imu-accel-bias", -0.5, 0), ("imu-gyro-bias", 0.02, 1)],
+)
+def test_a_tactical_imu_catches_steps_a_mems_one_cannot_while_the_sea_moves_it(
+    imu_records, kind, size, target
+):
+    # the moderate sea steps the vertical specific force by up to 0.49 m/s^2 per sample, more
+    # than these bias steps: only a test against the motion's trend can see them
+    sea, imu, data = imu_records[1]
+    assert (sea, imu.name) == ("moderate", "tactical")
+    fault = Fault(kind, onset=20.0, duration=3.0, size=size, target=target)
+    _, _, report = faulted_imu(data.gyro, data.accel, (fault,), imu.spec, DT, seed=0)
+    time = np.arange(len(report.bad)) * DT
+    alarms = time[report.bad]
+    assert alarms.size and 20.0 - 1e-9 <= alarms[0] <= 20.5
+    assert not report.bad[time < 20.0 - 1e-9].any()
+    assert not report.bad[time > 23.6].any()
 
 
 def test_rejected_imu_samples_reach_the_estimator_as_dropouts(imu_records):

@@ -18,13 +18,16 @@ The injectors act on the episode part of the IMU record (sample ``k`` at episode
   three times is below one in 1e6 per sample on every grade, :mod:`tests.test_faults_detect`);
 * **out of range**: a specific-force magnitude further than :data:`ACCEL_MARGIN` from ``g``
   or a rate above :data:`GYRO_LIMIT` (a platform compensating waves moves much less);
-* **jump**: a channel changing between two samples by more than :data:`JUMP_SIGMAS` times its
-  noise (the difference of two samples has ``sqrt 2`` sigma) plus :data:`ACCEL_STEP_LIMIT`
-  (:data:`GYRO_STEP_LIMIT`), the most the motion changes in one period. A jump is a step of the
-  sensor's bias unless it comes back: the monitor keeps each channel's accumulated jump as an
-  offset and reports the channel bad until a jump back brings the offset within half the
-  threshold, or a jump back of at least half the offset clears it (a spike clears at the next
-  sample, a bias step when it goes away, even if the motion moved meanwhile).
+* **jump**: a channel changing between two samples by more than the motion explains. The
+  motion's change per sample is smooth, so the test is against the trend: the step less the
+  channel's last good step (a constant-rate extrapolation; for good samples this is the
+  second difference, with ``sqrt 6`` sigma of noise), beyond :data:`JUMP_SIGMAS` times that
+  noise plus :data:`ACCEL_TREND_LIMIT` (:data:`GYRO_TREND_LIMIT`), the most the motion's own
+  step changes in one period. A jump is a step of the sensor's bias unless it comes back: the
+  monitor keeps each channel's accumulated jump as an offset and reports the channel bad until
+  a jump back brings the offset within half the threshold, or a jump back of at least half the
+  offset clears it (a spike clears at the next sample, a bias step when it goes away, even if
+  the motion moved meanwhile). A step that jumped is not taken as the trend.
 
 A bad sample is handed to the estimator as a dropout (NaN), which its models bridge
 (:mod:`redundancy.estimation`), so a fault never enters the estimator's state.
@@ -42,10 +45,10 @@ from .spec import Fault
 
 __all__ = [
     "ACCEL_MARGIN",
-    "ACCEL_STEP_LIMIT",
+    "ACCEL_TREND_LIMIT",
     "FROZEN_SAMPLES",
     "GYRO_LIMIT",
-    "GYRO_STEP_LIMIT",
+    "GYRO_TREND_LIMIT",
     "ImuMonitor",
     "ImuReport",
     "JUMP_SIGMAS",
@@ -64,12 +67,16 @@ ACCEL_MARGIN = 0.5 * GRAVITY
 """Largest plausible ``| |f| - g |`` [m/s^2] of the platform's IMU."""
 GYRO_LIMIT = 1.0
 """Largest plausible rate per axis [rad/s] (the seas' largest are below 0.2 rad/s)."""
-JUMP_SIGMAS = 8.0
-"""Jump threshold in standard deviations of a sample-to-sample difference of the noise."""
-ACCEL_STEP_LIMIT = 0.2
-"""Largest change of the true specific force in one period [m/s^2] (margin included)."""
-GYRO_STEP_LIMIT = 0.01
-"""Largest change of the true rate in one period [rad/s] (margin included)."""
+JUMP_SIGMAS = 6.0
+"""Jump threshold in standard deviations of the noise of a step less the trend (``sqrt 6``
+sigma; a Gaussian passes six of them once in 5e8 samples)."""
+ACCEL_TREND_LIMIT = 0.25
+"""Largest change of the true specific force's step in one period [m/s^2]: its second
+difference at 100 Hz reaches 0.13 on the seas of the benchmark (calm, moderate and rough,
+seeds 0-2; the step itself reaches 0.61, more than a MEMS accelerometer's noise)."""
+GYRO_TREND_LIMIT = 0.005
+"""Largest change of the true rate's step in one period [rad/s] (the seas' second difference
+reaches 0.0026 with a tactical gyro, noise included)."""
 
 _SEED_OFFSET = 4243
 """The spikes' generator is seeded with the scenario's seed plus this."""
@@ -144,16 +151,17 @@ class ImuMonitor:
     """
 
     def __init__(self, accel_sigma: float, gyro_sigma: float) -> None:
-        root2 = math.sqrt(2.0)
+        root6 = math.sqrt(6.0)
         self.threshold = np.array(
-            [JUMP_SIGMAS * root2 * gyro_sigma + GYRO_STEP_LIMIT] * 3
-            + [JUMP_SIGMAS * root2 * accel_sigma + ACCEL_STEP_LIMIT] * 3
+            [JUMP_SIGMAS * root6 * gyro_sigma + GYRO_TREND_LIMIT] * 3
+            + [JUMP_SIGMAS * root6 * accel_sigma + ACCEL_TREND_LIMIT] * 3
         )
         self.reset()
 
     def reset(self) -> None:
         """Forget the samples seen."""
         self._last: np.ndarray | None = None
+        self._trend: np.ndarray | None = None
         self._offset = np.zeros(6)
         self._repeats = 0
 
@@ -161,7 +169,7 @@ class ImuMonitor:
         """Check the next sample; returns the reason it is bad, or ``""``."""
         sample = np.concatenate([np.asarray(gyro, dtype=float), np.asarray(accel, dtype=float)])
         if not np.all(np.isfinite(sample)):
-            self._last, self._repeats = None, 0  # no jump test across a gap
+            self._last, self._trend, self._repeats = None, None, 0  # no jump test across a gap
             self._offset[:] = 0.0
             return "missing"
         last = self._last
@@ -169,24 +177,30 @@ class ImuMonitor:
         if last is None:
             self._repeats = 0
             return self._range(sample)
+        step = sample - last
         if np.array_equal(sample, last):
             self._repeats += 1
             if self._repeats >= FROZEN_SAMPLES - 1:
                 self._offset[:] = 0.0  # the first sample after the freeze sets a new reference
+                self._trend = None
                 return "frozen"
         else:
             if self._repeats >= FROZEN_SAMPLES - 1:  # leaving a freeze: no jump test
                 self._repeats = 0
                 return self._range(sample)
             self._repeats = 0
-        step = sample - last
-        jumped = np.abs(step) > self.threshold
+        if self._trend is None:  # the first step after a start or a gap sets the trend
+            self._trend = step
+            return self._range(sample)
+        jump = step - self._trend
+        jumped = np.abs(jump) > self.threshold
+        self._trend = np.where(jumped, self._trend, step)
         for c in np.flatnonzero(jumped):
             offset = self._offset[c]
-            if offset != 0.0 and step[c] * offset < 0.0 and abs(step[c]) >= 0.5 * abs(offset):
+            if offset != 0.0 and jump[c] * offset < 0.0 and abs(jump[c]) >= 0.5 * abs(offset):
                 self._offset[c] = 0.0  # the jump back: the step went away
             else:
-                self._offset[c] = offset + step[c]
+                self._offset[c] = offset + jump[c]
         self._offset[np.abs(self._offset) < 0.5 * self.threshold] = 0.0
         if jumped.any() or np.any(self._offset != 0.0):
             return "jump"

@@ -83,6 +83,29 @@ def test_observer_recovers_the_speed_of_a_simulated_servo():
     np.testing.assert_allclose(est[:, 1], truth[-1, :, 1], atol=1e-5)
 
 
+def test_the_default_observer_does_not_turn_encoder_counts_into_speed():
+    """On the model's own motion read through the encoders (quantised), the default observer's
+    speed is within 0.005 rad/s rms of the truth; a process noise of 2 gave ~0.05 rad/s, the
+    encoder step over one period."""
+    t = np.arange(2000) * DT
+    u = np.stack([0.2 * np.sin(1.3 * t), 0.3 * np.cos(0.9 * t), 0.05 * np.sin(2.1 * t)], axis=1)
+    q0 = 0.5 * (LOWER + UPPER)
+    truth = SERVO.simulate(np.stack([q0, q0, np.zeros(3)], 1), u, np.full(len(t), DT))
+    resolution = np.array([8.7266e-4, 8.7266e-4, 3.6084e-4])
+
+    def speed_error(observer: ServoObserver) -> np.ndarray:
+        observer.reset(q0)
+        errors = []
+        for k in range(len(t)):
+            reading = np.round(truth[k + 1, :, 1] / resolution) * resolution
+            estimate = observer.update(u[k], truth[k + 1, :, 0], reading)
+            errors.append(estimate[:, 2] - truth[k + 1, :, 2])
+        return np.sqrt(np.mean(np.square(errors[100:]), axis=0))
+
+    assert np.all(speed_error(ServoObserver(SERVO, DT)) < 0.005)
+    assert np.all(speed_error(ServoObserver(SERVO, DT, accel_noise=2.0)) > 0.01)
+
+
 def _servo_mpc(**options) -> ServoMPCController:
     return make_mpc("mpc-servo", ARM, CYL, dt=DT, dynamics=SERVO, **options)
 

@@ -85,6 +85,7 @@ if TYPE_CHECKING:
     from ..plant import ServoModel
 
 __all__ = [
+    "ACCEL_NOISE",
     "ServoDynamics",
     "ServoHorizonQP",
     "ServoMPCController",
@@ -92,6 +93,14 @@ __all__ = [
     "ServoPrediction",
 ]
 
+ACCEL_NOISE = 0.05
+"""Default ``sigma_a`` of the observer [rad/s^2 / sqrt(Hz)]. The encoders' quantisation
+(0.05 deg) is the measurement noise; with ``sigma_a`` of 2 the speed gain was ~110 /s and
+the estimate followed each count (0.046 rad/s rms on the model's own quantised motion, 0.0009
+at 0.05), and the plan chased it: on the hydraulic plant the servo MPC's peak pump flow fell
+from 1.79 / 1.50 to 0.99 / 1.04 times the pump (square stretched at rest, circle nominal in
+the moderate sea, seed 0: the cases it was chosen on) and on five other paths, seas and seeds
+from 1.20-1.48 to 0.80-1.20, the RMS error lower in every case."""
 SMOOTHNESS = 10.0
 """Default smoothness weight of the machine-aware MPC (the base MPC's is 1e-2)."""
 
@@ -228,7 +237,9 @@ class ServoObserver:
         state: ``(n, 3)`` the estimate ``(r, y, ydot)`` after the last :meth:`update`.
     """
 
-    def __init__(self, dynamics: ServoDynamics, dt: float, accel_noise: float = 20.0) -> None:
+    def __init__(
+        self, dynamics: ServoDynamics, dt: float, accel_noise: float = ACCEL_NOISE
+    ) -> None:
         self.dynamics = dynamics
         self.dt = as_scalar("dt", dt, positive=True)
         sigma = as_scalar("accel_noise", accel_noise, positive=True)
@@ -569,7 +580,8 @@ class ServoMPCController(MPCController):
         dynamics: The servo model (:meth:`ServoDynamics.from_model`).
         lower, upper: The hard box (default: the joint limits inside the strokes).
         subsamples: Check points inside each longer interval (:class:`ServoPrediction`).
-        accel_noise: The observer's process noise (:class:`ServoObserver`).
+        accel_noise: The observer's process noise (:class:`ServoObserver`, default
+            :data:`ACCEL_NOISE`).
         **options: Those of :class:`MPCController` (the variant is ``"mpc-servo"``).
     """
 
@@ -584,7 +596,7 @@ class ServoMPCController(MPCController):
         lower: np.ndarray | None = None,
         upper: np.ndarray | None = None,
         subsamples: int = 1,
-        accel_noise: float = 2.0,
+        accel_noise: float = ACCEL_NOISE,
         **options: object,
     ) -> None:
         if not isinstance(dynamics, ServoDynamics):

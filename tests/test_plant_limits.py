@@ -362,6 +362,34 @@ def test_the_hydraulic_mpc_plans_its_nodes_with_the_configuration_limits(arm, cy
     }
 
 
+def test_the_servo_mpc_bounds_its_commanded_interval_by_the_command_window(arm, cylinders):
+    from redundancy.episode.controllers import build_controller
+
+    scenario = Scenario(method="mpc-servo", controller="mpc-servo", plant="hydraulic")
+    mpc = build_controller(scenario, arm, cylinders)
+    assert {lim.name for lim in mpc.commanded_limits} == {"command_accel"}
+    assert {"load_valve_flow", "servo_pump_flow", "pump_flow", "braking_distance"} <= {
+        lim.name for lim in mpc.limits
+    }
+    assert "command_accel" not in {lim.name for lim in mpc.limits}
+    # the first command stays in the window around the last one
+    from redundancy.limits import CommandAccelLimit, PlantSignals
+
+    (window,) = mpc.commanded_limits
+    assert isinstance(window, CommandAccelLimit)
+    q = 0.5 * (np.asarray(mpc.lower) + np.asarray(mpc.upper))
+    mpc.reset(q)
+    last = np.zeros(3)
+    far = np.asarray(arm.forward(q)) + np.array([0.6, -0.4])
+    for k in range(5):
+        signals = PlantSignals(np.full(3, 35e5), np.zeros(3), last)
+        cmd = mpc.command(Observation(k * 0.01, 0.01, q, far, np.zeros(2), None, None, signals))
+        low = np.minimum(last - window.accel * 0.01, -window.recovery)
+        high = np.maximum(last + window.accel * 0.01, window.recovery)
+        assert np.all(low - 1e-9 <= cmd.qdot) and np.all(cmd.qdot <= high + 1e-9)
+        last, q = cmd.qdot, cmd.q_ref
+
+
 def test_the_hydraulic_mpc_tracks_a_path_inside_its_limits():
     from redundancy.episode import run_episode
 

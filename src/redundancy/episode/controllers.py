@@ -213,17 +213,20 @@ def build_controller(
         # The machine-aware MPC keeps its own reference (its commands never leave the hard
         # box) and predicts the servos, so it is not wrapped in the guard, which would restart
         # the reference at the measured position every period.
-        limits = default_limits(arm, cylinders)
+        limits, window = default_limits(arm, cylinders), []
         if plant_aware:
-            # Every plant-aware limit but the one-period command window (the servo model's
-            # acceleration rows take its place), the machine's signals held over the horizon.
-            limits = [
-                lim for lim in _plant_limits(scenario, arm, cylinders)
-                if not isinstance(lim, CommandAccelLimit)
-            ]
+            # Every plant-aware limit at every node, the machine's signals held over the
+            # horizon, but the one-period command window, which bounds the commanded interval
+            # only (the servo model's acceleration rows bound the predicted motion after it).
+            # Without the window the first command chattered between its speed bounds near a
+            # joint limit: the pump peaked at 1.20-1.27x on the stretched circle, 0.96-1.00x
+            # with it (seeds 0-1, still and moderate seas; 0.76-0.92x on four other paths).
+            every = _plant_limits(scenario, arm, cylinders)
+            window = [lim for lim in every if isinstance(lim, CommandAccelLimit)]
+            limits = [lim for lim in every if not isinstance(lim, CommandAccelLimit)]
         return make_mpc(
             "mpc-servo", arm, cylinders=cylinders, dt=scenario.dt, limits=limits,
-            dynamics=thesis_servo_dynamics(),
+            commanded_limits=window, dynamics=thesis_servo_dynamics(),
         )
     if scenario.controller != "reactive":
         if not plant_aware:

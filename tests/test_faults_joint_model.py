@@ -180,3 +180,17 @@ def test_a_stuck_valve_is_caught_by_the_residual_within_a_tenth_of_a_second():
     assert event.detector == "joint1:residual" and event.mode == "hold"
     assert 0.0 <= event.detected_at - 1.0 <= 0.1
     assert np.all(np.isfinite(result.q)) and result.metrics["cmd_violation_steps"] == 0
+
+
+def test_hold_braking_stops_at_the_hard_box():
+    session = FaultSession(
+        (), 0, DT, 200, np.full(3, -2.0), np.full(3, 0.31), np.ones(3), RESOLUTION,
+        brake=np.full(3, 1.0),
+    )
+    session.deliver(0, 0.0, Command(np.full(3, 0.3), np.full(3, 0.3), "MET", 0.0))
+    session.alarms[1] = ("joint0:jump",)
+    for k in range(1, 40):
+        out = session.shape(k, k * DT, Command(np.zeros(3), np.zeros(3), "MET", 0.0), np.zeros(3))
+        session.deliver(k, k * DT, out)
+        assert np.all(out.q_ref <= 0.31)
+    assert np.allclose(out.q_ref, 0.31) and not out.qdot.any()

@@ -83,9 +83,11 @@ under a steady command [rad, rad, m]. Tuned on twenty fault-free 60 s episodes o
 hydraulic plant (seeds 10-19; qp-dls and the MPC; hold, circle, square and both lines; calm,
 moderate and rough seas), where the sums less :data:`TRANSIENT_TIME` times the speed changes
 reach 0.0022, 0.0028 and 0.0008 (without the allowance: 0.0036, 0.0111 and 0.0009, the MPC
-setting off from rest in a rough sea). On joint 1 in a moderate sea, a valve stuck at 0.2 sums
-to about 0.1 within 0.1 s, a cylinder leaking 1 L/(min bar) to 0.1 and one leaking
-0.1 L/(min bar) to 0.009."""
+setting off from rest in a rough sea); seeds 0-9 served as a check (one of them, the MPC
+setting off, showed that the first speed change from rest must count) and seeds 20-29 were
+held out (``benchmarks/fault_campaign.py --false-alarms``: no alarm on any). On joint 1 in
+a moderate sea, a valve stuck at 0.2 sums to about 0.1 within 0.1 s, a cylinder leaking
+1 L/(min bar) to 0.1 and one leaking 0.1 L/(min bar) to 0.009."""
 TRANSIENT_TIME = 0.02
 """Residual a fault-free servo may leave per unit change of its commanded speed [s]
 (``RESIDUAL_LIMIT + TRANSIENT_TIME sum |u_k - u_{k-1}|``; the value that brings the tuning
@@ -98,8 +100,8 @@ STALE_PERIODS = 10
 STALE_STEPS = 10.0
 """Commanded motion over those periods [sensor steps] that a healthy joint would show. A
 healthy joint can stick for a while at a slow command (friction, with a reactive controller's
-reference anchored to the reading): over the fault-free episodes of the limits' tuning the
-commands moved up to 6.2 steps under a still reading."""
+reference anchored to the reading): over the fault-free episodes of seeds 0-19 (those of
+:data:`RESIDUAL_LIMIT`) the commands moved up to 6.2 steps under a still reading."""
 
 _SEED_OFFSET = 5279
 """The noise generator is seeded with the scenario's seed plus this."""

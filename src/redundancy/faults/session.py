@@ -16,7 +16,8 @@ Degraded modes, the most restrictive winning (each: what raises it, then the res
     :meth:`~redundancy.plant.ServoModel.braking_accel` at full fraction, on the kinematic plant
     at once) with the reference ramping on at that speed, so the servos are never asked for a
     speed step they cannot follow (one that rings the oil column and overshoots the hold
-    point); the faulty reading is replaced by the model's prediction for the controller.
+    point), and stopping at the hard box if it comes first; the faulty reading is replaced by
+    the model's prediction for the controller.
 ``substitute``
     A joint reading stale (not changing while commanded to move). Control goes on with the
     model's prediction in place of the reading (the servos read their own channel and still
@@ -119,6 +120,7 @@ class FaultSession:
         self._prediction: np.ndarray | None = None
         self._motion: np.ndarray | None = None
         self.brake = None if brake is None else np.broadcast_to(np.asarray(brake, float), (3,))
+        self.box = (np.asarray(lower, dtype=float), np.asarray(upper, dtype=float))
         self._hold: tuple[np.ndarray, np.ndarray] | None = None
         self._last_ref: np.ndarray | None = None
         self._last_speed = np.zeros(3)
@@ -256,8 +258,10 @@ class FaultSession:
         else:
             speed = np.sign(speed) * np.maximum(np.abs(speed) - self.brake * self.dt, 0.0)
         ref = ref + speed * self.dt
-        self._hold = (ref, speed)
-        return ref.copy(), speed.copy()
+        inside = np.clip(ref, self.box[0], self.box[1])  # never a command past the hard box
+        speed = np.where(inside != ref, 0.0, speed)
+        self._hold = (inside, speed)
+        return inside.copy(), speed.copy()
 
     def deliver(self, k: int, t: float, cmd: Command) -> list[Segment]:
         """The pieces of period ``k`` and the references the servos track over them."""

@@ -354,3 +354,36 @@ def test_real_progress_bar_rate_excludes_resumed_episodes():
         assert bar.n == 8 and bar.format_dict["initial"] == 8
     finally:
         bar.close()
+
+
+def _row(controller, method, rms_mm, seed=0, trajectory="circle", error=""):
+    return {
+        "controller": controller, "method": method, "plant": "hydraulic",
+        "trajectory": trajectory, "size": "stretched", "sea_state": "moderate", "seed": seed,
+        "sensing": "imu-baseline", "rms_error_m": rms_mm / 1e3, "error": error,
+    }
+
+
+def test_the_tracking_check_flags_what_lags_the_best_reactive_method_on_its_own_scenario():
+    from redundancy.bench.summary import format_lagging, lagging
+
+    rows = [
+        _row("reactive", "qp-dls", 5.0),
+        _row("reactive", "pinv", 1.0),  # keeps no limits: not the reference
+        _row("mpc", "mpc", 19.9),  # under 2 x 5 + 10
+        _row("mpc", "mpc-nopred", 20.1),  # over
+        _row("reactive", "qp-dls", 40.0, seed=1),  # another scenario: its own best
+        _row("mpc", "mpc", 80.0, seed=1),  # under 2 x 40 + 10
+        _row("mpc", "mpc", 500.0, trajectory="square"),  # no reactive row: not judged
+        _row("reactive", "dls", 30.0, trajectory="line"),  # no QP row: all reactive ones
+        _row("reactive", "pinv", 2.0, trajectory="line"),
+        _row("mpc", "mpc-oracle", 900.0, error="boom"),  # failed: left out
+    ]
+    lags = lagging(rows)
+    assert [(lag["method"], lag["trajectory"]) for lag in lags] == [
+        ("dls", "line"), ("mpc-nopred", "circle")
+    ]  # worst ratio first: 30 / 2, then 20.1 / 5
+    lag = lags[1]
+    assert lag["best_method"] == "qp-dls" and abs(lag["best_mm"] - 5.0) < 1e-9
+    assert "2 episodes over 2x the best reactive QP method" in format_lagging(lags)
+    assert format_lagging([]).startswith("tracking check: no episode over")

@@ -416,7 +416,7 @@ def _bench(args: argparse.Namespace) -> int:
     from .bench.outputs import check_output_dir
     from .bench.sensing_plot import plot_sensing_study
     from .bench.store import atomic_write_text, write_csv
-    from .bench.summary import SUMMARY_COLUMNS
+    from .bench.summary import SUMMARY_COLUMNS, format_lagging, lagging
     from .episode import run_episode
 
     if args.scheduler is not None and args.executor != "dask":
@@ -454,9 +454,11 @@ def _bench(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
     )
     table = summarise(report.rows)
+    check = format_lagging(lagging(report.rows))
     write_csv(out / "summary.csv", table, SUMMARY_COLUMNS)
-    atomic_write_text(out / "summary.txt", format_table(table) + "\n")
+    atomic_write_text(out / "summary.txt", format_table(table) + "\n\n" + check + "\n")
     print(format_table(table))
+    print(check)
     if not args.no_plots and report.rows:
         plots = out / "plots"
         plot_error_vs_violations(report.rows, plots / "error_vs_violations.png")

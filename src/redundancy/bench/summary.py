@@ -15,7 +15,22 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["COLUMN_MEANINGS", "SUMMARY_COLUMNS", "format_legend", "format_table", "summarise"]
+__all__ = [
+    "COLUMN_MEANINGS",
+    "LAG_FACTOR",
+    "LAG_FLOOR_MM",
+    "SUMMARY_COLUMNS",
+    "format_lagging",
+    "format_legend",
+    "format_table",
+    "lagging",
+    "summarise",
+]
+
+LAG_FACTOR = 2.0
+"""An episode lags when its RMS error exceeds this many times the best reactive method's..."""
+LAG_FLOOR_MM = 10.0
+"""... plus this [mm], on the same scenario (:func:`lagging`)."""
 
 SUMMARY_COLUMNS: tuple[str, ...] = (
     "controller",
@@ -166,4 +181,97 @@ def format_table(
     lines += ["  ".join(v.rjust(w) for v, w in zip(r, widths, strict=True)) for r in cells]
     if legend:
         lines += ["", "columns:", format_legend(columns)]
+    return "\n".join(lines)
+
+
+_CELL_EXCLUDES = ("method", "controller")
+LIMIT_KEEPING_PREFIX = "qp-"
+"""Reactive methods whose names start so keep the limits (the tracking check's reference)."""
+
+
+def lagging(
+    rows: Sequence[dict[str, Any]],
+    factor: float = LAG_FACTOR,
+    floor_mm: float = LAG_FLOOR_MM,
+) -> list[dict[str, Any]]:
+    """Episodes that track far worse than the best reactive method on their own scenario.
+
+    A sanity check of a sweep: every controller should track a path about as well as the
+    reactive QP methods do on the same scenario (plant, path, size, sea, seed, sensing and
+    the rest of the scenario's columns but the method). The reference is the best of the
+    reactive methods that keep the limits (``qp-*``; the classic ones, which do not, track a
+    stretched path outside the workspace better than any limited controller can), or of all
+    reactive methods when the sweep has none of those. An episode whose RMS error exceeds
+    ``factor`` times the reference's plus ``floor_mm`` is reported; a controller
+    planning with the wrong limits, or one that has stopped following its path, shows here
+    long before it shows in the means.
+
+    Args:
+        rows: Rows of ``results.csv`` (failed episodes are left out).
+        factor: Allowed ratio to the best reactive method's RMS error [-].
+        floor_mm: Allowed excess on top of that [mm].
+
+    Returns:
+        One dict per lagging episode: its scenario columns, ``rms_error_mm``, and the best
+        reactive ``best_method`` with its ``best_mm``, worst first.
+    """
+    cells: dict[tuple[tuple[str, str], ...], list[dict[str, Any]]] = defaultdict(list)
+    for row in rows:
+        if row.get("error") or not math.isfinite(_float(row.get("rms_error_m"))):
+            continue
+        key = tuple(
+            sorted((k, str(v)) for k, v in row.items() if _is_scenario_column(k))
+        )
+        cells[key].append(row)
+    out = []
+    for members in cells.values():
+        reactive = [r for r in members if str(r["controller"]) == "reactive"]
+        keeping = [r for r in reactive if str(r["method"]).startswith(LIMIT_KEEPING_PREFIX)]
+        reference = keeping or reactive
+        if not reference:
+            continue
+        best = min(reference, key=lambda r: _float(r["rms_error_m"]))
+        best_mm = 1e3 * _float(best["rms_error_m"])
+        for row in members:
+            mm = 1e3 * _float(row["rms_error_m"])
+            if mm > factor * best_mm + floor_mm:
+                out.append(
+                    {
+                        **{k: row[k] for k in row if _is_scenario_column(k)},
+                        "controller": row["controller"],
+                        "method": row["method"],
+                        "rms_error_mm": mm,
+                        "best_method": best["method"],
+                        "best_mm": best_mm,
+                    }
+                )
+    return sorted(out, key=lambda r: -r["rms_error_mm"] / max(r["best_mm"], 1e-9))
+
+
+def _is_scenario_column(name: str) -> bool:
+    from ..episode import SCENARIO_COLUMNS
+
+    return name in SCENARIO_COLUMNS and name not in _CELL_EXCLUDES
+
+
+def format_lagging(
+    lags: Sequence[dict[str, Any]],
+    limit: int = 10,
+    factor: float = LAG_FACTOR,
+    floor_mm: float = LAG_FLOOR_MM,
+) -> str:
+    """The tracking check's lines: a verdict, then up to ``limit`` lagging episodes."""
+    rule = f"{factor:g}x the best reactive QP method's RMS error + {floor_mm:g} mm on its scenario"
+    if not lags:
+        return f"tracking check: no episode over {rule}"
+    lines = [f"tracking check: {len(lags)} episodes over {rule}:"]
+    for lag in lags[:limit]:
+        lines.append(
+            f"  {lag['controller']}/{lag['method']} {lag.get('plant', '')} "
+            f"{lag.get('trajectory', '')} {lag.get('size', '')} {lag.get('sea_state', '')} "
+            f"seed {lag.get('seed', '')}: {lag['rms_error_mm']:.1f} mm vs "
+            f"{lag['best_method']} {lag['best_mm']:.1f} mm"
+        )
+    if len(lags) > limit:
+        lines.append(f"  ... and {len(lags) - limit} more")
     return "\n".join(lines)

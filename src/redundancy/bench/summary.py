@@ -28,9 +28,9 @@ __all__ = [
 ]
 
 LAG_FACTOR = 2.0
-"""An episode lags when its RMS error exceeds this many times the best reactive method's..."""
+"""Ratio to the best reactive QP method's RMS error over which an episode lags (:func:`lagging`)."""
 LAG_FLOOR_MM = 10.0
-"""... plus this [mm], on the same scenario (:func:`lagging`)."""
+"""Excess [mm] allowed on top of :data:`LAG_FACTOR` times that error (:func:`lagging`)."""
 
 SUMMARY_COLUMNS: tuple[str, ...] = (
     "controller",
@@ -184,7 +184,6 @@ def format_table(
     return "\n".join(lines)
 
 
-_CELL_EXCLUDES = ("method", "controller")
 LIMIT_KEEPING_PREFIX = "qp-"
 """Reactive methods whose names start so keep the limits (the tracking check's reference)."""
 
@@ -215,14 +214,14 @@ def lagging(
         One dict per lagging episode: its scenario columns, ``rms_error_mm``, and the best
         reactive ``best_method`` with its ``best_mm``, worst first.
     """
-    cells: dict[tuple[tuple[str, str], ...], list[dict[str, Any]]] = defaultdict(list)
+    from ..episode import SCENARIO_COLUMNS
+
+    columns = [c for c in SCENARIO_COLUMNS if c not in ("method", "controller")]
+    cells: dict[tuple[str, ...], list[dict[str, Any]]] = defaultdict(list)
     for row in rows:
         if row.get("error") or not math.isfinite(_float(row.get("rms_error_m"))):
             continue
-        key = tuple(
-            sorted((k, str(v)) for k, v in row.items() if _is_scenario_column(k))
-        )
-        cells[key].append(row)
+        cells[tuple(str(row.get(c, "")) for c in columns)].append(row)
     out = []
     for members in cells.values():
         reactive = [r for r in members if str(r["controller"]) == "reactive"]
@@ -237,7 +236,7 @@ def lagging(
             if mm > factor * best_mm + floor_mm:
                 out.append(
                     {
-                        **{k: row[k] for k in row if _is_scenario_column(k)},
+                        **{c: row[c] for c in columns if c in row},
                         "controller": row["controller"],
                         "method": row["method"],
                         "rms_error_mm": mm,
@@ -246,12 +245,6 @@ def lagging(
                     }
                 )
     return sorted(out, key=lambda r: -r["rms_error_mm"] / max(r["best_mm"], 1e-9))
-
-
-def _is_scenario_column(name: str) -> bool:
-    from ..episode import SCENARIO_COLUMNS
-
-    return name in SCENARIO_COLUMNS and name not in _CELL_EXCLUDES
 
 
 def format_lagging(

@@ -220,7 +220,8 @@ def build_controller(
             # only (the servo model's acceleration rows bound the predicted motion after it).
             # Without the window the first command chattered between its speed bounds near a
             # joint limit: the pump peaked at 1.20-1.27x on the stretched circle, 0.96-1.00x
-            # with it (seeds 0-1, still and moderate seas; 0.76-0.92x on four other paths).
+            # with it (seeds 0-1, still and moderate seas). Over every path, both sizes and
+            # seeds 0-2 it still peaks at up to 1.25x (benchmarks/limits_on_plant.py).
             every = _plant_limits(scenario, arm, cylinders)
             window = [lim for lim in every if isinstance(lim, CommandAccelLimit)]
             limits = [lim for lim in every if not isinstance(lim, CommandAccelLimit)]

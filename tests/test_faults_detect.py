@@ -223,3 +223,56 @@ def test_fade_mode_freezes_the_estimate_and_fades_it_to_neutral_then_back():
     end = 300 + 50 + int(FADE_TIME / DT) + 1
     assert np.array_equal(z[end:], live[end:, 2])  # blended back in, then live
     assert np.all(np.abs(np.diff(z)) < 0.01)  # no jump anywhere
+
+
+class _RecordingPlant:
+    """The parts of a hydraulic plant a session touches, recording its step-value changes."""
+
+    supply_pressure = 70e5
+    dt = 1e-3
+
+    def __init__(self):
+        from types import SimpleNamespace
+
+        self.model = SimpleNamespace(parameter_names=(), parameters=[])
+        self.changes = []
+
+    def set_step_values(self, values):
+        self.changes.append(dict(values))
+
+
+def test_stop_mode_blocks_the_stuck_valves_port_holds_and_reopens_after_the_hold_off():
+    from redundancy.faults.hydraulics import SPOOL_ALARM
+    from redundancy.faults.session import HOLD_OFF
+
+    plant = _RecordingPlant()
+    session = _session(plant)
+    stuck = np.array([0.0, 0.5, 0.0])
+    moving = Command(qdot=np.ones(3), q_ref=np.full(3, 0.01), status="MET", solve_time=0.0)
+    blocked_at = None
+    for k in range(100):
+        t = k * DT
+        out = session.shape(k, t, moving, np.zeros(3))
+        session.deliver(k, t, out)
+        session.before_plant(t)
+        if plant.changes and blocked_at is None:
+            blocked_at = k
+        session.after_plant(k, 70e5, stuck if 10 <= k < 30 else np.zeros(3))
+    assert session.alarms[11] == ("valve1:spool",) and session.alarms[10] == ()
+    assert blocked_at == 11 and session.modes[11] == "stop"
+    assert plant.changes[0] == {"port_blocked[0]": 0.0, "port_blocked[1]": 1.0,
+                                "port_blocked[2]": 0.0}
+    # the last alarm is at period 30; the port opens once HOLD_OFF has passed after it
+    reopen = 30 + int(round(HOLD_OFF / DT)) + 1
+    assert plant.changes[1] == {f"port_blocked[{j}]": 0.0 for j in range(3)}
+    assert all(session.modes[k] == "stop" for k in range(11, reopen))
+    assert session.modes[reopen] == ""
+    # a deviation at the alarm threshold is a working valve
+    session.after_plant(50, 70e5, np.full(3, SPOOL_ALARM))
+    assert session.alarms[51] == ()
+
+
+def test_a_nan_spool_reading_raises_the_valve_alarm():
+    from redundancy.faults.hydraulics import ValveMonitor
+
+    assert ValveMonitor().check(np.array([0.0, np.nan, 0.05])).tolist() == [False, True, False]

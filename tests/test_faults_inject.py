@@ -123,3 +123,33 @@ def test_leaky_pressure_step_solves_its_backward_euler_equation():
         assert abs(residual) < 1e-12 * volume / beta * ps
         tight = implicit_pressure(p, u, xdot, volume, dt, beta, a1, kv, ps)
         assert tight == implicit_pressure(p, u, xdot, volume, dt, beta, a1, kv, ps, leakage=0.0)
+
+
+def test_a_closed_port_holds_the_cylinder_a_stuck_spool_would_drive():
+    from redundancy.plant import HydraulicPlant
+    from redundancy.plant.model import STATE_SLICES
+
+    q0 = np.array([1.6, -1.6, 0.15])
+
+    def run(blocked):
+        plant = HydraulicPlant.thesis()
+        plant.reset(q0)
+        plant.set_step_values({
+            "valve_stuck[1]": 1.0, "valve_stuck_opening[1]": -0.5, "port_blocked[1]": blocked,
+        })
+        t, flows, deviation = 0.0, [], []
+        for _ in range(30):
+            sample = plant.advance(t, DT, q0, np.zeros(3))
+            t = sample.t
+            flows.append(sample.valve_flow[1])
+            deviation.append(sample.spool_deviation)
+            # the monitor's reading: the stuck opening's distance from the free spool
+            free = np.clip(plant.state[0, STATE_SLICES["spool"]][1], -1.0, 1.0)
+            assert deviation[-1][1] >= abs(-0.5 - free) - 1e-12
+        return sample.q[1] - q0[1], np.array(flows), np.array(deviation)
+
+    drift, flows, deviation = run(0.0)
+    assert drift < -0.05  # the stuck spool drains the piston side: theta2 runs away
+    held, flows_blocked, deviation_blocked = run(1.0)
+    assert abs(held) < 2e-3 and not flows_blocked.any()  # no oil passes the closed port
+    assert np.all(deviation[:, [0, 2]] == 0.0) and np.all(deviation_blocked[:, 1] > 0.4)

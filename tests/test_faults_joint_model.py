@@ -171,15 +171,26 @@ def test_the_mpc_setting_off_hard_in_a_rough_sea_raises_no_alarm():
     assert result.events == []
 
 
-def test_a_stuck_valve_is_caught_by_the_residual_within_a_tenth_of_a_second():
+def test_a_stuck_valve_is_stopped_by_its_port_block_before_it_leaves_the_limits():
     from redundancy.faults import parse_faults
 
-    faults = tuple(parse_faults("valve-stuck:0.2/1@1+0.5"))
-    result = _hydraulic("qp-dls", "circle", "moderate", 0, 2.0, faults)
+    faults = tuple(parse_faults("valve-stuck:-0.5/1@1+0.5"))
+    result = _hydraulic("qp-dls", "circle", "moderate", 0, 3.0, faults)
     (event,) = [e for e in result.events if e.fault]
-    assert event.detector == "joint1:residual" and event.mode == "hold"
-    assert 0.0 <= event.detected_at - 1.0 <= 0.1
-    assert np.all(np.isfinite(result.q)) and result.metrics["cmd_violation_steps"] == 0
+    assert event.detector == "valve1:spool" and event.mode == "stop"
+    assert 0.0 <= event.detected_at - 1.0 <= 0.02  # the monitor reads at the period's end
+    # unblocked the stuck spool drives theta2 at ~1 rad/s into its end stop (0.4 rad away):
+    # behind the closed port it moves by a few milliradians only, and never past a limit
+    t = result.time
+    during = (t >= 1.0) & (t < 1.5)
+    q1 = result.q[:, 1]
+    assert np.ptp(q1[during]) < 0.02
+    assert result.metrics["violation_steps"] == 0 and result.metrics["cmd_violation_steps"] == 0
+    assert np.all(result.end_stop_force == 0.0)
+    status = np.asarray(result.status)
+    assert set(status[during][2:]) == {"STOP"}
+    assert event.cleared_at <= 1.5 + 0.5 + 0.02  # the port opens HOLD_OFF after the spool frees
+    assert np.all(np.isfinite(result.q))
 
 
 def test_hold_braking_stops_at_the_hard_box():

@@ -242,11 +242,13 @@ def run_episode(
         else:
             if segments is None:
                 sample = plant.advance(t, dt, cmd.q_ref, cmd.qdot, base_table)
+                spool = sample.spool_deviation
             else:
-                start = t
+                start, spool = t, np.zeros(3)
                 for span, ref, rate in segments:
                     sample = plant.advance(start, span, ref, rate, base_table)
                     start = plant.t
+                    spool = np.maximum(spool, sample.spool_deviation)
             q = np.asarray(sample.q, dtype=float)
             q_meas = np.asarray(sample.q_measured, dtype=float)
             valve[k] = sample.valve_command
@@ -260,7 +262,7 @@ def run_episode(
                 np.asarray(sample.p_piston, dtype=float), cmd.q_ref - q_meas, cmd.qdot
             )
             if session is not None:
-                session.after_plant(k, float(sample.p_rod[0]))
+                session.after_plant(k, float(sample.p_rod[0]), spool)
         if session is not None:
             session.expect(q_obs)
         if not math.isfinite(sum(q.tolist())):  # a NaN or an infinity makes the sum so

@@ -28,9 +28,10 @@ class FaultEvent:
         detected_at: When a detector first raised an alarm for it [s] (``nan``: never).
         cleared_at: When the response ended and normal control resumed after the fault
             stopped [s] (``nan``: not within the episode).
-        mode: The degraded mode it brought (``"hold"``, ``"slow"``, ``"fade"``,
+        mode: The degraded mode it brought (``"stop"``, ``"hold"``, ``"slow"``, ``"fade"``,
             ``"watchdog"``, ``"jitter"``), ``""`` if none.
-        detector: The alarm that fired (e.g. ``"imu:jump"``, ``"joint1:residual"``).
+        detector: The alarm that fired (e.g. ``"imu:jump"``, ``"joint1:residual"``,
+            ``"valve1:spool"``).
     """
 
     fault: str
@@ -63,7 +64,7 @@ def _detectors(fault: Fault) -> tuple[str, ...]:
     if fault.kind == "supply-drop":
         return ("supply", "joint")
     if fault.group == "hydraulic":
-        return ("joint",)
+        return ("valve", "joint")
     return ("late", "jitter")
 
 

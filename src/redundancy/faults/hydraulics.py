@@ -13,6 +13,13 @@ Each fault changes numbers of the plant's step while it acts
 * ``leakage``: internal leakage past the piston, ``C_l (P_1 - P_s)`` with ``C_l`` = ``size``
   [L/(min bar)].
 
+:class:`ValveMonitor` reads the valves' spool-position monitors (the valve electronics
+compare the spool position transducer with the nominal spool's response to the demand) and
+names each valve whose spool is more than :data:`SPOOL_ALARM` of full opening off it: a stuck
+spool, which no command can move. The response is to close that cylinder's port-blocking
+valve (:attr:`redundancy.plant.PlantParameters.port_blocked`) so that the spool cannot drive
+it, until the spool follows again.
+
 :class:`SupplyMonitor` reads the supply pressure transducer and raises its alarm when the
 pressure is below :data:`SUPPLY_ALARM` of the nominal supply the controller's flow limits were
 computed for (the plan needs that pressure: below it the valves pass less than the limits
@@ -24,6 +31,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from .spec import Fault
 
 __all__ = [
@@ -31,8 +40,10 @@ __all__ = [
     "LEAKAGE_UNIT",
     "SUPPLY_ALARM",
     "SUPPLY_CLEAR",
+    "SPOOL_ALARM",
     "SUPPLY_HOLD",
     "SupplyMonitor",
+    "ValveMonitor",
 ]
 
 LEAKAGE_UNIT = 1e-3 / 60.0 / 1e5
@@ -43,6 +54,10 @@ SUPPLY_CLEAR = 0.95
 """Fraction above which the supply alarm clears (hysteresis)."""
 SUPPLY_HOLD = 0.3
 """Fraction below which the arm holds position instead of slowing down."""
+SPOOL_ALARM = 0.1
+"""Spool-position deviation, as a share of full opening, above which a valve is not following
+its demand (a healthy valve's monitor reads 0; a stuck spool reads its distance from where the
+demand would put it)."""
 
 
 def _entries(fault: Fault, nominal_supply: float) -> dict[str, float]:
@@ -115,4 +130,19 @@ class SupplyMonitor:
             self.alarm = not self.fraction >= SUPPLY_CLEAR
         else:
             self.alarm = not self.fraction >= SUPPLY_ALARM  # a NaN reading raises it too
+        return self.alarm
+
+
+class ValveMonitor:
+    """The valves' spool-position alarm (module docstring)."""
+
+    def __init__(self) -> None:
+        self.alarm = np.zeros(3, dtype=bool)
+
+    def check(self, deviation: np.ndarray) -> np.ndarray:
+        """Update with the monitors' readings ``(3,)``; which valves are not following.
+
+        A non-finite reading raises the alarm too.
+        """
+        self.alarm = ~(np.asarray(deviation, dtype=float) <= SPOOL_ALARM)
         return self.alarm

@@ -8,6 +8,15 @@ mode in force.
 
 Degraded modes, the most restrictive winning (each: what raises it, then the response):
 
+``stop``
+    A valve's spool not following its demand (the spool-position monitor,
+    :class:`~redundancy.faults.hydraulics.ValveMonitor`): a stuck spool drives its cylinder
+    whatever the command. That cylinder's port-blocking valve closes at the start of the next
+    period, so the cylinder holds on its trapped oil, and every joint's command is the
+    ``hold`` mode's. The blocking valve opens again once the spool has followed its demand
+    for :data:`HOLD_OFF` (the monitor still reads the spool behind the closed port), and the
+    servo takes the joint back to the hold reference. While its port is closed the joint is
+    predicted to stay where it is.
 ``hold``
     A joint reading missing, out of range, jumping or off the model; or the supply below
     :data:`~redundancy.faults.hydraulics.SUPPLY_HOLD` of nominal. The arm brakes to rest and
@@ -52,7 +61,7 @@ import numpy as np
 
 from ..controller import Command
 from .events import FaultEvent, fault_events
-from .hydraulics import SUPPLY_HOLD, HydraulicFaults, SupplyMonitor
+from .hydraulics import SUPPLY_HOLD, HydraulicFaults, SupplyMonitor, ValveMonitor
 from .joints import JointMonitor, JointSensorFaults
 from .spec import Fault
 from .timing import JITTER_ALARM, LATE_PERIODS, CommandDelivery, Segment
@@ -68,7 +77,9 @@ RECOVERY_TIME = 1.0
 SLOW_MARGIN = 0.9
 """Share of the remaining valve capacity the slowed plan uses."""
 
-_PRIORITY = ("hold", "slow", "substitute", "fade", "watchdog", "jitter")
+_PRIORITY = ("stop", "hold", "slow", "substitute", "fade", "watchdog", "jitter")
+_ALARMED = 4
+"""The modes of :data:`_PRIORITY` raised by alarms (and held :data:`HOLD_OFF` after them)."""
 
 
 class FaultSession:
@@ -111,6 +122,10 @@ class FaultSession:
         self.joints = JointMonitor(lower, upper, speed_limit, resolution, dt, bandwidth)
         self.hydraulics = HydraulicFaults(plant, self.faults) if plant is not None else None
         self.supply = SupplyMonitor(plant.supply_pressure) if plant is not None else None
+        self.valves = ValveMonitor() if plant is not None else None
+        self._plant = plant
+        self._valve_alarm = np.full(3, -math.inf)
+        self._blocked = np.zeros(3, dtype=bool)
         self.delivery = CommandDelivery(self.faults, dt, plant.dt if plant else None, seed)
         self.alarms: list[tuple[str, ...]] = [()] * self.n
         self.modes: list[str] = [""] * self.n
@@ -203,27 +218,46 @@ class FaultSession:
 
     # ------------------------------------------------------------------ plant side
     def before_plant(self, t: float) -> None:
-        """Switch the hydraulic faults acting over the period starting at ``t``."""
-        if self.hydraulics is not None:
-            self.hydraulics.update(t)
+        """Switch the hydraulic faults and the port-blocking valves for the period at ``t``."""
+        if self.hydraulics is None:
+            return
+        self.hydraulics.update(t)
+        blocked = t - self._valve_alarm <= HOLD_OFF + 1e-9
+        if (blocked != self._blocked).any():
+            self._plant.set_step_values(
+                {f"port_blocked[{j}]": float(b) for j, b in enumerate(blocked)}
+            )
+            self._blocked = blocked
 
-    def after_plant(self, k: int, supply_pressure: float) -> None:
-        """Read the supply transducer at the end of period ``k``."""
+    def after_plant(
+        self, k: int, supply_pressure: float, spool_deviation: np.ndarray | None = None
+    ) -> None:
+        """Read the supply transducer and the spool monitors at the end of period ``k``."""
+        if k + 1 >= self.n:
+            return
+        raised = []
         if self.supply is not None and self.supply.check(supply_pressure):
-            if k + 1 < self.n:
-                self.alarms[k + 1] = (*self.alarms[k + 1], "supply:low")
+            raised.append("supply:low")
+        if self.valves is not None and spool_deviation is not None:
+            stuck = self.valves.check(spool_deviation)
+            raised += [f"valve{j}:spool" for j in np.flatnonzero(stuck)]
+        if raised:
+            self.alarms[k + 1] = (*self.alarms[k + 1], *raised)
 
     # ------------------------------------------------------------------ command
     def _mode(self, k: int, t: float) -> str:
         for alarm in self.alarms[k]:
             source = alarm.split(":", 1)[0]
-            if source.startswith("joint"):
+            if source.startswith("valve"):
+                self._last_alarm["stop"] = t
+                self._valve_alarm[int(source[len("valve"):])] = t
+            elif source.startswith("joint"):
                 stale = alarm.endswith(":stale")
                 self._last_alarm["substitute" if stale else "hold"] = t
             elif source == "supply":
                 low = self.supply is not None and self.supply.fraction < SUPPLY_HOLD
                 self._last_alarm["hold" if low else "slow"] = t
-        for mode in _PRIORITY[:3]:
+        for mode in _PRIORITY[:_ALARMED]:
             if t - self._last_alarm.get(mode, -math.inf) <= HOLD_OFF + 1e-9:
                 return mode
         if self._fade[k]:
@@ -234,7 +268,7 @@ class FaultSession:
         """The command after the degraded mode in force at step ``k``."""
         mode = self._mode(k, t)
         q_ref, qdot = np.asarray(cmd.q_ref, float), np.asarray(cmd.qdot, float)
-        if mode == "hold":
+        if mode in ("stop", "hold"):
             q_ref, qdot = self._braked(q_obs)
         else:
             self._hold = None
@@ -287,6 +321,9 @@ class FaultSession:
         pieces = self._delivered
         self._prediction = self.joints.predict(q_obs, pieces)
         self._motion = np.sum([np.asarray(qdot, float) * span for span, _, qdot in pieces], axis=0)
+        if self._blocked.any():  # a cylinder behind a closed port stays where it is
+            self._prediction = np.where(self._blocked, q_obs, self._prediction)
+            self._motion = np.where(self._blocked, 0.0, self._motion)
 
     def status(self, k: int, t: float, default: str) -> str:
         """The step's status name (module docstring)."""

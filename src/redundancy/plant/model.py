@@ -96,8 +96,9 @@ OUTPUT_SLICES = {
     "q_measured": slice(16, 19),
     "cylinder_extension": slice(19, 22),
     "contact": slice(22, 25),
+    "spool_deviation": slice(25, 28),
 }
-N_OUTPUT = 25
+N_OUTPUT = 28
 
 N_BASE = 18
 """Base input per step: pose (6), pose rate (6), pose acceleration (6)."""
@@ -457,11 +458,16 @@ def _step_expressions(x, ref, tau, base, moving: bool, consts: _Constants):
     sa, sb = consts.spool_a, consts.spool_b
     xs_new = [sa[0][0] * xs[i] + sa[0][1] * vs[i] + sb[0] * command[i] for i in range(3)]
     vs_new = [sa[1][0] * xs[i] + sa[1][1] * vs[i] + sb[1] * command[i] for i in range(3)]
-    # The valve's flow scale (1 when healthy) and a stuck spool (flag 0 when free).
-    u = []
+    # The valve's flow scale (1 when healthy), a stuck spool (flag 0 when free) and a closed
+    # port-blocking valve (flag 0 when open). The spool-position monitor compares the spool
+    # with the nominal spool's response to the same demand (``xs_new``).
+    u, deviation = [], []
     for i in range(3):
-        free = ops.clip(xs_new[i], -1.0, 1.0) * p.valve_flow_scale[i]
-        u.append(free + p.valve_stuck[i] * (p.valve_stuck_opening[i] - free))
+        nominal = ops.clip(xs_new[i], -1.0, 1.0)
+        free = nominal * p.valve_flow_scale[i]
+        opening = free + p.valve_stuck[i] * (p.valve_stuck_opening[i] - free)
+        u.append(opening * (1.0 - p.port_blocked[i]))
+        deviation.append(p.valve_stuck[i] * ops.fabs(p.valve_stuck_opening[i] - nominal))
 
     # Linearised piston force a - d * xdot' (see the module docstring).
     a_vec, d_vec, vol = [], [], []
@@ -544,6 +550,7 @@ def _step_expressions(x, ref, tau, base, moving: bool, consts: _Constants):
         *sens.joints([q_new[0], q_new[1], q_new[2]]),
         *ext_new,
         *contact,
+        *deviation,
     )
     return x_new, y
 

@@ -64,6 +64,10 @@ class PlantParameters:
         valve_stuck_opening: Opening of a stuck spool, in [-1, 1].
         leakage: Internal leakage conductance of each cylinder from the piston side to the
             rod side, ``Q_leak = C_l (P_1 - P_2)`` [m^3/(s Pa)] (0: tight seals).
+        port_blocked: 1.0 where a cylinder's port-blocking valve is closed, else 0.0. It is
+            the load-holding valve between the servo valve and the piston side that an
+            emergency stop closes: no oil passes the servo valve to or from that piston side,
+            whatever the spool does, and the cylinder holds its load on the trapped oil.
     """
 
     rate: float = 1000.0
@@ -87,6 +91,7 @@ class PlantParameters:
     valve_stuck: tuple[float, float, float] = (0.0, 0.0, 0.0)
     valve_stuck_opening: tuple[float, float, float] = (0.0, 0.0, 0.0)
     leakage: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    port_blocked: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     @property
     def dt(self) -> float:
@@ -117,6 +122,11 @@ class PlantParameters:
         for flag in v.as_vector("valve_stuck", self.valve_stuck, 3):
             if flag not in (0.0, 1.0):
                 raise InvalidInputError("valve_stuck", f"expected 0.0 or 1.0 per valve, got {flag}")
+        for flag in v.as_vector("port_blocked", self.port_blocked, 3):
+            if flag not in (0.0, 1.0):
+                raise InvalidInputError(
+                    "port_blocked", f"expected 0.0 or 1.0 per cylinder, got {flag}"
+                )
         for opening in v.as_vector("valve_stuck_opening", self.valve_stuck_opening, 3):
             v.as_scalar("valve_stuck_opening", opening, low=-1.0, high=1.0)
         for conductance in v.as_vector("leakage", self.leakage, 3):

@@ -93,6 +93,10 @@ class PlantSample:
         pump_volume: Oil delivered by the supply since reset [m^3].
         saturation_fraction: Fraction of the interval's steps with each amplifier saturated.
         peak_pump_flow: Largest supply flow over the interval [m^3/s].
+        spool_deviation: The valves' spool-position monitors: the largest distance over the
+            interval between each spool and where a free spool would be for the same
+            demand (3,) [-, in units of full opening]; 0 for a healthy valve, the stuck
+            opening's distance from it for a stuck one.
     """
 
     t: float
@@ -111,6 +115,7 @@ class PlantSample:
     pump_volume: float | np.ndarray
     saturation_fraction: np.ndarray
     peak_pump_flow: float | np.ndarray
+    spool_deviation: np.ndarray
 
 
 _OPTION_NAMES = tuple(f.name for f in dataclasses.fields(PlantParameters))
@@ -431,6 +436,7 @@ class _Plant:
                 pump_volume=float(x0[s["pump_volume"].start]),
                 saturation_fraction=sat_fraction[0],
                 peak_pump_flow=float(y_max[0, o["pump_flow"].start]),
+                spool_deviation=y_max[0, o["spool_deviation"]].copy(),
             )
         return PlantSample(
             t=self.t,
@@ -449,6 +455,7 @@ class _Plant:
             pump_volume=x_end[:, s["pump_volume"].start].copy(),
             saturation_fraction=sat_fraction,
             peak_pump_flow=y_max[:, o["pump_flow"].start].copy(),
+            spool_deviation=y_max[:, o["spool_deviation"]].copy(),
         )
 
     def _closed_loop_ref(self, q_ref: np.ndarray, qdot_ref: np.ndarray) -> np.ndarray:
@@ -485,7 +492,8 @@ class _Plant:
         The step reads every number from its parameter input (:mod:`.model`), so the machine
         can change under a running episode without a new build: ``"supply_pressure"`` (a
         pump trip: the rod sides, tied to supply, follow), ``"valve_flow_scale[i]"``,
-        ``"valve_stuck[i]"``, ``"valve_stuck_opening[i]"``, ``"leakage[i]"``, or any other of
+        ``"valve_stuck[i]"``, ``"valve_stuck_opening[i]"``, ``"leakage[i]"``,
+        ``"port_blocked[i]"`` (an emergency stop's load-holding valve), or any other of
         :attr:`PlantModel.parameter_names`. Derived numbers (the servo gains, the
         feed-forward's supply pressure) keep the values of the healthy machine they were
         tuned on. Takes effect at the next :meth:`advance`.

@@ -276,3 +276,70 @@ def test_a_nan_spool_reading_raises_the_valve_alarm():
     from redundancy.faults.hydraulics import ValveMonitor
 
     assert ValveMonitor().check(np.array([0.0, np.nan, 0.05])).tolist() == [False, True, False]
+
+
+def _kinematic_loop(faults, steps, speed):
+    """A kinematic closed loop through a session: the joints move at the delivered speed."""
+    session = FaultSession(
+        tuple(faults), 0, DT, steps, np.array([-2.0, -2.0, 0.0]), np.array([2.0, 2.0, 0.5]),
+        np.array([1.0, 1.0, 0.3]), np.array([8.7e-4, 8.7e-4, 3.6e-4]),
+    )
+    q = np.array([0.1, -0.5, 0.2])
+    rows = []
+    for k in range(steps):
+        t = k * DT
+        reading = np.round(q / 8.7e-4) * 8.7e-4
+        q_obs = session.observe(k, t, reading)
+        out = session.shape(k, t, Command(speed, q_obs + speed * DT, "MET", 0.0), q_obs)
+        segments = session.deliver(k, t, out)
+        rows.append((q.copy(), q_obs.copy(), segments, session.status(k, t, "MET")))
+        for span, _, rate in segments:
+            q = q + rate * span
+        session.expect(q_obs)
+    return session, rows
+
+
+def test_substitute_mode_runs_control_on_the_prediction_while_the_reading_is_frozen():
+    from redundancy.faults.joints import STALE_PERIODS
+
+    speed = np.array([0.3, 0.0, 0.0])
+    session, rows = _kinematic_loop([Fault("joint-stuck", 0.5, 0.5, target=0)], 250, speed)
+    first = next(k for k, m in enumerate(session.modes) if m)
+    assert session.modes[first] == "substitute" and "joint0:stale" in session.alarms[first]
+    assert 50 < first <= 50 + STALE_PERIODS + 1
+    for k in range(first, 100):
+        q_true, q_obs, _, status = rows[k]
+        assert status == "SUBSTITUTE"
+        # the kinematic model is exact: the substitute is the true position within a step
+        assert abs(q_obs[0] - q_true[0]) <= 8.7e-4
+    # control went on: the joint kept moving at the commanded speed through the fault
+    assert rows[99][0][0] - rows[49][0][0] == pytest.approx(50 * DT * 0.3, abs=1e-9)
+    assert session.modes[160] == "" and rows[249][3] == "MET"
+
+
+def test_watchdog_mode_holds_the_stale_commands_position_and_recovers():
+    speed = np.array([0.2, -0.1, 0.0])
+    session, rows = _kinematic_loop([Fault("overrun", 0.5, 0.3, size=1.0)], 250, speed)
+    late = [k for k in range(150) if "late:deadline" in session.alarms[k]]
+    assert late[0] == 50 and late[-1] == 79
+    for k in late:
+        _, _, segments, status = rows[k]
+        assert status == "WATCHDOG" and session.modes[k] == "watchdog"
+        assert not np.any(segments[-1][2])  # the servos hold, they do not ramp on
+    # the command held is the previous period's (one period late): its position reference
+    q_obs_before = rows[late[1] - 1][1]
+    assert np.allclose(rows[late[1]][2][-1][1], q_obs_before + speed * DT)
+    assert rows[100][3] == "RECOVERING" and rows[249][3] == "MET"
+    assert np.array_equal(rows[249][2][-1][2], speed)
+
+
+def test_jitter_is_reported_and_the_command_still_applied():
+    speed = np.array([0.2, 0.0, 0.0])
+    session, rows = _kinematic_loop([Fault("jitter", 0.5, 0.5, size=0.9)], 250, speed)
+    jittered = [k for k in range(250) if "jitter:delay" in session.alarms[k]]
+    assert jittered and all(50 <= k < 100 for k in jittered)
+    assert all(session.modes[k] == "jitter" for k in jittered)
+    # every piece of every period carries a command at the commanded speed: no hold
+    for k in range(50, 100):
+        assert all(np.array_equal(rate, speed) for _, _, rate in rows[k][2])
+    assert rows[249][3] == "MET"

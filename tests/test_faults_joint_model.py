@@ -8,6 +8,7 @@ from scipy.integrate import solve_ivp
 
 from redundancy.controller import Command
 from redundancy.faults.joints import (
+    CHANGE_MEMORY,
     RESIDUAL_LIMIT,
     RESIDUAL_SAMPLES,
     TRANSIENT_TIME,
@@ -88,21 +89,28 @@ def _drift_run(bias, speeds):
 
 def test_a_steady_drift_past_the_limit_fires_within_the_window():
     bias = 1.2 * np.asarray(RESIDUAL_LIMIT) / RESIDUAL_SAMPLES
-    speeds = np.tile([0.2, -0.15, 0.03], (3 * RESIDUAL_SAMPLES, 1))
-    fired = _drift_run(bias, speeds)
+    at_rest = np.zeros((3 * CHANGE_MEMORY, 3))
+    fired = _drift_run(bias, at_rest)
     assert set(fired) == {0, 1, 2}
     # the first check has no prediction; the sum passes the limit at its 9th or 10th sample
     assert all(RESIDUAL_SAMPLES - 1 <= k <= RESIDUAL_SAMPLES + 1 for k in fired.values())
-    assert _drift_run(0.8 * np.asarray(RESIDUAL_LIMIT) / RESIDUAL_SAMPLES, speeds) == {}
+    assert _drift_run(0.8 * np.asarray(RESIDUAL_LIMIT) / RESIDUAL_SAMPLES, at_rest) == {}
+    # setting off from rest widens the limit by TRANSIENT_TIME * |u| (at least the limit
+    # here) until that change has left the memory: then the steady drift fires
+    speeds = np.tile([0.2, -0.25, 0.08], (3 * CHANGE_MEMORY, 1))
+    assert np.all(TRANSIENT_TIME * np.abs(speeds[0]) >= np.asarray(RESIDUAL_LIMIT))
+    fired = _drift_run(bias, speeds)
+    assert all(CHANGE_MEMORY - 1 <= k <= CHANGE_MEMORY + 1 for k in fired.values())
+    assert set(fired) == {0, 1, 2}
 
 
 def test_the_limit_widens_by_the_transient_time_per_unit_speed_change():
     bias = 1.2 * np.asarray(RESIDUAL_LIMIT) / RESIDUAL_SAMPLES
-    # the commanded speed changes by `swing` every period: the allowance over the window,
-    # TRANSIENT_TIME * RESIDUAL_SAMPLES * swing, is half the limit, more than the 20 % the
+    # the commanded speed changes by `swing` every period: the allowance over the memory,
+    # TRANSIENT_TIME * CHANGE_MEMORY * swing, is half the limit, more than the 20 % the
     # drift is over it
-    swing = 0.5 * np.asarray(RESIDUAL_LIMIT) / (TRANSIENT_TIME * RESIDUAL_SAMPLES)
-    signs = np.where(np.arange(3 * RESIDUAL_SAMPLES) % 2 == 0, 1.0, -1.0)[:, None]
+    swing = 0.5 * np.asarray(RESIDUAL_LIMIT) / (TRANSIENT_TIME * CHANGE_MEMORY)
+    signs = np.where(np.arange(3 * CHANGE_MEMORY) % 2 == 0, 1.0, -1.0)[:, None]
     assert _drift_run(bias, 0.1 + 0.5 * swing * signs) == {}
     # changes of a fifth of that leave an allowance of a tenth of the limit: it fires
     assert set(_drift_run(bias, 0.1 + 0.1 * swing * signs)) == {0, 1, 2}
@@ -144,6 +152,38 @@ def test_hold_brakes_to_rest_at_the_stated_deceleration_with_a_continuous_refere
     # at rest it holds where braking ended: 0.3 + 0.01 * (0.25 + 0.2 + ... + 0.05)
     assert ref[0] == pytest.approx(0.3 + DT * sum(0.3 - 0.05 * i for i in range(1, 7)))
     assert session.status(11, 11 * DT, "MET") == "HOLD"
+
+
+def test_control_resumes_at_the_braking_rate_and_then_passes_the_command_through():
+    from redundancy.faults.session import HOLD_OFF, RECOVERY_TIME
+
+    brake = np.array([5.0, 4.0, 1.0])
+    session = FaultSession(
+        (), 0, DT, 400, np.full(3, -2.0), np.full(3, 2.0), np.ones(3), RESOLUTION, brake=brake
+    )
+    session.alarms[1] = ("joint0:jump",)
+    wanted = np.array([0.3, -0.3, 0.05])
+    k0 = 1 + int(round(HOLD_OFF / DT)) + 1  # the first period after the hold-off
+    speeds = []
+    for k in range(1, k0 + 40):
+        q = np.full(3, 0.1)
+        cmd = Command(wanted, q + wanted * DT, "MET", 0.0)  # anchored on the reading
+        out = session.shape(k, k * DT, cmd, q)
+        session.deliver(k, k * DT, out)
+        if k >= k0:
+            speeds.append(out.qdot)
+            # the shortened speed keeps the command's form: the reference ramps from q
+            assert np.allclose(out.q_ref, q + out.qdot * DT, atol=1e-15)
+    speeds = np.array(speeds)
+    expected = np.clip(np.arange(1, 41)[:, None] * brake * DT, 0.0, np.abs(wanted))
+    assert np.allclose(np.abs(speeds), expected, atol=1e-12)
+    assert np.array_equal(np.sign(speeds[-1]), np.sign(wanted))
+    assert session.status(k0, k0 * DT, "MET") == "RECOVERING"
+    # once RECOVERY_TIME has passed the command goes through untouched
+    late = k0 + int(round(RECOVERY_TIME / DT)) + 5
+    fast = Command(np.full(3, 0.9), np.full(3, 0.5), "MET", 0.0)
+    out = session.shape(late, late * DT, fast, np.zeros(3))
+    assert np.array_equal(out.qdot, fast.qdot) and np.array_equal(out.q_ref, fast.q_ref)
 
 
 def _hydraulic(method, path, sea, seed, duration, faults=()):

@@ -15,7 +15,8 @@ same sensors, which these faults leave alone:
 * **missing**: not finite;
 * **range**: outside the joint's travel (the hard box: joint limits and strokes) by more than
   :data:`RANGE_MARGIN`;
-* **jump**: a change between two periods larger than :data:`SPEED_MARGIN` times the joint's
+* **jump**: a reading that changed, and is off the position control used last period (the
+  last reading, or its substitute) by more than :data:`SPEED_MARGIN` times the joint's
   speed limit times the period, plus three sensor steps; the reading stays suspect until it
   agrees with the model's prediction (below) within half the residual limit again;
 * **stale**: the reading has not changed by a single sensor step for :data:`STALE_PERIODS`
@@ -45,8 +46,10 @@ same sensors, which these faults leave alone:
   What the servo does not follow at once is a change of its commanded speed: the valve and the
   oil column take a few milliseconds to accelerate the load, and a sharp change rings the
   column's mode. So the limit widens with the command: it is :data:`RESIDUAL_LIMIT` plus
-  :data:`TRANSIENT_TIME` times the sum of ``|u_k - u_{k-1}|`` over the same window (an
-  adaptive threshold); a drifting joint under a steady command meets the bare limit.
+  :data:`TRANSIENT_TIME` times the sum of ``|u_k - u_{k-1}|`` over the last
+  :data:`CHANGE_MEMORY` periods (an adaptive threshold; twice the residual's window, because
+  a large change's transient outlasts the window it started in); a drifting joint under a
+  steady command meets the bare limit.
   While a reading has not changed for fewer than :data:`STALE_PERIODS` periods the residual
   waits for the stale check, so that a frozen sensor is reported as one (and substituted)
   rather than as a joint that stopped.
@@ -67,6 +70,7 @@ __all__ = [
     "RANGE_MARGIN",
     "RESIDUAL_LIMIT",
     "RESIDUAL_SAMPLES",
+    "CHANGE_MEMORY",
     "SPEED_MARGIN",
     "STALE_PERIODS",
     "STALE_STEPS",
@@ -95,6 +99,9 @@ episodes' largest theta2 sum from 0.0111 to 0.0028 rad)."""
 RESIDUAL_SAMPLES = 10
 """Periods the residual is summed over (100 ms: longer than one period of the oil column's
 mode, over which a fault-free transient sums to near zero)."""
+CHANGE_MEMORY = 20
+"""Periods over which the speed changes widen the limit: twice :data:`RESIDUAL_SAMPLES`, so
+a change's transient is still allowed for after the change has left the residual's window."""
 STALE_PERIODS = 10
 """Periods without a change of the reading that make it stale (if commanded to move)."""
 STALE_STEPS = 10.0
@@ -174,15 +181,33 @@ class JointMonitor:
     def reset(self) -> None:
         """Forget the readings seen (the arm at rest)."""
         self._last: np.ndarray | None = None
+        self._used: np.ndarray | None = None
         self._jumped = np.zeros(3, dtype=bool)
         self._still = np.zeros(3, dtype=int)
         self._moved = np.zeros(3)
         self._window = np.zeros((RESIDUAL_SAMPLES, 3))
-        self._changes = np.zeros((RESIDUAL_SAMPLES, 3))
+        self._changes = np.zeros((CHANGE_MEMORY, 3))
         self._speed = np.zeros(3)  # the arm starts at rest
         self._change = np.zeros(3)
         self._count = 0
         self.residual = np.zeros(3)
+
+    def use(self, q_used: np.ndarray) -> None:
+        """Tell the monitor the joint positions control went on with after :meth:`check`.
+
+        They differ from the reading where a bad reading was substituted; the next reading's
+        jump is measured from them, so that a sensor coming back from a fault to the true
+        position is not taken for a jump.
+        """
+        self._used = np.array(q_used, dtype=float)
+
+    @property
+    def moved(self) -> np.ndarray:
+        """Commanded motion ``(3,)`` since each reading last changed (0 for a changing one).
+
+        A stale reading plus this is where the joint is, as far as the commands tell.
+        """
+        return self._moved.copy()
 
     def predict(
         self, q_last: np.ndarray, pieces: Sequence[tuple[float, np.ndarray, np.ndarray]]
@@ -220,6 +245,7 @@ class JointMonitor:
         q = np.asarray(q, dtype=float)
         reasons = [""] * 3
         last = self._last
+        used = last if self._used is None else self._used
         residual = None
         if prediction is not None:
             residual = np.abs(q - np.asarray(prediction, dtype=float))
@@ -232,7 +258,9 @@ class JointMonitor:
                 continue
             if last is not None and math.isfinite(float(last[j])):
                 step = value - float(last[j])
-                if abs(step) > self.jump[j]:
+                # from the position control went on with (a substitute), if the reading moved
+                jump = value - float(used[j]) if math.isfinite(float(used[j])) else step
+                if step != 0.0 and abs(jump) > self.jump[j]:
                     self._jumped[j] = True
                 elif residual is not None and residual[j] < 0.5 * self.residual_limit[j]:
                     self._jumped[j] = False  # agrees with the model again
@@ -257,7 +285,7 @@ class JointMonitor:
             self._window[slot] = np.where(
                 np.array([r in ("", "residual") for r in reasons]), signed, 0.0
             )
-            self._changes[slot] = self._change
+            self._changes[self._count % CHANGE_MEMORY] = self._change
             self._count += 1
             drift = np.abs(self._window.sum(axis=0))
             limit = self.residual_limit + TRANSIENT_TIME * self._changes.sum(axis=0)

@@ -29,8 +29,8 @@ Degraded modes, the most restrictive winning (each: what raises it, then the res
     the model's prediction for the controller.
 ``substitute``
     A joint reading stale (not changing while commanded to move). Control goes on with the
-    model's prediction in place of the reading (the servos read their own channel and still
-    track the reference).
+    frozen reading plus the commanded motion since it froze in place of the reading (the
+    servos read their own channel and still track the reference).
 ``slow``
     The supply below :data:`~redundancy.faults.hydraulics.SUPPLY_ALARM` of nominal. Every joint
     speed is scaled by ``sqrt(P_s / P_nominal)`` times :data:`SLOW_MARGIN`: an orifice passes
@@ -50,6 +50,11 @@ Degraded modes, the most restrictive winning (each: what raises it, then the res
 A mode stays :data:`HOLD_OFF` after its last alarm (so an intermittent fault does not make the
 machine chatter). The step's status is the mode's name in capitals while one is in force, then
 ``RECOVERING`` for :data:`RECOVERY_TIME` while control resumes, else the controller's own.
+While recovering on the hydraulic plant, each joint's commanded speed comes back to the
+controller's at no more than its braking deceleration (``brake``) per period: a controller
+that fell behind during the mode (a watchdog's stale commands, a hold) would otherwise step
+its speed to catch up, saturate the valves and leave the servos' feed-forward off its
+pressures for a while after.
 """
 
 from __future__ import annotations
@@ -212,8 +217,12 @@ class FaultSession:
         self._bad_joint = np.array([bool(r) for r in reasons])
         q_obs = q.copy()
         if self._bad_joint.any():
-            guess = self._prediction if self._prediction is not None else q_obs
-            q_obs[self._bad_joint] = np.asarray(guess)[self._bad_joint]
+            guess = np.array(self._prediction if self._prediction is not None else q_obs)
+            # a frozen reading stopped when the joint did not: add the motion since it froze
+            stale = np.array([r == "stale" for r in reasons])
+            guess[stale] = q[stale] + self.joints.moved[stale]
+            q_obs[self._bad_joint] = guess[self._bad_joint]
+        self.joints.use(q_obs)
         return q_obs
 
     # ------------------------------------------------------------------ plant side
@@ -276,6 +285,12 @@ class FaultSession:
                 scale = SLOW_MARGIN * math.sqrt(max(self.supply.fraction, 0.0))
                 q_ref = q_ref - (1.0 - scale) * qdot * self.dt
                 qdot = scale * qdot
+            elif not mode and t < self._recover_until - 1e-9 and self.brake is not None:
+                # resuming: the speed comes back at the braking rate, not as a step
+                step = self.brake * self.dt
+                ramped = np.clip(qdot, self._last_speed - step, self._last_speed + step)
+                q_ref = q_ref - (qdot - ramped) * self.dt
+                qdot = ramped
         self.modes[k] = mode
         if mode:
             self._recover_until = t + RECOVERY_TIME

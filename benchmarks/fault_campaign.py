@@ -1,8 +1,9 @@
 """Fault campaign: every fault kind at two sizes and onsets, on the hydraulic plant.
 
-Each fault is injected into episodes of the hydraulic plant in a moderate sea (hold, circle and
-square paths; the ``qp-dls`` resolver and the MPC) and compared with the same episode without
-faults. One table row per episode:
+Each fault is injected into episodes of the hydraulic plant in a moderate sea and compared with
+the same episode without faults: every kind at two sizes and onsets on the circle with
+``qp-dls`` and on the square with the MPC, and at one on the held point with ``qp-dls`` and on
+the square with ``qp-condition``. One table row per episode:
 
 * ``det``/``delay``: whether a monitor raised an alarm for the fault, and after how long [s];
 * ``mode``: the degraded mode it brought (:mod:`redundancy.faults.session`);
@@ -22,7 +23,7 @@ sea and seed), one row per episode with every alarm raised; the target is none.
 
 Usage::
 
-    python benchmarks/fault_campaign.py            # the full campaign (~10 min on 2 cores)
+    python benchmarks/fault_campaign.py            # the full campaign (94 episodes)
     python benchmarks/fault_campaign.py --quick    # one size per kind, circle, qp-dls only
     python benchmarks/fault_campaign.py --false-alarms --workers 2
 """
@@ -39,7 +40,7 @@ import numpy as np
 
 from redundancy import thesis_cylinders
 from redundancy.episode import Scenario, run_episode
-from redundancy.faults import FAULT_KINDS, Fault
+from redundancy.faults import FAULT_KINDS, Fault, parse_faults
 
 RECOVERY_WINDOW = 10.0
 """Time after a fault clears within which the episode must recover [s]."""
@@ -77,7 +78,12 @@ def _cases(quick: bool) -> list[tuple[str, str, Fault | None]]:
     if quick:
         combos = [("circle", "qp-dls", 1)]
     else:
-        combos = [("circle", "qp-dls", 2), ("square", "mpc", 1), ("hold", "qp-dls", 1)]
+        combos = [
+            ("circle", "qp-dls", 2),
+            ("square", "mpc", 2),
+            ("hold", "qp-dls", 1),
+            ("square", "qp-condition", 1),
+        ]
     for path, method, variants in combos:
         cases.append((path, method, None))
         cases += [(path, method, f) for f in _faults(variants)]
@@ -179,6 +185,27 @@ def _summarise(row: dict, baseline: dict, dt: float) -> dict:
     return out
 
 
+def _verdict(summaries: list[dict]) -> None:
+    """One line per figure the campaign must show, with ``met`` or ``SHORT``."""
+    faulted = [s for s in summaries if s["fault"] and "exception" not in s]
+    sensor = [s for s in faulted if parse_faults(s["fault"])[0].group in ("imu", "joint")]
+    checks = [
+        ("no NaN or exception", sum(1 for s in summaries if "exception" in s or s.get("nan"))),
+        ("commanded limit violations", sum(s.get("cmd", 0) for s in summaries)),
+        ("actual excursion steps", sum(s.get("exc", 0) for s in summaries)),
+        ("faults not detected", sum(1 for s in faulted if s["det"] != "yes")),
+        (
+            "sensor faults detected later than 0.5 s",
+            sum(1 for s in sensor if not s["delay"] <= 0.5),
+        ),
+        ("episodes not recovered within 10 s", sum(1 for s in faulted if s["rec"] != "yes")),
+        ("alarms not attributable to the fault", sum(s.get("false", 0) for s in summaries)),
+    ]
+    print()
+    for name, count in checks:
+        print(f"{name:42} {count:>4}  ({'met' if count == 0 else 'SHORT'})")
+
+
 def _fmt(value: float, scale: float = 1.0, digits: int = 0) -> str:
     return "-" if not math.isfinite(value) else f"{value * scale:.{digits}f}"
 
@@ -255,28 +282,31 @@ def main() -> None:
     cylinders = thesis_cylinders()
     rated = cylinders.piston_area * cylinders.supply.supply_pressure
     header = (
-        f"{'fault':26} {'path':6} {'method':6} {'det':3} {'delay':>6} {'mode':10} "
+        f"{'fault':26} {'path':6} {'method':12} {'det':3} {'delay':>6} {'mode':10} "
         f"{'err_in':>6} {'err_out':>7} {'exc':>4} {'cmd':>3} {'stop_N':>7} {'nan':3} "
         f"{'rec':3} {'rec_s':>5} {'false':>5}"
     )
     print(header)
     print("-" * len(header))
+    summaries = []
     for row in rows:
         base = baselines.get((row["path"], row["method"]))
         s = _summarise(row, base if base is not None else row, 0.01)
+        summaries.append(s)
         if "exception" in s:
             print(
-                f"{s['fault'] or '(none)':26} {s['path']:6} {s['method']:6} EXCEPTION "
+                f"{s['fault'] or '(none)':26} {s['path']:6} {s['method']:12} EXCEPTION "
                 f"{s['exception']}"
             )
             continue
         print(
-            f"{s['fault'] or '(none)':26} {s['path']:6} {s['method']:6} {s['det']:3} "
+            f"{s['fault'] or '(none)':26} {s['path']:6} {s['method']:12} {s['det']:3} "
             f"{_fmt(s['delay'], 1, 2):>6} {s['mode'] or '-':10} {_fmt(s['err_in'], 1e3):>6} "
             f"{_fmt(s['err_out'], 1e3):>7} {s['exc']:>4} {s['cmd']:>3} {s['stop']:>7.0f} "
             f"{'yes' if s['nan'] else 'no':3} {s['rec'] or '-':3} "
             f"{_fmt(s.get('rec_t', math.nan), 1, 2):>5} {s['false']:>5}"
         )
+    _verdict(summaries)
     print(
         f"\n{len(rows)} episodes of {duration:g} s in {time.perf_counter() - start:.0f} s; "
         f"rated cylinder force A1*Ps = {', '.join(f'{f:.0f}' for f in rated)} N; "

@@ -245,7 +245,7 @@ class JointMonitor:
         q = np.asarray(q, dtype=float)
         reasons = [""] * 3
         last = self._last
-        used = last if self._used is None else self._used
+        used = self._used if self._used is not None else last
         residual = None
         if prediction is not None:
             residual = np.abs(q - np.asarray(prediction, dtype=float))
@@ -256,7 +256,7 @@ class JointMonitor:
                 reasons[j] = "missing"
                 self._still[j], self._moved[j] = 0, 0.0
                 continue
-            if last is not None and math.isfinite(float(last[j])):
+            if last is not None and used is not None and math.isfinite(float(last[j])):
                 step = value - float(last[j])
                 # from the position control went on with (a substitute), if the reading moved
                 jump = value - float(used[j]) if math.isfinite(float(used[j])) else step

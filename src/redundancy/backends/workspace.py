@@ -25,7 +25,6 @@ Around every solve the base class adds what the solvers do not all do:
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import io
 import math
 import os
@@ -106,8 +105,13 @@ class Workspace(ABC):
         self._problem = problem
         self._update(problem)
 
-    def solve(self) -> QPSolution:
-        """Solve the current problem: bounded, verified and repaired (module docstring)."""
+    def solve(self, setup_time: float = 0.0) -> QPSolution:
+        """Solve the current problem: bounded, verified and repaired (module docstring).
+
+        Args:
+            setup_time: What the set-up or update before it took [s], reported in the
+                solution's :attr:`~QPSolution.setup_time`.
+        """
         problem = self._problem
         if problem is None:
             raise RuntimeError(f"{self.name}: solve() before setup()")
@@ -120,11 +124,15 @@ class Workspace(ABC):
                 x, status, iterations, z, y, z_box = self._solve()
         except Exception as error:  # solvers raise their own types on bad data
             self.reset()
-            return _failure(problem, QPStatus.FAILED, time.perf_counter() - start, repr(error))
+            return _failure(
+                problem, QPStatus.FAILED, time.perf_counter() - start, repr(error), -1, setup_time
+            )
         elapsed = time.perf_counter() - start
         if status is not QPStatus.SOLVED:
             self.reset()
-            return _failure(problem, status, elapsed, f"{self.name}: {status.value}", iterations)
+            return _failure(
+                problem, status, elapsed, f"{self.name}: {status.value}", iterations, setup_time
+            )
         if elapsed > self.limits.time_budget:
             self.reset()
             return _failure(
@@ -134,23 +142,30 @@ class Workspace(ABC):
                 f"{self.name}: {elapsed * 1e3:.3g} ms, over the budget of "
                 f"{self.limits.time_budget * 1e3:.3g} ms",
                 iterations,
+                setup_time,
             )
         x = np.array(x, dtype=float)
         z, y, z_box = _clean(z, y, z_box)
         finite, worst, stationary = problem.check(x, z, y, z_box)
         if not finite:
             self.reset()
-            return _failure(problem, QPStatus.FAILED, elapsed, f"{self.name}: non-finite x")
+            return _failure(
+                problem, QPStatus.FAILED, elapsed, f"{self.name}: non-finite x", -1, setup_time
+            )
         message = ""
         if worst > TOLERANCES.verify or not stationary:
             repaired, message, duals = self._repair(problem, x)
             if repaired is None:
                 self.reset()
-                return _failure(problem, QPStatus.FAILED, elapsed, message, iterations)
+                return _failure(
+                    problem, QPStatus.FAILED, elapsed, message, iterations, setup_time
+                )
             x = repaired
             if duals is not None:
                 z, y, z_box = duals
-        return QPSolution(x, QPStatus.SOLVED, int(iterations), z, y, z_box, 0.0, elapsed, message)
+        return QPSolution(
+            x, QPStatus.SOLVED, int(iterations), z, y, z_box, setup_time, elapsed, message
+        )
 
     def solve_problem(self, problem: QPProblem) -> QPSolution:
         """:meth:`update` (or :meth:`setup`) with ``problem``, then :meth:`solve`."""
@@ -161,8 +176,7 @@ class Workspace(ABC):
             self.reset()
             self.last = _failure(problem, QPStatus.FAILED, 0.0, repr(error))
             return self.last
-        setup = time.perf_counter() - start
-        self.last = dataclasses.replace(self.solve(), setup_time=setup)
+        self.last = self.solve(time.perf_counter() - start)
         return self.last
 
     def reset(self) -> None:
@@ -235,7 +249,12 @@ def _clean(*values: np.ndarray) -> tuple[np.ndarray, ...]:
 
 
 def _failure(
-    problem: QPProblem, status: QPStatus, elapsed: float, message: str, iterations: int = -1
+    problem: QPProblem,
+    status: QPStatus,
+    elapsed: float,
+    message: str,
+    iterations: int = -1,
+    setup_time: float = 0.0,
 ) -> QPSolution:
     return QPSolution(
         np.zeros(problem.n),
@@ -244,7 +263,7 @@ def _failure(
         np.zeros(problem.h.shape[0]),
         np.zeros(problem.b.shape[0]),
         np.zeros(problem.n),
-        0.0,
+        setup_time,
         elapsed,
         message,
     )

@@ -197,6 +197,29 @@ def test_forecast_has_growing_variance(short_case):
 
 
 @needs_jit
+def test_forecast_continues_the_reported_estimate():
+    # the wave models' own value now differs from the reported (filtered) estimate; the
+    # forecast starts from the latter, with its rate, so its first samples extrapolate it
+    _, imu, data, _ = _case(240.0, seed=4)
+    mru = MotionReferenceUnit(DT, grade=imu, horizon=1.0)
+    mru.run(data.gyro[:-200], data.accel[:-200])
+    worst = np.zeros(3)
+    for k in range(len(data.gyro) - 200, len(data.gyro), 10):
+        for j in range(k, k + 10):
+            est = mru.update(data.gyro[j], data.accel[j])
+        mean = mru.forecast(5).mean
+        ahead = np.array([
+            est.heave + est.heave_rate * DT, est.surge + est.surge_rate * DT, est.pitch
+        ])
+        scale = np.array([abs(est.heave_rate), abs(est.surge_rate), 1.0]) * DT + 1e-5
+        worst = np.maximum(worst, np.abs(mean[0] - ahead) / scale)
+    # within a fraction of one step's motion (the models' own rate still enters the first
+    # step a little; surge's is the noisiest); pitch within 1e-5 rad plus one step at
+    # ~0.1 rad/s. Started off the estimate, the heave forecast was 46 steps' motion off it.
+    assert worst[0] < 0.5 and worst[1] < 2.0 and worst[2] < 1.0
+
+
+@needs_jit
 @pytest.mark.slow
 def test_moderate_sea_near_the_bounds_with_defaults():
     """Regression guard at the measured level: on the continuous-spectrum sea (seed of

@@ -274,3 +274,21 @@ def test_sensing_study_draws_each_grade_s_causal_bound():
     # less accelerometer noise buys about a factor five
     assert 0.08 < legacy < 0.12 and 0.1 * legacy < modern < 0.4 * legacy
     assert math.isnan(causal_heave_bound("moderate", "platform"))
+
+
+def test_the_predictor_mpc_on_the_motion_reference_unit_does_not_lose_to_a_reactive_method():
+    # The MPC plans on the unit's forecast. A forecast that started off the reported
+    # estimate (the wave models' own value now) read as a rate of offset / dt at the first
+    # node: the MPC then left twice the heave qp-dls left on the same estimate.
+    from redundancy.episode import run_episode
+
+    def heave(method, controller):
+        scenario = Scenario(
+            method=method, controller=controller, plant="kinematic", trajectory="hold",
+            sea_state="moderate", sensing="imu:legacy", duration=10.0, settle=3.0,
+        )
+        return run_episode(scenario).metrics["residual_heave_ratio"]
+
+    mpc, reactive = heave("mpc", "mpc"), heave("qp-dls", "reactive")
+    # 17 % against 13.5 % over these 7 s (over 15 s: 10.7 against 10.8 %); 2.8x before
+    assert mpc <= 1.5 * reactive

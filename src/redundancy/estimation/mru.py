@@ -101,6 +101,9 @@ LINE_ENTER = 3.0  # line mode when var(z_line - z_bb) < LINE_ENTER (err_line + e
 LINE_LEAVE = 8.0
 LINE_MEMORY = 2000.0  # [s] memory of the line tracker's amplitude and frequency
 STD_TOLERANCE = 0.08
+ANCHOR_TIME = 0.1
+"""Time constant [s] over which the forecast's join to the reported estimate fades
+(:meth:`MotionReferenceUnit.forecast`)."""
 FIR_MEMORY = 300.0  # [s] longest memory of the Wiener filters
 BLOCK_FRACTION = 0.04  # block of the two-rate filters, in peak periods
 HEAD_PERIODS = 0.25  # full-rate head of the two-rate filters, in peak periods
@@ -966,10 +969,13 @@ class MotionReferenceUnit:
     def forecast(self, steps: int | None = None) -> Forecast:
         """Heave, surge and pitch forecast at ``t + dt .. t + steps dt`` with error variances.
 
-        From the estimator's own wave models (the line tracker for heave in line mode); the
-        variance is the model's: the current error covariance propagated plus the model noise
-        accumulated over the lead. Surge is in the level frame ``M`` and the lever-arm terms
-        are those of the current attitude.
+        From the estimator's own wave models (the line tracker for heave in line mode), joined
+        to the estimate the unit reports now: the difference between that estimate and the
+        models' own value now is added, fading as ``exp(-lead / ANCHOR_TIME)``, so the
+        forecast continues the reported motion instead of starting off it. The variance is
+        the model's: the current error covariance propagated plus the model noise accumulated
+        over the lead. Surge is in the level frame ``M`` and the lever-arm terms are those of
+        the current attitude.
 
         Args:
             steps: Number of steps (default and maximum: ``horizon / dt``).
@@ -1008,7 +1014,38 @@ class MotionReferenceUnit:
             jac = np.column_stack([c, -s, np.zeros(steps), lead * (-s * u1 - c * u2)])
             variance[:, 0] = np.einsum("ij,jk,ik->i", jac, self._line_p, jac)
         mean[:, 0] -= self._out[kern.O_LEVER_Z]
+        self._join(mean, steps)
         return Forecast(mean, np.maximum(variance, 0.0))
+
+    def _join(self, mean: np.ndarray, steps: int) -> None:
+        r"""Join the forecast ``mean (steps, 3)`` to the estimate reported now, in place.
+
+        The wave models' own value now (lead 0) differs from the reported estimate (which
+        the Wiener filters and the lever-arm terms shape), and a forecast that starts off it
+        reads as a rate of offset / dt to a controller that differentiates its preview. The
+        position offset ``e`` and, for heave and surge, the rate offset ``v`` are added as
+        ``e (1 + 	au / T) e^{-	au / T} + v 	au e^{-	au / T}`` (``T`` =
+        :data:`ANCHOR_TIME`): at lead 0 the forecast takes the reported position and rate,
+        and beyond a few ``T`` it is the models' forecast.
+        """
+        x, rows = self._x, self._rows
+        now = np.empty(3)
+        rate = np.zeros(3)
+        for axis, channel in enumerate((kern.HEAVE, kern.SURGE, kern.PITCH)):
+            now[axis] = rows[channel, 0] @ x[channel]
+            rate[axis] = rows[channel, 1] @ x[channel]
+        now[2] += x[kern.PITCH, kern.EXTRA]
+        if self.line_mode:
+            u1, u2, _, w = self._line_x
+            now[0], rate[0] = u1, -w * u2
+        now[0] -= self._out[kern.O_LEVER_Z]
+        out = self._out
+        offset = np.array([out[kern.O_HEAVE], out[kern.O_SURGE], out[kern.O_PITCH]]) - now
+        rate_offset = np.array([out[kern.O_HEAVE_RATE], out[kern.O_SURGE_RATE], 0.0]) - rate
+        rate_offset[2] = 0.0  # pitch: no reported rate to join (its rate is the gyro's)
+        tau = np.arange(1, steps + 1)[:, None] * (self.dt / ANCHOR_TIME)
+        fade = np.exp(-tau)
+        mean += (1.0 + tau) * fade * offset + tau * ANCHOR_TIME * fade * rate_offset
 
     def __repr__(self) -> str:
         return (

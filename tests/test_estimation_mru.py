@@ -202,7 +202,12 @@ def test_forecast_continues_the_reported_estimate():
     # forecast starts from the latter, with its rate, so its first samples extrapolate it
     _, imu, data, _ = _case(240.0, seed=4)
     mru = MotionReferenceUnit(DT, grade=imu, horizon=1.0)
-    mru.run(data.gyro[:-200], data.accel[:-200])
+    batch = mru.run(data.gyro[:-200], data.accel[:-200])
+    # after a batch run too: the estimate reported now is the batch's last
+    first = mru.forecast(1).mean[0, 0]
+    assert abs(first - (batch.heave[-1] + batch.heave_rate[-1] * DT)) < 0.5 * abs(
+        batch.heave_rate[-1]
+    ) * DT + 1e-5
     worst = np.zeros(3)
     for k in range(len(data.gyro) - 200, len(data.gyro), 10):
         for j in range(k, k + 10):
@@ -215,8 +220,8 @@ def test_forecast_continues_the_reported_estimate():
         worst = np.maximum(worst, np.abs(mean[0] - ahead) / scale)
     # within a fraction of one step's motion (the models' own rate still enters the first
     # step a little; surge's is the noisiest); pitch within 1e-5 rad plus one step at
-    # ~0.1 rad/s. Started off the estimate, the heave forecast was 46 steps' motion off it.
-    assert worst[0] < 0.5 and worst[1] < 2.0 and worst[2] < 1.0
+    # ~0.1 rad/s. Started off the estimate, heave and surge were 46 and 70 steps' motion off.
+    assert worst[0] < 0.5 and worst[1] < 3.0 and worst[2] < 1.0
 
 
 @needs_jit

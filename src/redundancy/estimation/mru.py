@@ -101,7 +101,7 @@ LINE_ENTER = 3.0  # line mode when var(z_line - z_bb) < LINE_ENTER (err_line + e
 LINE_LEAVE = 8.0
 LINE_MEMORY = 2000.0  # [s] memory of the line tracker's amplitude and frequency
 STD_TOLERANCE = 0.08
-ANCHOR_TIME = 0.1
+ANCHOR_TIME = 0.05
 """Time constant [s] over which the forecast's join to the reported estimate fades
 (:meth:`MotionReferenceUnit.forecast`)."""
 FIR_MEMORY = 300.0  # [s] longest memory of the Wiener filters
@@ -903,6 +903,8 @@ class MotionReferenceUnit:
             k = end
             if self._count % offset == 0:
                 self._after(self._count)
+        if n:
+            self._out[:] = outs[-1]  # the estimate reported now, as after update()
         bridged = outs[:, kern.O_BRIDGED] != 0.0
         self.bridged_count += int(bridged.sum())
         return MotionEstimates(

@@ -1026,25 +1026,23 @@ class MotionReferenceUnit:
         the Wiener filters and the lever-arm terms shape), and a forecast that starts off it
         reads as a rate of offset / dt to a controller that differentiates its preview. The
         position offset ``e`` and, for heave and surge, the rate offset ``v`` are added as
-        ``e (1 + 	au / T) e^{-	au / T} + v 	au e^{-	au / T}`` (``T`` =
+        ``e (1 + \tau / T) e^{-\tau / T} + v \tau e^{-\tau / T}`` (``T`` =
         :data:`ANCHOR_TIME`): at lead 0 the forecast takes the reported position and rate,
         and beyond a few ``T`` it is the models' forecast.
         """
-        x, rows = self._x, self._rows
-        now = np.empty(3)
-        rate = np.zeros(3)
-        for axis, channel in enumerate((kern.HEAVE, kern.SURGE, kern.PITCH)):
-            now[axis] = rows[channel, 0] @ x[channel]
-            rate[axis] = rows[channel, 1] @ x[channel]
+        x, rows, out = self._x, self._rows, self._out
+        channels = (kern.HEAVE, kern.SURGE, kern.PITCH)
+        now = np.array([rows[c, 0] @ x[c] for c in channels])
+        rate = np.array([rows[c, 1] @ x[c] for c in channels[:2]])
         now[2] += x[kern.PITCH, kern.EXTRA]
         if self.line_mode:
             u1, u2, _, w = self._line_x
             now[0], rate[0] = u1, -w * u2
-        now[0] -= self._out[kern.O_LEVER_Z]
-        out = self._out
+        now[0] -= out[kern.O_LEVER_Z]
         offset = np.array([out[kern.O_HEAVE], out[kern.O_SURGE], out[kern.O_PITCH]]) - now
-        rate_offset = np.array([out[kern.O_HEAVE_RATE], out[kern.O_SURGE_RATE], 0.0]) - rate
-        rate_offset[2] = 0.0  # pitch: no reported rate to join (its rate is the gyro's)
+        # pitch: no reported rate to join (its rate is the gyro's), so no rate offset
+        rate_offset = np.zeros(3)
+        rate_offset[:2] = np.array([out[kern.O_HEAVE_RATE], out[kern.O_SURGE_RATE]]) - rate
         tau = np.arange(1, steps + 1)[:, None] * (self.dt / ANCHOR_TIME)
         fade = np.exp(-tau)
         mean += (1.0 + tau) * fade * offset + tau * ANCHOR_TIME * fade * rate_offset

@@ -82,9 +82,8 @@ RECOVERY_TIME = 1.0
 SLOW_MARGIN = 0.9
 """Share of the remaining valve capacity the slowed plan uses."""
 
-_PRIORITY = ("stop", "hold", "slow", "substitute", "fade", "watchdog", "jitter")
-_ALARMED = 4
-"""The modes of :data:`_PRIORITY` raised by alarms (and held :data:`HOLD_OFF` after them)."""
+_ALARMED = ("stop", "hold", "slow", "substitute")
+"""The modes raised by alarms (and held :data:`HOLD_OFF` after them), most restrictive first."""
 
 
 class FaultSession:
@@ -266,7 +265,7 @@ class FaultSession:
             elif source == "supply":
                 low = self.supply is not None and self.supply.fraction < SUPPLY_HOLD
                 self._last_alarm["hold" if low else "slow"] = t
-        for mode in _PRIORITY[:_ALARMED]:
+        for mode in _ALARMED:
             if t - self._last_alarm.get(mode, -math.inf) <= HOLD_OFF + 1e-9:
                 return mode
         if self._fade[k]:

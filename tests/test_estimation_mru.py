@@ -80,9 +80,10 @@ def test_regular_wave_and_grid():
 
 
 # ----------------------------------------------------------------------------- Wiener filters
-def _filter_error(g, spectrum, sigma, drift, derivative=0, points=2**17):
+def _filter_error(g, spectrum, sigma, drift, derivative=0, lead=0, points=2**17):
     """Error variance of the lag-domain filter ``g`` in the frequency domain (independent of the
-    design's normal equations): signal error, white noise and the random walk (``sum g = 0``)."""
+    design's normal equations): signal error, white noise and the random walk (``sum g = 0``).
+    The target is the ``derivative`` of the heave ``lead`` samples ahead."""
     f = np.fft.fftfreq(points, DT)
     w = 2 * math.pi * f
     pz = spectrum(np.abs(f)) / (2 * DT)
@@ -90,7 +91,8 @@ def _filter_error(g, spectrum, sigma, drift, derivative=0, points=2**17):
     padded = np.zeros(points)
     padded[: g.size] = g
     response = np.fft.fft(padded)  # sum_m g_m e^{-i w m}
-    signal_error = np.mean(np.abs((1j * w) ** derivative + response * w**2) ** 2 * pz)
+    target = (1j * w) ** derivative * np.exp(1j * w * lead * DT)
+    signal_error = np.mean(np.abs(target + response * w**2) ** 2 * pz)
     tail_sums = np.cumsum(g[::-1])[::-1][1:]  # sum_{m >= k} g_m, k >= 1
     return signal_error + sigma**2 * np.sum(g**2) + drift**2 * DT * np.sum(tail_sums**2)
 
@@ -118,20 +120,24 @@ def test_mixed_fir_error_is_its_frequency_domain_error_and_near_the_bound(sigma)
     drift = 2e-4
     fir = mixed_fir(
         spectrum, sigma, DT, head=55, block=9, tail=340, drift=drift,
-        targets=((0, 0), (1, 0), (0, 50)),
+        targets=((0, 0), (1, 0), (0, 50), (0, -25), (0, -50)),
     )  # fmt: skip
     g = fir.lag_weights()
-    assert g.shape == (3, 55 + 9 * 340)
+    assert g.shape == (5, 55 + 9 * 340)
     np.testing.assert_allclose(g.sum(axis=1), 0.0, atol=1e-12)  # a constant bias is rejected
-    for row, derivative in ((0, 0), (1, 1)):
+    for row, derivative, lead in ((0, 0, 0), (1, 1, 0), (3, 0, 25), (4, 0, 50)):
         assert fir.error[row] == pytest.approx(
-            _filter_error(g[row], spectrum, sigma, drift, derivative), rel=1e-3
+            _filter_error(g[row], spectrum, sigma, drift, derivative, lead), rel=1e-3
         )
     rel = np.sqrt(fir.error / fir.variance)
     bound = causal_bound(spectrum, sigma, DT, bias_drift=drift)
     lagged = fixed_lag_bound(spectrum, sigma, 0.5, DT, bias_drift=drift)
     assert bound < rel[0] < 1.05 * bound
     assert lagged < rel[2] < 1.06 * lagged
+    # the predictors (a lead as target) come as near their prediction bounds
+    for row, lead in ((3, 0.25), (4, 0.5)):
+        ahead = causal_bound(spectrum, sigma, DT, bias_drift=drift, lead=lead)
+        assert ahead < rel[row] < 1.05 * ahead
     ramp = mixed_fir(spectrum, sigma, DT, head=55, block=9, tail=340, drift=drift, moments=2)
     lags = ramp.lag_weights()[0]
     assert lags.sum() == pytest.approx(0.0, abs=1e-12)
@@ -218,10 +224,63 @@ def test_forecast_continues_the_reported_estimate():
         ])
         scale = np.array([abs(est.heave_rate), abs(est.surge_rate), 1.0]) * DT + 1e-5
         worst = np.maximum(worst, np.abs(mean[0] - ahead) / scale)
-    # within a fraction of one step's motion (the models' own rate still enters the first
-    # step a little; surge's is the noisiest); pitch within 1e-5 rad plus one step at
-    # ~0.1 rad/s. Started off the estimate, heave and surge were 46 and 70 steps' motion off.
-    assert worst[0] < 0.5 and worst[1] < 3.0 and worst[2] < 1.0
+    # within about one step's motion: the heave predictor's first step is the optimal
+    # lead-1 prediction, which differs from the rate estimate's extrapolation by the
+    # curvature and by the two filters' own errors (worst 0.6 over these samples); surge's
+    # is the noisiest; pitch within 1e-5 rad plus one step at ~0.1 rad/s. Started off the
+    # estimate, heave and surge were 46 and 70 steps' motion off.
+    assert worst[0] < 1.0 and worst[1] < 3.0 and worst[2] < 1.0
+
+
+@needs_jit
+def test_band_edge_is_measured_and_the_forecast_reaches_its_bound():
+    """The sea ends at 10 peak frequencies (the simulated band): the unit finds that edge in
+    the acceleration spectrum and designs its filters to it, so that with a low-noise sensor
+    the 0.25 s heave forecast comes to its prediction bound (2.6x with a design edge 0.2 %
+    too low, 1.6x with the 12 peak frequencies assumed before the edge is measured). The
+    forecast between the predictors' nodes is their spline, equal to the exact predictor at
+    every lead."""
+    motion, imu, data, truth = _case(300.0, grade="tactical", seed=2)
+    mru = MotionReferenceUnit(DT, grade=imu, horizon=0.5)
+    start = 24000
+    mru.run(data.gyro[:start], data.accel[:start])
+    edge = 10.0 / 2.21
+    assert edge < mru.band_edge < 1.04 * edge  # 1 % and two bins of margin above it
+    lead = 25
+    errors, gaps = [], []
+    exact = mixed_fir(
+        mru_design_spectrum(mru), mru.accel_noise, DT, head=mru._fir_shape[1],
+        block=mru._fir_shape[0], tail=mru._fir_shape[2], drift=mru._fir_drift(kern.HEAVE),
+        targets=tuple((0, -j) for j in range(1, lead + 1)),
+    )  # fmt: skip
+    for k in range(start, len(data.gyro) - lead, 5):
+        mru.run(data.gyro[k : k + 5], data.accel[k : k + 5])
+        mean = mru.forecast(lead).mean[:, 0]
+        errors.append(mean[-1] - truth.heave[k + 4 + lead])
+        gaps.append(mean - exact.weights @ mru._fir_features(kern.HEAVE))
+    scale = truth.heave[start:].std()
+    bound = causal_bound(
+        motion.heave_spectrum, imu.spec.accel_sigma, DT, bias_drift=2e-6, lead=lead * DT
+    )
+    assert np.sqrt(np.mean(np.square(errors))) / scale < 1.1 * bound
+    assert np.sqrt(np.mean(np.square(gaps))) < 1e-3 * scale
+
+
+def mru_design_spectrum(mru):
+    from redundancy.estimation.mru import _jonswap_at
+
+    f = mru.frequency[kern.HEAVE]
+    return _jonswap_at(f, mru.std[kern.HEAVE], cut=mru._cut(f))
+
+
+@needs_jit
+def test_band_edge_follows_a_wider_band():
+    """A sea twice as wide (to 20 peak frequencies) has its edge found there, not at 10."""
+    _, imu, data, _ = _case(200.0, grade="modern", seed=3, band=(0.0, 20.0))
+    mru = MotionReferenceUnit(DT, grade=imu)
+    mru.run(data.gyro, data.accel)
+    edge = 20.0 / 2.21
+    assert edge < mru.band_edge < 1.04 * edge  # 1 % and two bins of margin above it
 
 
 @needs_jit

@@ -49,6 +49,7 @@ A_PSIM = 14  # heading of the level frame M [rad]
 A_BX = 15  # 2: last two inputs of the resonator bank
 A_RING = 17  # ring-buffer write position
 A_GYRO_OK = 18  # 1 if a gyro sample was ever valid
+A_NLINE = 19  # statistics samples of the line tracker's agreement since its reset
 ATT_SIZE = 20
 
 # par layout
@@ -268,6 +269,13 @@ def _line_step(line_x, line_p, par, y, valid, work4):
             line_p[i, i] = 0.0
     if line_x[3] < 1e-3:
         line_x[3] = 1e-3
+
+
+@njit
+def line_replay(line_x, line_p, par, record, work4):
+    """:func:`_line_step` over the accelerations ``record`` (oldest first), all valid."""
+    for k in range(record.shape[0]):
+        _line_step(line_x, line_p, par, record[k], True, work4)
 
 
 @njit
@@ -592,8 +600,10 @@ def step(
                 stats[c, 2] += a * (fout[c, 0] * fout[c, 0] - stats[c, 2])
                 stats[c, 3] += a * (fout[c, 1] * fout[c, 1] - stats[c, 3])
         d = heave_line - heave_bb
-        stats[CHANNELS, 0] += a * (d * d - stats[CHANNELS, 0])
-        stats[CHANNELS, 1] += a * (heave_line * heave_line - stats[CHANNELS, 1])
+        att[A_NLINE] += 1.0
+        al = max(par[P_ALPHA], 1.0 / att[A_NLINE])
+        stats[CHANNELS, 0] += al * (d * d - stats[CHANNELS, 0])
+        stats[CHANNELS, 1] += al * (heave_line * heave_line - stats[CHANNELS, 1])
 
 
 @njit

@@ -204,11 +204,12 @@ def mixed_fir(
         tail: Number of block features ``T >= 0``.
         drift: Random-walk density of the disturbance [m/s^2/sqrt(s)].
         targets: ``(derivative, lag)`` pairs: derivative 0 (displacement) or 1 (velocity),
-            ``lag >= 0`` samples of delay (the value ``lag`` samples ago: a fixed-lag smoother).
+            ``lag`` samples of delay: ``lag > 0`` the value ``lag`` samples ago (a fixed-lag
+            smoother), ``lag < 0`` the value ``-lag`` samples ahead (a predictor).
         moments: 1 (reject a constant) or 2 (also a ramp).
     """
     h, d, t = int(head), int(block), int(tail)
-    span = h + t * d + 2 * d + max(lag for _, lag in targets)
+    span = h + t * d + 2 * d + max(abs(lag) for _, lag in targets)
     n = 1 << max(14, int(math.ceil(math.log2(4 * span))))
     f, w, pz, pa, floor = _acceleration_spectrum(spectrum, accel_noise, dt, n)
     lags = np.arange(-span, span + 1)
@@ -238,14 +239,22 @@ def mixed_fir(
     kkt[size:, :size] = c
     rhs = np.zeros((size + m, len(targets)))
     variances = []
+    cross: dict[int, tuple[np.ndarray, float]] = {}  # per derivative: R, target variance
     for col, (derivative, lag) in enumerate(targets):
         # E[t_k y_{k-m}] = R(m - lag), R = ifft of the cross spectrum (numpy's e^{+iwt})
-        p_ty = (1j * w) ** derivative * (-(w**2)) * pz
-        rt = np.fft.ifft(p_ty).real[(lags - lag) % n]
-        rt1 = np.convolve(rt, box)
+        if derivative not in cross:
+            cross[derivative] = (
+                np.fft.ifft((1j * w) ** derivative * (-(w**2)) * pz).real,
+                float(np.mean(w ** (2 * derivative) * pz)),
+            )
+        covariance, variance = cross[derivative]
+        rt = covariance[(lags - lag) % n]
+        # block means of the cross-covariance: rt1[i] = sum_{a<D} rt[i - a] / D
+        sums = np.concatenate(([0.0], np.cumsum(rt)))
+        ends = span + tj + d - 1
         rhs[:h, col] = rt[span + hi]
-        rhs[h:size, col] = rt1[span + tj + d - 1]
-        variances.append(float(np.mean(w ** (2 * derivative) * pz)))
+        rhs[h:size, col] = (sums[ends + 1] - sums[ends + 1 - d]) / d
+        variances.append(variance)
     sol = np.linalg.solve(kkt, rhs)
     weights = sol[:size].T.copy()
     var = np.array(variances)

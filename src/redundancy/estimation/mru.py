@@ -48,12 +48,22 @@ Structure (an error-state filter with wave-model states per axis):
   channel; when its heave and the channel's agree to within their own error variances (a line
   explains the motion), the heave, its rate, delay and forecast come from the line tracker:
   the least-squares fit of a sinusoid of unknown frequency, which approaches the Cramer-Rao
-  bound of a regular wave.
+  bound of a regular wave. The tracker starts on the whole recorded acceleration (replayed
+  from the Wiener filters' ring), and its agreement with the broadband estimate is measured
+  only once it has settled.
 * **Delayed heave**: the steady-state fixed-lag smoother, ``z_{k-L|k} = z_{k-L|k-L-1} +
   sum_m beta_m nu_{k-L+m} / S``, ``beta_m = c P (Phi_cl^T)^m h`` (``Phi_cl = Phi (I - K h)``),
   for a lag of 0.1-2 s.
-* **Forecasts**: ``C Phi^j x`` of heave, surge and pitch with the model's error variance
-  ``C (Phi^j P Phi^{jT} + sum_{i<j} Phi^i Q Phi^{iT}) C^T``.
+* **Forecasts** of heave and surge: the optimal finite predictors of the tracked spectrum on
+  the same acceleration record (``mixed_fir`` with a lead as target), at
+  ``FORECAST_NODES`` leads per peak period and spline-interpolated between them, with their
+  design error variances; they come within a few per cent of the prediction bound. Pitch
+  (and heave and surge before the first acquisition): ``C Phi^j x`` with the model's error
+  variance ``C (Phi^j P Phi^{jT} + sum_{i<j} Phi^i Q Phi^{iT}) C^T``.
+* **Band edge.** Every heave check, the highest frequency at which the record's vertical
+  acceleration spectrum still holds the sea's motion is measured (Welch, the grade's noise
+  floor subtracted) and the Wiener filters are designed to it: with a low-noise sensor the
+  short-lead predictors depend on where the sea's spectrum ends.
 
 * **Real-time heave, surge and sway** (``wiener=True``, the default): the optimal finite
   filters of the tracked spectrum (JONSWAP, no heave above 12 peak frequencies) on the
@@ -75,6 +85,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import signal
+from scipy.interpolate import CubicSpline
 
 from .._validation import as_scalar, as_vector
 from ..errors import InvalidInputError
@@ -99,16 +110,29 @@ LINE_AFTER = 40.0  # [s] before the line tracker starts
 LINE_SETTLE = 60.0  # [s] the line tracker runs before it may be used
 LINE_ENTER = 3.0  # line mode when var(z_line - z_bb) < LINE_ENTER (err_line + err_bb)
 LINE_LEAVE = 8.0
-LINE_MEMORY = 2000.0  # [s] memory of the line tracker's amplitude and frequency
+LINE_MEMORY = 2.0e5  # [s] memory of the line tracker's amplitude and frequency
 STD_TOLERANCE = 0.08
 ANCHOR_TIME = 0.05
 """Time constant [s] over which the forecast's join to the reported estimate fades
 (:meth:`MotionReferenceUnit.forecast`)."""
 FIR_MEMORY = 300.0  # [s] longest memory of the Wiener filters
+FORECAST_NODES = 32
+"""Leads per peak period at which the Wiener predictors are designed (the forecast between
+them is their cubic-spline interpolation: under 0.1 % of the heave at 32 per period)."""
 BLOCK_FRACTION = 0.04  # block of the two-rate filters, in peak periods
 HEAD_PERIODS = 0.25  # full-rate head of the two-rate filters, in peak periods
 MEMORY_PERIODS = 14.0  # memory of the Wiener filters, in peak periods
-MODEL_CUT = 12.0  # [peak frequencies] above which the filters' design spectrum has no heave
+MODEL_CUT = 12.0
+"""[peak frequencies] above which the filters' design spectrum has no heave, until the band
+edge is measured (:meth:`MotionReferenceUnit._check_edge`)."""
+EDGE_AFTER = 60.0  # [s] of record before the band edge is first measured
+EDGE_VISIBLE = 10.0
+"""Model acceleration spectrum / sensor noise floor above which the sea's motion at a
+frequency would be plainly visible in the record (the bins the band edge is looked for in)."""
+EDGE_SEGMENT = 4096  # [samples] shortest Welch segment of the band-edge spectrum
+EDGE_MARGIN = 0.01  # the design edge lies this fraction and two Welch bins above the measured
+EDGE_ROUGH = 0.05  # measured / model acceleration spectrum of the rough first edge
+EDGE_TOLERANCE = 0.03  # relative change of the band edge that re-designs the Wiener filters
 CHANNEL_NAMES = ("heave", "surge", "sway", "yaw", "pitch")
 _ORDER = (2, 2, 2, 1, 0)  # measurement derivative per channel
 _VALID = (
@@ -298,6 +322,14 @@ def _jonswap_at(frequency: float, std: float, gamma: float = 3.3, cut: float = M
     return spectrum
 
 
+@functools.lru_cache(maxsize=64)
+def _design_crossing(cut: float) -> float:
+    """Mean period x peak frequency of the filters' design spectrum cut at ``cut`` peaks."""
+    grid = np.linspace(1e-3, cut, 200001)
+    design = _jonswap_at(1.0, 1.0, cut=cut)(grid)
+    return math.sqrt(np.trapezoid(design, grid) / np.trapezoid(grid**2 * design, grid))
+
+
 def _bank(dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Resonator coefficients ``(K, 3)``, centre frequencies ``(K,)`` and ``int |H|^2 df``."""
     fs = 1.0 / dt
@@ -311,6 +343,51 @@ def _bank(dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         _, resp = signal.freqz(b, a, worN=grid, fs=fs)
         width[i] = np.trapezoid(np.abs(resp) ** 2, grid)
     return coef, freqs, width
+
+
+_FORECAST_FIR = (kern.HEAVE, kern.SURGE)  # channels forecast by Wiener predictors
+
+
+@dataclass(frozen=True)
+class _Predictor:
+    """Wiener predictors of one channel at node leads, and their interpolation to every step.
+
+    Attributes:
+        weights: ``(K, H + T)`` predictor weights at the ``K`` node leads (on the features of
+            :meth:`MotionReferenceUnit._fir_features`).
+        spline: ``(S, K + 2)`` cubic-spline weights from the value at lead 0, the values at
+            the nodes and the rate at lead 0 [per sample] to leads ``1 .. S`` samples. The
+            spline starts with the real-time rate estimate, the derivative of the optimal
+            predictor at lead 0 (``d/d tau E[z(t + tau) | past] = E[z'(t) | past]``).
+        variance: ``(S,)`` design error variance at leads ``1 .. S`` (linear between nodes).
+    """
+
+    weights: np.ndarray
+    spline: np.ndarray
+    variance: np.ndarray
+
+    @staticmethod
+    def design(
+        leads: np.ndarray, weights: np.ndarray, error_now: float, errors: np.ndarray, steps: int
+    ) -> _Predictor:
+        nodes = np.concatenate(([0], leads)).astype(float)
+        every = np.arange(1, steps + 1, dtype=float)
+        start = ((1, np.zeros(nodes.size)), "not-a-knot")
+        values = CubicSpline(nodes, np.eye(nodes.size), bc_type=start)
+        slope = CubicSpline(nodes, np.zeros(nodes.size), bc_type=((1, 1.0), "not-a-knot"))
+        spline = np.column_stack((values(every), slope(every)))
+        variance = np.interp(every, nodes, np.concatenate(([error_now], errors)))
+        return _Predictor(weights, spline, variance)
+
+    def forecast(
+        self, now: float, rate: float, features: np.ndarray, steps: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Mean and variance at leads ``1 .. steps``.
+
+        From the value ``now``, the ``rate`` now [per sample] and the Wiener features.
+        """
+        values = np.concatenate(([now], self.weights @ features, [rate]))
+        return self.spline[:steps] @ values, self.variance[:steps]
 
 
 class MotionReferenceUnit:
@@ -403,12 +480,6 @@ class MotionReferenceUnit:
         self.line_tracking = bool(line_tracking)
         self.wiener = bool(wiener)
         self._crossing = jonswap_model().crossing_period
-        # mean period x peak frequency of the filters' design spectrum (for their moments)
-        grid = np.linspace(1e-3, MODEL_CUT, 200001)
-        design = _jonswap_at(1.0, 1.0)(grid)
-        self._fir_crossing = math.sqrt(
-            np.trapezoid(design, grid) / np.trapezoid(grid**2 * design, grid)
-        )
         self._bank_coef, self._bank_freq, self._bank_width = _bank(self.dt)
         # one channel is checked every `offset` samples, each every `check_steps`
         self._offset = max(1, int(round(self.check_interval / self.dt / kern.CHANNELS)))
@@ -527,20 +598,118 @@ class MotionReferenceUnit:
             ((0, 0), (1, 0), (0, self._lag_steps)) if channel == kern.HEAVE else ((0, 0), (1, 0))
         )
         block, head, tail = self._fir_shape
+        leads = self._forecast_leads(f) if channel in _FORECAST_FIR else np.zeros(0, int)
         fir = mixed_fir(
-            _jonswap_at(f, std),
+            _jonswap_at(f, std, cut=self._cut(f)),
             self.accel_noise,
             self.dt,
             head=head,
             block=block,
             tail=tail,
             drift=self._fir_drift(channel),
-            targets=targets,
+            targets=targets + tuple((0, -int(lead)) for lead in leads),
             moments=1 if channel == kern.HEAVE else 2,
         )
-        self._fir_error[channel, : len(targets)] = fir.error
-        self._wts[channel, : len(targets)] = fir.weights
-        self._fpar[channel, kern.F_COUNT] = len(targets)
+        count = len(targets)
+        self._fir_error[channel, :count] = fir.error[:count]
+        self._wts[channel, :count] = fir.weights[:count]
+        self._fpar[channel, kern.F_COUNT] = count
+        if leads.size:
+            self._predictors[channel] = _Predictor.design(
+                leads, fir.weights[count:], fir.error[0], fir.error[count:], self._horizon_steps
+            )
+
+    def _cut(self, frequency: float) -> float:
+        """The design spectrum's cut in multiples of ``frequency`` (3 significant digits)."""
+        if self.band_edge is None:
+            return MODEL_CUT
+        return float(f"{max(self.band_edge / frequency, 1.5):.3g}")
+
+    def _check_edge(self, time: float) -> None:
+        """Measure the band edge of the heave motion; re-design the Wiener filters if it moved.
+
+        The edge is the highest frequency at which the record's vertical acceleration
+        spectrum (Welch, Blackman-Harris segments of at least ``EDGE_SEGMENT`` samples and
+        eight peak periods, the sensor's noise floor from the grade subtracted) still holds
+        half its level relative to the tracked model's, among the frequencies above twice
+        the peak where the model stands ``EDGE_VISIBLE`` times above the noise floor. The
+        level is the median ratio below a rough edge (the last frequency holding
+        ``EDGE_ROUGH`` of the model): the model's own level is off by the errors of the
+        tracked peak frequency and height. A windowed spectrum is half way down at a sharp
+        edge. The design edge lies ``EDGE_MARGIN`` and two Welch bins above it: a
+        predictor designed for a band narrower than the sea's extrapolates the band-limited
+        part and fails badly (moderate sea, tactical grade, 0.25 s ahead: 2.1x the bound at
+        0.2 % below the true edge, 8.6x at 0.6 % below), one designed a little wider loses
+        little (1.06x at 1.7 % above, 1.15x at 5 %). When the sea holds its level at every
+        such frequency, its tail meets the noise first and there is no edge: the design
+        spectrum then runs to the Nyquist frequency. The heave, surge and sway filters (and
+        their predictors) use this edge in place of ``MODEL_CUT`` peak frequencies.
+        """
+        if time < EDGE_AFTER or self.acquisitions == 0 or not self._fir_enabled:
+            return
+        f_p, std = self.frequency[kern.HEAVE], self.std[kern.HEAVE]
+        available = min(self._count, self._hist.shape[1] // 2)
+        segment = EDGE_SEGMENT
+        while segment < 8.0 / (f_p * self.dt) and 2 * segment <= available // 2:
+            segment *= 2
+        if available < 2 * segment:
+            return
+        nh = self._hist.shape[1] // 2
+        newest = int(self._fpar[kern.HEAVE, kern.F_POS]) + nh
+        record = self._hist[kern.HEAVE, newest - available + 1 : newest + 1]
+        freq, power = signal.welch(
+            record,
+            fs=1.0 / self.dt,
+            window="blackmanharris",
+            nperseg=segment,
+            detrend="linear",
+        )
+        floor = 2.0 * self.accel_noise**2 * self.dt
+        nyquist = 0.5 / self.dt
+        model = (2.0 * math.pi * freq) ** 4 * _jonswap_at(f_p, std, cut=nyquist / f_p)(freq)
+        visible = (freq > 2.0 * f_p) & (model > EDGE_VISIBLE * floor)
+        if not np.any(visible):
+            return
+        ratio = np.where(visible, (power - floor) / np.maximum(model, 1e-300), 0.0)
+        # the tracked model's level is off by the errors of f_p and sigma (a constant factor
+        # on the f^-5 tail): measure the ratio against its own median below a rough edge
+        rough = np.flatnonzero(ratio > EDGE_ROUGH)
+        if rough.size == 0:
+            return
+        band = visible & (freq <= freq[rough[-1]])
+        level = float(np.median(ratio[band]))
+        holds = np.flatnonzero(ratio >= 0.5 * level)
+        if holds.size == 0 or not level > 0.0:
+            return
+        last = float(freq[holds[-1]])
+        if last >= float(freq[visible][-1]):
+            edge = nyquist
+        else:
+            edge = last * (1.0 + EDGE_MARGIN) + 2.0 * float(freq[1] - freq[0])
+        if self.band_edge is not None and abs(edge / self.band_edge - 1.0) <= EDGE_TOLERANCE:
+            return
+        self.band_edge = edge
+        for channel in (kern.HEAVE, kern.SURGE, kern.SWAY):
+            self._design_fir(channel)
+
+    def _forecast_leads(self, frequency: float) -> np.ndarray:
+        """Leads [samples] of the Wiener predictors: ``FORECAST_NODES`` a period, to the horizon."""
+        stride = max(1, int(1.0 / (FORECAST_NODES * frequency * self.dt)))
+        count = -(-self._horizon_steps // stride)
+        return stride * np.arange(1, count + 1)
+
+    def _fir_features(self, channel: int) -> np.ndarray:
+        """The Wiener filters' input now: ``H`` newest samples, then ``T`` block means."""
+        block, head, tail = self._fir_shape
+        nh = self._hist.shape[1] // 2
+        newest = int(self._fpar[channel, kern.F_POS]) + nh
+        base = newest - head
+        return np.concatenate(
+            (
+                self._hist[channel, newest - head + 1 : newest + 1][::-1],
+                self._ma[channel, base - (tail - 1) * block : base + 1 : block][::-1],
+            )
+        )
 
     def _fir_layout(self, frequency: float) -> None:
         """Block length, head and tail sizes for a peak ``frequency``; rebuild the block means."""
@@ -587,6 +756,9 @@ class MotionReferenceUnit:
         self._fpar = np.zeros((3, kern.F_SIZE))
         self._fout = np.zeros((3, 3))
         self._fir_error = np.zeros((3, 3))
+        self._predictors: dict[int, _Predictor] = {}
+        self.band_edge: float | None = None
+        self._join_profiles: tuple[np.ndarray, np.ndarray] | None = None
         self._fir_enabled = False
         self._count = 0
         self._fir_layout(self.initial_frequency)
@@ -617,6 +789,7 @@ class MotionReferenceUnit:
         self._count = 0
         self._disagree = 0
         self._line_started = -1
+        self._line_settled = False
         self._forecast_cache = None
         guesses = (
             self.initial_std,
@@ -677,7 +850,10 @@ class MotionReferenceUnit:
             return None
         period = 2.0 * math.pi * math.sqrt(var_z / var_v)
         low, high = self.frequency_range
-        crossing = self._fir_crossing if col == 2 else self._crossing
+        if col == 2:
+            crossing = _design_crossing(self._cut(self.frequency[channel]))
+        else:
+            crossing = self._crossing
         f = min(max(crossing / period, low), high)
         return f, math.sqrt(var_z)
 
@@ -715,6 +891,7 @@ class MotionReferenceUnit:
         time = self._count * self.dt
         if channel == kern.HEAVE:
             self._check_acquisition(time)
+            self._check_edge(time)
             if self.line_tracking:
                 self._check_line(time)
         if time < ACQUIRE_AFTER or self.acquisitions == 0:
@@ -791,8 +968,35 @@ class MotionReferenceUnit:
         par[kern.P_LINE_QW] = (1e-3 * omega) ** 2 * self.dt / LINE_MEMORY
         par[kern.P_LINE_ON] = 1.0
         par[kern.P_LINE_MODE] = 0.0
-        self._stats[kern.CHANNELS] = 0.0
+        self._replay_line()
+        self._reset_line_agreement()
         self._line_started = self._count
+        self._line_settled = False
+
+    def _replay_line(self) -> None:
+        """Start the line tracker on the recorded acceleration rather than from now.
+
+        The start state (now) is turned back over the record with the tracker's frequency
+        and the tracker then runs over the recorded vertical accelerations (the ring of the
+        Wiener filters: up to ``FIR_MEMORY``), so that a line found after ``LINE_AFTER``
+        seconds is fitted to all of them.
+        """
+        nh = self._hist.shape[1] // 2
+        available = min(self._count, nh) - 1
+        if available <= 0:
+            return
+        x = self._line_x
+        angle = -x[3] * available * self.dt
+        c, s = math.cos(angle), math.sin(angle)
+        x[0], x[1] = c * x[0] - s * x[1], s * x[0] + c * x[1]
+        newest = int(self._fpar[kern.HEAVE, kern.F_POS]) + nh
+        record = self._hist[kern.HEAVE, newest - available + 1 : newest + 1]
+        kern.line_replay(x, self._line_p, self._par, np.ascontiguousarray(record), self._work)
+
+    def _reset_line_agreement(self) -> None:
+        """Restart the line tracker's agreement statistic as a running mean from now."""
+        self._stats[kern.CHANNELS] = 0.0
+        self._att[kern.A_NLINE] = 0.0
 
     def _check_line(self, time: float) -> None:
         par = self._par
@@ -813,6 +1017,12 @@ class MotionReferenceUnit:
                 self._start_line(time)
             return
         if running < LINE_SETTLE:
+            return
+        if not self._line_settled:
+            # the agreement is measured from here on: the tracker's convergence so far
+            # would hold the ratio up for an averaging time
+            self._line_settled = True
+            self._reset_line_agreement()
             return
         if ratio < LINE_ENTER and drift < 0.2:
             par[kern.P_LINE_MODE] = 1.0
@@ -971,13 +1181,21 @@ class MotionReferenceUnit:
     def forecast(self, steps: int | None = None) -> Forecast:
         """Heave, surge and pitch forecast at ``t + dt .. t + steps dt`` with error variances.
 
-        From the estimator's own wave models (the line tracker for heave in line mode), joined
-        to the estimate the unit reports now: the difference between that estimate and the
-        models' own value now is added, fading as ``exp(-lead / ANCHOR_TIME)``, so the
-        forecast continues the reported motion instead of starting off it. The variance is
-        the model's: the current error covariance propagated plus the model noise accumulated
-        over the lead. Surge is in the level frame ``M`` and the lever-arm terms are those of
-        the current attitude.
+        Heave and surge (once the Wiener filters run): the optimal finite predictors of the
+        tracked spectrum on the same acceleration record as the real-time filters
+        (:func:`redundancy.estimation._wiener.mixed_fir` with a lead as target), designed at
+        ``FORECAST_NODES`` leads per peak period and spline-interpolated between them, with
+        their design error variances; they approach the prediction bound
+        (:func:`redundancy.estimation.bounds.causal_bound` with ``lead``). In line mode the
+        heave is the line tracker's sinusoid; before the first acquisition, and for pitch,
+        the forecast is the wave model's ``C Phi^j x``, its variance the current error
+        covariance propagated plus the model noise accumulated over the lead.
+
+        Each is joined to the estimate the unit reports now: the difference between that
+        estimate and the source's own value now is added, fading as
+        ``exp(-lead / ANCHOR_TIME)``, so the forecast continues the reported motion instead
+        of starting off it. Surge is in the level frame ``M`` and the lever-arm terms are
+        those of the current attitude.
 
         Args:
             steps: Number of steps (default and maximum: ``horizon / dt``).
@@ -993,21 +1211,33 @@ class MotionReferenceUnit:
                 "steps", f"expected an integer in 1..{self._horizon_steps}, got {steps!r}"
             )
         if self._forecast_cache is None:
-            self._forecast_cache = [
-                self._forecast_rows(c, self._horizon_steps)
-                for c in (kern.HEAVE, kern.SURGE, kern.PITCH)
-            ]
+            self._forecast_cache = {}
         mean = np.empty((steps, 3))
         variance = np.empty((steps, 3))
+        now = np.empty(3)  # each source's own value and rate now, for the join
+        rate = np.zeros(3)
+        wiener = self._par[kern.P_FIR_ON] != 0.0
         for axis, channel in enumerate((kern.HEAVE, kern.SURGE, kern.PITCH)):
-            rows, noise = self._forecast_cache[axis]
+            predictor = self._predictors.get(channel) if wiener else None
+            if predictor is not None:
+                now[axis], rate[axis] = self._fout[channel, 0], self._fout[channel, 1]
+                mean[:, axis], variance[:, axis] = predictor.forecast(
+                    now[axis], rate[axis] * self.dt, self._fir_features(channel), steps
+                )
+                continue
+            if channel not in self._forecast_cache:
+                self._forecast_cache[channel] = self._forecast_rows(channel, self._horizon_steps)
+            rows, noise = self._forecast_cache[channel]
             rows = rows[:steps]
-            mean[:, axis] = rows @ self._x[channel]
-            variance[:, axis] = (
-                np.einsum("ij,jk,ik->i", rows, self._p[channel], rows) + noise[:steps]
-            )
+            x = self._x[channel]
+            mean[:, axis] = rows @ x
+            variance[:, axis] = np.einsum("ij,ij->i", rows @ self._p[channel], rows)
+            variance[:, axis] += noise[:steps]
+            now[axis] = self._rows[channel, 0] @ x
+            rate[axis] = self._rows[channel, 1] @ x
         # the pitch channel forecasts its wave part; add the offset it carries
         mean[:, 2] += self._x[kern.PITCH, kern.EXTRA]
+        now[2] += self._x[kern.PITCH, kern.EXTRA]
         if self.line_mode:
             u1, u2, _, w = self._line_x
             lead = np.arange(1, steps + 1) * self.dt
@@ -1015,37 +1245,36 @@ class MotionReferenceUnit:
             mean[:, 0] = c * u1 - s * u2
             jac = np.column_stack([c, -s, np.zeros(steps), lead * (-s * u1 - c * u2)])
             variance[:, 0] = np.einsum("ij,jk,ik->i", jac, self._line_p, jac)
+            now[0], rate[0] = u1, -w * u2
         mean[:, 0] -= self._out[kern.O_LEVER_Z]
-        self._join(mean, steps)
+        now[0] -= self._out[kern.O_LEVER_Z]
+        self._join(mean, now, rate)
         return Forecast(mean, np.maximum(variance, 0.0))
 
-    def _join(self, mean: np.ndarray, steps: int) -> None:
+    def _join(self, mean: np.ndarray, now: np.ndarray, rate: np.ndarray) -> None:
         r"""Join the forecast ``mean (steps, 3)`` to the estimate reported now, in place.
 
-        The wave models' own value now (lead 0) differs from the reported estimate (which
-        the Wiener filters and the lever-arm terms shape), and a forecast that starts off it
-        reads as a rate of offset / dt to a controller that differentiates its preview. The
-        position offset ``e`` and, for heave and surge, the rate offset ``v`` are added as
-        ``e (1 + \tau / T) e^{-\tau / T} + v \tau e^{-\tau / T}`` (``T`` =
+        The forecast's source's own value ``now`` and ``rate`` (lead 0, ``(3,)``) may differ
+        from the reported estimate (which the lever-arm terms, the heading-following frame
+        and, for the wave models, the Wiener filters shape), and a forecast that starts off
+        it reads as a rate of offset / dt to a controller that differentiates its preview.
+        The position offset ``e`` and, for heave and surge, the rate offset ``v`` are added
+        as ``e (1 + \tau / T) e^{-\tau / T} + v \tau e^{-\tau / T}`` (``T`` =
         :data:`ANCHOR_TIME`): at lead 0 the forecast takes the reported position and rate,
-        and beyond a few ``T`` it is the models' forecast.
+        and beyond a few ``T`` it is the source's forecast.
         """
-        x, rows, out = self._x, self._rows, self._out
-        channels = (kern.HEAVE, kern.SURGE, kern.PITCH)
-        now = np.array([rows[c, 0] @ x[c] for c in channels])
-        rate = np.array([rows[c, 1] @ x[c] for c in channels[:2]])
-        now[2] += x[kern.PITCH, kern.EXTRA]
-        if self.line_mode:
-            u1, u2, _, w = self._line_x
-            now[0], rate[0] = u1, -w * u2
-        now[0] -= out[kern.O_LEVER_Z]
+        out = self._out
+        steps = mean.shape[0]
         offset = np.array([out[kern.O_HEAVE], out[kern.O_SURGE], out[kern.O_PITCH]]) - now
         # pitch: no reported rate to join (its rate is the gyro's), so no rate offset
         rate_offset = np.zeros(3)
-        rate_offset[:2] = np.array([out[kern.O_HEAVE_RATE], out[kern.O_SURGE_RATE]]) - rate
-        tau = np.arange(1, steps + 1)[:, None] * (self.dt / ANCHOR_TIME)
-        fade = np.exp(-tau)
-        mean += (1.0 + tau) * fade * offset + tau * ANCHOR_TIME * fade * rate_offset
+        rate_offset[:2] = np.array([out[kern.O_HEAVE_RATE], out[kern.O_SURGE_RATE]]) - rate[:2]
+        if self._join_profiles is None:
+            tau = np.arange(1, self._horizon_steps + 1)[:, None] * (self.dt / ANCHOR_TIME)
+            fade = np.exp(-tau)
+            self._join_profiles = ((1.0 + tau) * fade, tau * ANCHOR_TIME * fade)
+        position, velocity = self._join_profiles
+        mean += position[:steps] * offset + velocity[:steps] * rate_offset
 
     def __repr__(self) -> str:
         return (

@@ -1,7 +1,7 @@
 """The motion reference unit on every sea x IMU grade cell, with the bound next to each figure.
 
 Run: ``python benchmarks/bench_estimation.py [--duration 600] [--seed 1] [--grades ...]
-[--seas ...] [--split tune|held-out] [--quick]``.
+[--seas ...] [--split tune|held-out] [--quick] [--thesis-seeds 8]``.
 
 Signals: :mod:`redundancy.estimation.signals` (continuous-spectrum FFT synthesis to the Nyquist
 frequency, cos-2s spreading, the platform's response operators), measured by
@@ -182,6 +182,9 @@ def main() -> None:
     parser.add_argument("--seas", nargs="*", default=None)
     parser.add_argument("--split", default=None, choices=["tune", "held-out"])
     parser.add_argument("--quick", action="store_true", help="the lab JONSWAP seas only")
+    parser.add_argument(
+        "--thesis-seeds", type=int, default=1, help="seeds of the thesis regular wave, from --seed"
+    )
     args = parser.parse_args()
     print(f"machine load (1 min): {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     cells = case_grid(args.grades, args.split)
@@ -215,12 +218,22 @@ def main() -> None:
             f"{'  line' if r['line'] else ''}  [{time.time() - t0:.0f} s]"
         )
         print(line, flush=True)
-    err, mru = thesis_regular(args.duration, args.seed)
-    print(
-        f"\nthesis regular wave (0.16 Hz, 0.15 m, thesis grade, defaults): heave {100 * err:.2f} % "
-        f"RMS over 120-600 s (Cramer-Rao, frequency unknown: 2.4 %); line mode {mru.line_mode}, "
-        f"tracked {mru.line_frequency:.4f} Hz"
-    )
+    errors = []
+    for seed in range(args.seed, args.seed + args.thesis_seeds):
+        err, mru = thesis_regular(args.duration, seed)
+        errors.append(err)
+        print(
+            f"\nthesis regular wave (0.16 Hz, 0.15 m, thesis grade, defaults, seed {seed}): heave "
+            f"{100 * err:.2f} % RMS over 120-600 s (Cramer-Rao, frequency unknown: 2.4 %); line "
+            f"mode {mru.line_mode}, tracked {mru.line_frequency:.4f} Hz",
+            end="",
+        )
+    print()
+    if len(errors) > 1:
+        print(
+            f"thesis regular wave over {len(errors)} seeds: median {100 * np.median(errors):.2f} %,"
+            f" worst {100 * max(errors):.2f} %, {sum(e <= 0.03 for e in errors)} at or under 3 %"
+        )
     # ------------------------------------------------------------------ timing
     motion = synthesize_motion(SeaSpectrum.jonswap(0.2, 2.21), 400.0, DT, seed=args.seed)
     imu = Imu.grade("legacy", seed=args.seed)

@@ -92,6 +92,7 @@ from ..errors import InvalidInputError
 from . import _mru_kernel as kern
 from ._checks import as_sample, as_signal, check_dt, reject_unknown
 from ._wiener import mixed_fir
+from .join import join_profiles
 from .wave_model import JONSWAP_FIT, SpectrumModel, jonswap_model
 
 __all__ = ["Forecast", "MotionEstimate", "MotionEstimates", "MotionReferenceUnit"]
@@ -1256,12 +1257,9 @@ class MotionReferenceUnit:
 
         The forecast's source's own value ``now`` and ``rate`` (lead 0, ``(3,)``) may differ
         from the reported estimate (which the lever-arm terms, the heading-following frame
-        and, for the wave models, the Wiener filters shape), and a forecast that starts off
-        it reads as a rate of offset / dt to a controller that differentiates its preview.
-        The position offset ``e`` and, for heave and surge, the rate offset ``v`` are added
-        as ``e (1 + \tau / T) e^{-\tau / T} + v \tau e^{-\tau / T}`` (``T`` =
-        :data:`ANCHOR_TIME`): at lead 0 the forecast takes the reported position and rate,
-        and beyond a few ``T`` it is the source's forecast.
+        and, for the wave models, the Wiener filters shape). The position offset and, for
+        heave and surge, the rate offset are joined over :data:`ANCHOR_TIME`
+        (:mod:`redundancy.estimation.join`).
         """
         out = self._out
         steps = mean.shape[0]
@@ -1270,9 +1268,8 @@ class MotionReferenceUnit:
         rate_offset = np.zeros(3)
         rate_offset[:2] = np.array([out[kern.O_HEAVE_RATE], out[kern.O_SURGE_RATE]]) - rate[:2]
         if self._join_profiles is None:
-            tau = np.arange(1, self._horizon_steps + 1)[:, None] * (self.dt / ANCHOR_TIME)
-            fade = np.exp(-tau)
-            self._join_profiles = ((1.0 + tau) * fade, tau * ANCHOR_TIME * fade)
+            position, velocity = join_profiles(self._horizon_steps, self.dt, ANCHOR_TIME)
+            self._join_profiles = (position[:, None], velocity[:, None])
         position, velocity = self._join_profiles
         mean += position[:steps] * offset + velocity[:steps] * rate_offset
 

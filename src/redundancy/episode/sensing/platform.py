@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ...estimation import HeavePredictor
+from ...estimation.join import join_profiles
 from ...motion import PlatformSensor
 from ..base_motion import BaseTruth, true_base_motion
 from .mru import still_sensing
@@ -59,6 +60,10 @@ PREDICTOR_WARMUP = 60.0
 
 FORECAST_AXES: tuple[int, ...] = (0, 2, 4)
 """Pose coordinates the predictor MPC's forecast predicts: surge, heave, pitch."""
+JOIN_TIME = 0.1
+"""Time [s] over which the predictor's path is joined to the reading brought forward over the
+sensor's delay (:mod:`redundancy.estimation.join`): on the moderate sea, heave forecast error
+at 0.01 / 0.05 / 0.1 s 1.4 / 5.8 / 11.7 % of its RMS unjoined, 0.2 / 2.9 / 8.5 % joined."""
 
 
 def platform_readings(
@@ -114,10 +119,19 @@ def _sensed(sea: str, seed: int, dt: float, n: int, warmup: float, horizon: int)
         # the poses of each tick are the full sensor's (same noise stream), whatever the window
         early = PlatformSensor(motion.platform, window=3, seed=seed + PLATFORM_SEED_OFFSET)
         past = early.measure(motion, start + np.arange(n_warm) * dt).pose
+        delay = early.delay
         neutral = truth.neutral
+        position, velocity = join_profiles(horizon, dt, JOIN_TIME)
         for axis in FORECAST_AXES:
             predictor = HeavePredictor(dt, horizon)
             for value in (past[:, axis] - neutral[axis]).tolist():
                 predictor.update(value)
-            ahead[:, :, axis] = neutral[axis] + predictor.run(pose[:, axis] - neutral[axis])
+            path = neutral[axis] + predictor.run(pose[:, axis] - neutral[axis])
+            # the predictor's path starts from its last grid sample, up to one grid step old:
+            # join it to the reading brought forward over the sensor's delay, with its rate
+            own_now = 2.0 * path[:, 0] - path[:, 1]
+            own_rate = (path[:, 1] - path[:, 0]) / dt
+            offset = pose[:, axis] + rate[:, axis] * delay - own_now
+            path += position * offset[:, None] + velocity * (rate[:, axis] - own_rate)[:, None]
+            ahead[:, :, axis] = path
     return freeze(NAME, pose, rate, ahead, forecast_rates(pose, ahead, dt))

@@ -114,6 +114,30 @@ def test_platform_sensing_is_the_delayed_pose_within_the_encoder_figures():
     assert np.abs(sensed.pose[:, 2] - truth.pose[:, 2]).max() > 20 * bound[:, 2].max()
 
 
+def test_platform_forecast_continues_the_reading_brought_forward_over_the_delay():
+    """The predictor runs on a 0.1 s grid and its path starts from its last grid sample; the
+    forecast is joined to the reading brought forward over the sensor's 2 ms, so its first
+    step is the reading extrapolated with its rate (within 0.3 % of each coordinate's RMS), and
+    its first steps are near the true future."""
+    from redundancy.episode.sensing.oracle import true_future
+
+    sc = _scenario("platform", controller="mpc", method="mpc", duration=10.0)
+    truth = true_base_motion(sc.sea_state, sc.seed, sc.dt, sc.steps, sc.warmup)
+    horizon = 10
+    sensed = sense_base(truth, sc, horizon=horizon)
+    delay = PlatformSensor().delay
+    future, _ = true_future(truth, horizon)
+    scale = truth.pose[:, 2].std()
+    for axis in (0, 2, 4):
+        ahead = sensed.pose[:, axis] + sensed.rate[:, axis] * (delay + DT)
+        gap = sensed.forecast[:, 0, axis] - ahead
+        assert np.sqrt(np.mean(gap**2)) < 0.003 * truth.pose[:, axis].std()
+    error = np.sqrt(np.mean((sensed.forecast[:, :, 2] - future[:, :, 2]) ** 2, axis=0)) / scale
+    # measured 0.22 / 3.7 / 11 % at 0.01 / 0.05 / 0.1 s on these 10 s; the predictor's own
+    # path, unjoined, is 1.4 / 5.8 / 11.7 % over a 30 s episode
+    assert error[0] < 0.005 and error[4] < 0.05 and error[9] < 0.15
+
+
 def test_episode_rows_carry_sensing_imu_and_estimation_errors():
     oracle = episode_row(_scenario("oracle", plant="kinematic", duration=1.0))
     assert oracle["error"] == ""

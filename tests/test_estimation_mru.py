@@ -285,6 +285,36 @@ def test_band_edge_follows_a_wider_band():
 
 @needs_jit
 @pytest.mark.slow
+def test_surge_is_levelled_with_the_gyros_not_with_the_tilt_corrections(monkeypatch):
+    """The surge and sway filters' input levelled with the gyro-propagated attitude: on a seed
+    not tuned on (legacy, moderate, 300 s), surge 1.12x / sway 1.03x their bounds, against
+    1.36x / 1.15x levelled with the unit's own attitude (its wave-frequency tilt
+    corrections), which a pull time of one sample reproduces."""
+    import redundancy.estimation.mru as unit
+
+    motion, imu, data, truth = _case(300.0, seed=5)
+    mask = data.time > 120.0
+    spec = imu.spec
+
+    def ratios():
+        est = unit.MotionReferenceUnit(DT, grade=imu).run(data.gyro, data.accel)
+        out = []
+        for axis, name in ((0, "surge"), (1, "sway")):
+            bound = causal_bound(
+                motion.axis_spectrum(axis), spec.accel_sigma, DT, gyro_noise=spec.gyro_sigma
+            )
+            out.append(_rel(getattr(est, name), getattr(truth, name), mask) / bound)
+        return np.array(out)
+
+    levelled = ratios()
+    monkeypatch.setattr(unit, "LEVEL_TIME", DT)
+    tilted = ratios()
+    assert np.all(levelled < 0.92 * tilted)
+    assert np.all(levelled < 1.2)
+
+
+@needs_jit
+@pytest.mark.slow
 def test_moderate_sea_near_the_bounds_with_defaults():
     """Regression guard at the measured level: on the continuous-spectrum sea (seed of
     ``_case``, 400 s) the defaults reach 0.93x the causal heave bound (a finite record; the

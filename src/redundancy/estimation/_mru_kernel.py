@@ -50,7 +50,8 @@ A_BX = 15  # 2: last two inputs of the resonator bank
 A_RING = 17  # ring-buffer write position
 A_GYRO_OK = 18  # 1 if a gyro sample was ever valid
 A_NLINE = 19  # statistics samples of the line tracker's agreement since its reset
-ATT_SIZE = 20
+A_QG = 20  # 4: the Wiener filters' levelling quaternion (gyro-propagated, slowly pulled to A_Q)
+ATT_SIZE = 24
 
 # par layout
 P_DT = 0
@@ -67,7 +68,8 @@ P_LINE_QB = 12
 P_LINE_QW = 13
 P_LINE_R = 14
 P_FIR_ON = 15
-PAR_SIZE = 16
+P_LEVEL_PULL = 16  # dt / time constant of the levelling quaternion's pull to the attitude
+PAR_SIZE = 17
 
 # out layout
 O_ROLL = 0
@@ -204,6 +206,44 @@ def _rotation(att, rot):
     rot[2, 0] = 2.0 * (x * z - w * y)
     rot[2, 1] = 2.0 * (y * z + w * x)
     rot[2, 2] = 1.0 - 2.0 * (x * x + y * y)
+
+
+@njit
+def _pull_levelling(att, pull):
+    """Pull the levelling quaternion ``A_QG`` toward the attitude ``A_Q`` by ``pull``."""
+    sign = 1.0
+    if (
+        att[A_Q] * att[A_QG]
+        + att[A_Q + 1] * att[A_QG + 1]
+        + att[A_Q + 2] * att[A_QG + 2]
+        + (att[A_Q + 3] * att[A_QG + 3])
+        < 0.0
+    ):
+        sign = -1.0
+    norm = 0.0
+    for i in range(4):
+        v = att[A_QG + i] + pull * (sign * att[A_Q + i] - att[A_QG + i])
+        att[A_QG + i] = v
+        norm += v * v
+    norm = math.sqrt(norm)
+    for i in range(4):
+        att[A_QG + i] /= norm
+
+
+@njit
+def _level_xy(att, f0, f1, f2):
+    """The first two rows of the levelling quaternion's rotation applied to ``f``."""
+    w = att[A_QG]
+    x = att[A_QG + 1]
+    y = att[A_QG + 2]
+    z = att[A_QG + 3]
+    r0 = (
+        (1.0 - 2.0 * (y * y + z * z)) * f0 + 2.0 * (x * y - w * z) * f1 + 2.0 * (x * z + w * y) * f2
+    )
+    r1 = (
+        2.0 * (x * y + w * z) * f0 + (1.0 - 2.0 * (x * x + z * z)) * f1 + 2.0 * (y * z - w * x) * f2
+    )
+    return r0, r1
 
 
 @njit
@@ -376,6 +416,8 @@ def step(
         cp = math.cos(0.5 * pitch0)
         sp = math.sin(0.5 * pitch0)
         _set_quaternion(att, cp * cr, cp * sr, sp * cr, -sp * sr)
+        for i in range(4):
+            att[A_QG + i] = att[A_Q + i]
         att[A_INIT] = 1.0
     # ---------------------------------------------------------------- attitude propagation
     if gyro_ok:
@@ -405,6 +447,21 @@ def step(
             k * w2,
         )
         _set_quaternion(att, q0, q1, q2, q3)
+        g0, g1, g2, g3 = _quat_multiply(
+            att[A_QG],
+            att[A_QG + 1],
+            att[A_QG + 2],
+            att[A_QG + 3],
+            math.cos(half),
+            k * w0,
+            k * w1,
+            k * w2,
+        )
+        att[A_QG] = g0
+        att[A_QG + 1] = g1
+        att[A_QG + 2] = g2
+        att[A_QG + 3] = g3
+    _pull_levelling(att, par[P_LEVEL_PULL])
     _rotation(att, rot)
     roll = math.atan2(rot[2, 1], rot[2, 2])
     pitch = -math.asin(max(-1.0, min(1.0, rot[2, 0])))
@@ -437,8 +494,12 @@ def step(
         _correct(x[SURGE], p[SURGE], h[SURGE], r[SURGE], am0, work)
         _correct(x[SWAY], p[SWAY], h[SWAY], r[SWAY], am1, work)
         uz = an2
-        ux = am0
-        uy = am1
+        # the horizontal Wiener filters' input, levelled with the gyro-propagated quaternion:
+        # its tilt error is the gyros' slow drift (which the filters reject), not the tilt
+        # channels' wave-frequency corrections
+        b0, b1 = _level_xy(att, acc0, acc1, acc2)
+        ux = cm * b0 + sm * b1
+        uy = -sm * b0 + cm * b1
         # resonator bank on the vertical acceleration
         xa = an2
         x1 = att[A_BX]

@@ -70,7 +70,12 @@ Structure (an error-state filter with wave-model states per axis):
   levelled acceleration, :func:`redundancy.estimation._wiener.mixed_fir`: full-rate weights
   over a quarter period and weights on moving means of 4 % of a period over 14 periods, a
   constant (surge, sway: and a ramp) rejected exactly. Their error is within a few per cent of
-  the causal bound for the design spectrum. Surge and sway take the heave's peak frequency.
+  the causal bound for the design spectrum. Surge and sway take the heave's peak frequency,
+  and their input is levelled with a second attitude, the gyros integrated and pulled toward
+  the unit's over ``LEVEL_TIME``: its tilt error is the gyros' slow drift, which the filters
+  reject, where the unit's own attitude carries the tilt channels' wave-frequency corrections
+  (moderate sea, surge: legacy 1.16x -> 1.00x its bound, modern 1.31x -> 1.09x, tactical
+  1.88x -> 1.75x).
 
 Per-sample cost: five 12-state Kalman filters on block-diagonal transitions, the line tracker,
 the resonator bank and the smoother's dot product, compiled by numba (:mod:`redundancy._jit`;
@@ -117,6 +122,10 @@ ANCHOR_TIME = 0.05
 """Time constant [s] over which the forecast's join to the reported estimate fades
 (:meth:`MotionReferenceUnit.forecast`)."""
 FIR_MEMORY = 300.0  # [s] longest memory of the Wiener filters
+LEVEL_TIME = 60.0
+"""Time constant [s] of the pull of the surge and sway Wiener filters' levelling attitude (the
+gyros integrated) toward the unit's attitude: long against a wave period, so that the tilt
+channels' wave-frequency corrections stay out of the levelled horizontal acceleration."""
 FORECAST_NODES = 32
 """Leads per peak period at which the Wiener predictors are designed (the forecast between
 them is their cubic-spline interpolation: under 0.1 % of the heave at 32 per period)."""
@@ -741,6 +750,7 @@ class MotionReferenceUnit:
         c, s = kern.CHANNELS, kern.STATES
         self._att = np.zeros(kern.ATT_SIZE)
         self._att[kern.A_Q] = 1.0
+        self._att[kern.A_QG] = 1.0
         self._x = np.zeros((c, s))
         self._p = np.zeros((c, s, s))
         self._phi = np.zeros((c, kern.BLOCKS, 2, 2))
@@ -779,6 +789,7 @@ class MotionReferenceUnit:
         par[kern.P_LEVER : kern.P_LEVER + 3] = self.lever_arm
         par[kern.P_BANK_ALPHA] = min(1.0, self.dt / BANK_TIME)
         par[kern.P_LINE_R] = self.accel_noise**2
+        par[kern.P_LEVEL_PULL] = min(1.0, self.dt / LEVEL_TIME)
         self._out = np.zeros(kern.OUT_SIZE)
         self._work = np.zeros(s)
         self._rot = np.zeros((3, 3))

@@ -437,6 +437,9 @@ class MotionReferenceUnit:
         retunes: Number of channel re-tunings.
         acquisitions: Number of frequency acquisitions from the resonator bank.
         bridged_count: Number of bridged (dropout) samples.
+        band_edge: Highest frequency of the sea's motion measured in the acceleration
+            spectrum, as the Wiener filters are designed to it [Hz] (``None`` until measured;
+            the Nyquist frequency when the sea's tail meets the noise first).
     """
 
     def __init__(

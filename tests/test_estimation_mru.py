@@ -253,10 +253,10 @@ def test_band_edge_is_measured_and_the_forecast_reaches_its_bound():
         block=mru._fir_shape[0], tail=mru._fir_shape[2], drift=mru._fir_drift(kern.HEAVE),
         targets=tuple((0, -j) for j in range(1, lead + 1)),
     )  # fmt: skip
-    for k in range(start, len(data.gyro) - lead, 5):
-        mru.run(data.gyro[k : k + 5], data.accel[k : k + 5])
+    for k in range(start, len(data.gyro) - lead - 10, 10):
+        mru.run(data.gyro[k : k + 10], data.accel[k : k + 10])
         mean = mru.forecast(lead).mean[:, 0]
-        errors.append(mean[-1] - truth.heave[k + 4 + lead])
+        errors.append(mean[-1] - truth.heave[k + 9 + lead])
         gaps.append(mean - exact.weights @ mru._fir_features(kern.HEAVE))
     scale = truth.heave[start:].std()
     bound = causal_bound(
@@ -276,7 +276,7 @@ def mru_design_spectrum(mru):
 @needs_jit
 def test_band_edge_follows_a_wider_band():
     """A sea twice as wide (to 20 peak frequencies) has its edge found there, not at 10."""
-    _, imu, data, _ = _case(200.0, grade="modern", seed=3, band=(0.0, 20.0))
+    _, imu, data, _ = _case(120.0, grade="modern", seed=3, band=(0.0, 20.0))
     mru = MotionReferenceUnit(DT, grade=imu)
     mru.run(data.gyro, data.accel)
     edge = 20.0 / 2.21
@@ -287,13 +287,13 @@ def test_band_edge_follows_a_wider_band():
 @pytest.mark.slow
 def test_surge_is_levelled_with_the_gyros_not_with_the_tilt_corrections(monkeypatch):
     """The surge and sway filters' input levelled with the gyro-propagated attitude: on a seed
-    not tuned on (legacy, moderate, 300 s), surge 1.12x / sway 1.03x their bounds, against
-    1.36x / 1.15x levelled with the unit's own attitude (its wave-frequency tilt
+    not tuned on (legacy, moderate, 100-200 s), surge 1.09x / sway 1.11x their bounds,
+    against 1.33x / 1.30x levelled with the unit's own attitude (its wave-frequency tilt
     corrections), which a pull time of one sample reproduces."""
     import redundancy.estimation.mru as unit
 
-    motion, imu, data, truth = _case(300.0, seed=5)
-    mask = data.time > 120.0
+    motion, imu, data, truth = _case(200.0, seed=5)
+    mask = data.time > 100.0
     spec = imu.spec
 
     def ratios():

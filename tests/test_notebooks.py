@@ -1,44 +1,15 @@
-"""Execute every notebook under notebooks/ in its quick mode (REDUNDANCY_QUICK=1)."""
-
-import os
-from pathlib import Path
+"""The thesis notebooks under notebooks/, executed in their quick mode (see ``_notebooks``)."""
 
 import pytest
+from _notebooks import NOTEBOOKS, STUDIES, THESIS, execute_notebook
 
-NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb"))
 
-
-def test_there_are_notebooks():
+def test_there_are_notebooks_and_each_is_run_by_one_file():
     assert NOTEBOOKS, "notebooks/ has no notebook"
+    assert THESIS and STUDIES and sorted(THESIS + STUDIES) == NOTEBOOKS
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
+@pytest.mark.parametrize("path", THESIS, ids=[p.name for p in THESIS])
 def test_notebook_executes(path, tmp_path, monkeypatch):
-    nbformat = pytest.importorskip("nbformat")
-    nbclient = pytest.importorskip("nbclient")
-    monkeypatch.setenv("REDUNDANCY_QUICK", "1")
-    monkeypatch.setenv("REDUNDANCY_STUDY_OUT", str(tmp_path / "study"))
-    nb = nbformat.read(path, as_version=4)
-    client = nbclient.NotebookClient(
-        nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
-    )
-    client.execute()
-    errors = [
-        out
-        for cell in nb.cells
-        if cell.cell_type == "code"
-        for out in cell.get("outputs", [])
-        if out.get("output_type") == "error"
-    ]
-    assert not errors
-    images = [
-        out
-        for cell in nb.cells
-        if cell.cell_type == "code"
-        for out in cell.get("outputs", [])
-        if "image/png" in out.get("data", {})
-    ]
-    assert len(images) >= 2  # every study tells its story with figures
-    if "REDUNDANCY_STUDY_OUT" in path.read_text(encoding="utf-8"):  # a study that runs a sweep
-        assert os.path.exists(tmp_path / "study" / "results.csv")
+    execute_notebook(path, tmp_path, monkeypatch)

@@ -249,7 +249,7 @@ def test_band_edge_is_measured_and_the_forecast_reaches_its_bound():
     lead = 25
     errors, gaps = [], []
     exact = mixed_fir(
-        mru_design_spectrum(mru), mru.accel_noise, DT, head=mru._fir_shape[1],
+        _design_spectrum(mru), mru.accel_noise, DT, head=mru._fir_shape[1],
         block=mru._fir_shape[0], tail=mru._fir_shape[2], drift=mru._fir_drift(kern.HEAVE),
         targets=tuple((0, -j) for j in range(1, lead + 1)),
     )  # fmt: skip
@@ -266,7 +266,7 @@ def test_band_edge_is_measured_and_the_forecast_reaches_its_bound():
     assert np.sqrt(np.mean(np.square(gaps))) < 1e-3 * scale
 
 
-def mru_design_spectrum(mru):
+def _design_spectrum(mru):
     from redundancy.estimation.mru import _jonswap_at
 
     f = mru.frequency[kern.HEAVE]

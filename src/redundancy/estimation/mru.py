@@ -593,7 +593,7 @@ class MotionReferenceUnit:
         self._unit_cov[channel] = m.covariance
         self.frequency[channel] = frequency
         self.std[channel] = std
-        self._forecast_cache = None
+        self._forecast_cache = {}  # the model forecast rows, per channel
         if channel <= kern.SWAY and self._fir_enabled:
             self._design_fir(channel)
 
@@ -691,9 +691,9 @@ class MotionReferenceUnit:
             return
         band = visible & (freq <= freq[rough[-1]])
         level = float(np.median(ratio[band]))
-        holds = np.flatnonzero(ratio >= 0.5 * level)
-        if holds.size == 0 or not level > 0.0:
+        if not level > 0.0:
             return
+        holds = np.flatnonzero(ratio >= 0.5 * level)
         last = float(freq[holds[-1]])
         if last >= float(freq[visible][-1]):
             edge = nyquist
@@ -805,7 +805,7 @@ class MotionReferenceUnit:
         self._disagree = 0
         self._line_started = -1
         self._line_settled = False
-        self._forecast_cache = None
+        self._forecast_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         guesses = (
             self.initial_std,
             0.5 * self.initial_std,
@@ -1225,42 +1225,43 @@ class MotionReferenceUnit:
             raise InvalidInputError(
                 "steps", f"expected an integer in 1..{self._horizon_steps}, got {steps!r}"
             )
-        if self._forecast_cache is None:
-            self._forecast_cache = {}
         mean = np.empty((steps, 3))
         variance = np.empty((steps, 3))
         now = np.empty(3)  # each source's own value and rate now, for the join
-        rate = np.zeros(3)
+        rate = np.zeros(3)  # pitch: none (its join has no rate term)
         wiener = self._par[kern.P_FIR_ON] != 0.0
         for axis, channel in enumerate((kern.HEAVE, kern.SURGE, kern.PITCH)):
             predictor = self._predictors.get(channel) if wiener else None
-            if predictor is not None:
+            if channel == kern.HEAVE and self.line_mode:
+                u1, u2, _, w = self._line_x
+                lead = np.arange(1, steps + 1) * self.dt
+                c, s = np.cos(w * lead), np.sin(w * lead)
+                mean[:, axis] = c * u1 - s * u2
+                jac = np.column_stack([c, -s, np.zeros(steps), lead * (-s * u1 - c * u2)])
+                variance[:, axis] = np.einsum("ij,jk,ik->i", jac, self._line_p, jac)
+                now[axis], rate[axis] = u1, -w * u2
+            elif predictor is not None:
                 now[axis], rate[axis] = self._fout[channel, 0], self._fout[channel, 1]
                 mean[:, axis], variance[:, axis] = predictor.forecast(
                     now[axis], rate[axis] * self.dt, self._fir_features(channel), steps
                 )
-                continue
-            if channel not in self._forecast_cache:
-                self._forecast_cache[channel] = self._forecast_rows(channel, self._horizon_steps)
-            rows, noise = self._forecast_cache[channel]
-            rows = rows[:steps]
-            x = self._x[channel]
-            mean[:, axis] = rows @ x
-            variance[:, axis] = np.einsum("ij,ij->i", rows @ self._p[channel], rows)
-            variance[:, axis] += noise[:steps]
-            now[axis] = self._rows[channel, 0] @ x
-            rate[axis] = self._rows[channel, 1] @ x
+            else:
+                if channel not in self._forecast_cache:
+                    self._forecast_cache[channel] = self._forecast_rows(
+                        channel, self._horizon_steps
+                    )
+                rows, noise = self._forecast_cache[channel]
+                rows = rows[:steps]
+                x = self._x[channel]
+                mean[:, axis] = rows @ x
+                variance[:, axis] = np.einsum("ij,ij->i", rows @ self._p[channel], rows)
+                variance[:, axis] += noise[:steps]
+                now[axis] = self._rows[channel, 0] @ x
+                if channel != kern.PITCH:
+                    rate[axis] = self._rows[channel, 1] @ x
         # the pitch channel forecasts its wave part; add the offset it carries
         mean[:, 2] += self._x[kern.PITCH, kern.EXTRA]
         now[2] += self._x[kern.PITCH, kern.EXTRA]
-        if self.line_mode:
-            u1, u2, _, w = self._line_x
-            lead = np.arange(1, steps + 1) * self.dt
-            c, s = np.cos(w * lead), np.sin(w * lead)
-            mean[:, 0] = c * u1 - s * u2
-            jac = np.column_stack([c, -s, np.zeros(steps), lead * (-s * u1 - c * u2)])
-            variance[:, 0] = np.einsum("ij,jk,ik->i", jac, self._line_p, jac)
-            now[0], rate[0] = u1, -w * u2
         mean[:, 0] -= self._out[kern.O_LEVER_Z]
         now[0] -= self._out[kern.O_LEVER_Z]
         self._join(mean, now, rate)

@@ -169,9 +169,16 @@ def test_the_last_plan_is_shifted_by_linear_interpolation_and_extended_past_its_
     expected = np.column_stack(
         [np.interp(at, old, plan.q[:, j]) for j in range(ARM.n)]
     ) + np.maximum(at - old[-1], 0.0)[:, None] * plan.qdot[-1]
-    np.testing.assert_allclose(mpc._shifted(plan.t + shift, plan.q), expected, atol=1e-12)
-    assert mpc._shifted(plan.t - 0.001, plan.q) is None
-    assert mpc._shifted(plan.t + old[-1] + 0.001, plan.q) is None
+    np.testing.assert_allclose(
+        mpc._anchored(plan.t + shift, plan.q, expected[0]), expected, atol=1e-12
+    )
+    offset = np.array([0.01, -0.02, 0.003])  # anchored elsewhere: the whole series moves
+    np.testing.assert_allclose(
+        mpc._anchored(plan.t + shift, plan.q, expected[0] + offset), expected + offset,
+        atol=1e-12,
+    )
+    assert mpc._anchored(plan.t - 0.001, plan.q, q0) is None
+    assert mpc._anchored(plan.t + old[-1] + 0.001, plan.q, q0) is None
 
 
 def test_no_preview_holds_the_current_target():

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._jit import njit
 from .problem import TOLERANCES, QPProblem, QPStatus
 from .workspace import RawSolution, Workspace
 
@@ -52,14 +53,7 @@ class DaqpWorkspace(Workspace):
         sense = self._sense
         if sense is None:
             return True  # nothing to carry: the next solve starts cold either way
-        n, k = sense.shape[0] - old.shape[0] - self._me, old.shape[0]
-        carried = np.zeros(n + new.shape[0] + self._me, dtype=np.int32)
-        carried[:n] = sense[:n]
-        if k:
-            at = np.minimum(np.searchsorted(old, new), k - 1)
-            seen = old[at] == new
-            carried[n + np.flatnonzero(seen)] = sense[n + at[seen]]
-        self._sense = carried
+        self._sense = carried_senses(sense, old, new, self._me)
         return True
 
     def _update(self, problem: QPProblem) -> None:
@@ -71,13 +65,7 @@ class DaqpWorkspace(Workspace):
         total = n + k + me
         if self._upper.shape[0] != total:
             self._upper, self._lower = np.empty(total), np.empty(total)
-        upper, lower = self._upper, self._lower
-        np.minimum(problem.ub, DAQP_INF, out=upper[:n])
-        np.minimum(problem.h, DAQP_INF, out=upper[n : n + k])
-        np.maximum(problem.lb, -DAQP_INF, out=lower[:n])
-        lower[n : n + k] = -DAQP_INF
-        upper[n + k :] = problem.b
-        lower[n + k :] = problem.b
+        daqp_bounds(problem.lb, problem.ub, problem.h, problem.b, self._upper, self._lower)
         self._me = me
 
     def _solve(self) -> RawSolution:
@@ -100,8 +88,62 @@ class DaqpWorkspace(Workspace):
         status = QPStatus.SOLVED if flag > 0 else _STATUS.get(int(flag), QPStatus.FAILED)
         lam = np.asarray(info.get("lam", np.zeros(total)), dtype=float)
         if status is QPStatus.SOLVED:
-            warm = (lam != 0.0).astype(np.int32)  # ACTIVE
-            warm[lam < 0.0] |= LOWER
-            self._sense = warm
+            self._sense = warm_senses(lam)
         return (np.asarray(x, dtype=float), status, int(info.get("iterations", -1)),
                 np.maximum(lam[n : n + k], 0.0), lam[n + k :], lam[:n])
+
+
+@njit
+def daqp_bounds(
+    lb: np.ndarray,
+    ub: np.ndarray,
+    h: np.ndarray,
+    b: np.ndarray,
+    upper: np.ndarray,
+    lower: np.ndarray,
+) -> None:
+    """DAQP's ``bupper``, ``blower`` ``(n + k + me,)``: the simple bounds, then the rows
+    ``G x <= h`` (no lower side), then the equalities ``A x = b``; infinities as DAQP's."""
+    n, k = lb.shape[0], h.shape[0]
+    for i in range(n):
+        upper[i] = min(ub[i], DAQP_INF)
+        lower[i] = max(lb[i], -DAQP_INF)
+    for r in range(k):
+        upper[n + r] = min(h[r], DAQP_INF)
+        lower[n + r] = -DAQP_INF
+    for r in range(b.shape[0]):
+        upper[n + k + r] = b[r]
+        lower[n + k + r] = b[r]
+
+
+@njit
+def warm_senses(lam: np.ndarray) -> np.ndarray:
+    """DAQP's ``sense`` for a warm start from the multipliers ``lam`` of a solution: every
+    constraint with a multiplier active (``ACTIVE``), at its lower side when it is negative
+    (``ACTIVE | LOWER``)."""
+    sense = np.zeros(lam.shape[0], dtype=np.int32)
+    for i in range(lam.shape[0]):
+        if lam[i] > 0.0:
+            sense[i] = ACTIVE
+        elif lam[i] < 0.0:
+            sense[i] = ACTIVE | LOWER
+    return sense
+
+
+@njit
+def carried_senses(sense: np.ndarray, old: np.ndarray, new: np.ndarray, me: int) -> np.ndarray:
+    """The warm start ``sense`` of a problem whose rows were keyed ``old`` moved to rows keyed
+    ``new`` (both increasing): the bounds keep theirs, a row kept keeps its own, a new row
+    starts inactive, and the ``me`` equalities follow (zero: :meth:`DaqpWorkspace._solve`
+    marks them)."""
+    k, m = old.shape[0], new.shape[0]
+    n = sense.shape[0] - k - me
+    out = np.zeros(n + m + me, dtype=np.int32)
+    out[:n] = sense[:n]
+    i = 0
+    for j in range(m):
+        while i < k and old[i] < new[j]:
+            i += 1
+        if i < k and old[i] == new[j]:
+            out[n + j] = sense[n + i]
+    return out

@@ -35,6 +35,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
+from .._jit import njit
 from .problem import TOLERANCES, QPProblem, QPSolution, QPStatus, SolveLimits
 
 __all__ = ["RawSolution", "Workspace", "quiet_output"]
@@ -94,7 +95,7 @@ class Workspace(ABC):
             and self._dims is not None
             and (self._dims[0], self._dims[2]) == (dims[0], dims[2])
         ):
-            if not np.array_equal(old_keys, new_keys):
+            if not _same_keys(old_keys, new_keys):
                 if not self._carry(old_keys, new_keys):
                     self.setup(problem)
                     return
@@ -240,12 +241,40 @@ def _dims(problem: QPProblem) -> tuple[int, int, int]:
     return problem.n, int(problem.h.shape[0]), int(problem.b.shape[0])
 
 
-def _clean(*values: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Multipliers as float vectors, non-finite entries (a solver's placeholders) as zero."""
-    out = tuple(np.array(v, dtype=float).ravel() for v in values)
-    if not math.isfinite(sum(float(v.sum()) for v in out)):  # rare: any inf or NaN
-        out = tuple(np.where(np.isfinite(v), v, 0.0) for v in out)
+def _clean(
+    z: np.ndarray, y: np.ndarray, z_box: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Multipliers as float vectors (copies), non-finite entries (a solver's placeholders) as
+    zero."""
+    return _finite_copies(
+        np.asarray(z, dtype=float).reshape(-1),
+        np.asarray(y, dtype=float).reshape(-1),
+        np.asarray(z_box, dtype=float).reshape(-1),
+    )
+
+
+@njit
+def _finite_copies(
+    a: np.ndarray, b: np.ndarray, c: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Copies of ``a``, ``b``, ``c`` with their non-finite entries set to zero."""
+    out = (a.copy(), b.copy(), c.copy())
+    for v in out:
+        for i in range(v.shape[0]):
+            if not math.isfinite(v[i]):
+                v[i] = 0.0
     return out
+
+
+@njit
+def _same_keys(old: np.ndarray, new: np.ndarray) -> bool:
+    """Whether two row-key vectors are equal."""
+    if old.shape[0] != new.shape[0]:
+        return False
+    for i in range(old.shape[0]):
+        if old[i] != new[i]:
+            return False
+    return True
 
 
 def _failure(

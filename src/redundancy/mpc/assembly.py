@@ -11,7 +11,11 @@ to these functions, which form the QP in one pass each, without temporaries:
 * :func:`merge_bounds`: the tightest velocity-level box bound of every variable, scaled;
 * :func:`position_rows`: the rows of the position-level box limits, their bounds linearised
   about the nodes with the forward-difference sensitivity;
-* :func:`node_rows`: the rows of a general row limit, each on one node's variables.
+* :func:`node_rows`: the rows of a general row limit, each on one node's variables;
+* :func:`absent_as_infinite`: the QP's stand-ins for absent bounds as infinities, for the
+  solver layer;
+* :func:`commanded_at_bound`: whether a solution has a limit at its bound on the commanded
+  interval (the MPC's status).
 
 Each writes into arrays the caller allocates and returns the number of rows written; with
 ``presolve`` the rows that no ``z`` inside the simple bounds can reach are left out (exact).
@@ -25,10 +29,13 @@ import math
 import numpy as np
 
 from .._jit import njit
+from .._linalg import dot
 from ..limits.compiled import box_bounds
 
 __all__ = [
+    "absent_as_infinite",
     "actual_position_rows",
+    "commanded_at_bound",
     "merge_bounds",
     "node_bounds",
     "node_rows",
@@ -74,6 +81,10 @@ def tracking_cost(
     lower: np.ndarray,
     w2: np.ndarray,
     H0: np.ndarray,
+    posture_map: np.ndarray,
+    posture_offset: np.ndarray,
+    smoothness: float,
+    z_prev: np.ndarray,
     H: np.ndarray,
     f: np.ndarray,
     M: np.ndarray,
@@ -92,8 +103,10 @@ def tracking_cost(
 
         H = H_0 + M^T W M, \qquad f = M^T W c \quad (W = \mathrm{diag}(w2)).
 
-    ``H0`` holds the constant terms (effort, smoothness, posture); the caller adds their
-    linear parts to ``f``.
+    ``H0`` holds the constant terms (effort, smoothness, posture); their linear parts are
+    added to ``f``: the posture's, affine in the measured joints, as
+    ``posture_map (nN, n) @ q0 - posture_offset (nN,)``, and the smoothness term's on the
+    first interval, ``-smoothness * z_prev (n,)`` (``z_prev`` the last scaled command).
     """
     N, n = jac.shape[0], jac.shape[2]
     nN = n * N
@@ -114,7 +127,11 @@ def tracking_cost(
         total = 0.0
         for row in range(rows):
             total += M[row, p] * w2[row] * c[row]
-        f[p] = total
+        for j in range(n):
+            total += posture_map[p, j] * q0[j]
+        f[p] = total - posture_offset[p]
+        if p < n:
+            f[p] -= smoothness * z_prev[p]
         for s in range(p, nN):
             value = 0.0
             for row in range(rows):
@@ -326,3 +343,45 @@ def actual_position_rows(
                 value = rhs - sign * (mean[p, j] - slope * (start[p, j] - lin[p, j]))
                 b[row] = min(value, infinity)
                 row += 1
+
+
+@njit
+def commanded_at_bound(
+    A: np.ndarray,
+    b: np.ndarray,
+    lb: np.ndarray,
+    ub: np.ndarray,
+    z: np.ndarray,
+    row_node: np.ndarray,
+    n: int,
+    bounds: bool,
+    tolerance: float,
+) -> bool:
+    """Whether a row of node 0 (``row_node == 0``), or with ``bounds`` a simple bound of its
+    ``n`` variables, has a margin (``b - A z``, ``z - lb``, ``ub - z``) at most ``tolerance``."""
+    for r in range(A.shape[0]):
+        if row_node[r] == 0 and b[r] - dot(A[r], z) <= tolerance:
+            return True
+    if bounds:
+        for i in range(n):
+            if z[i] - lb[i] <= tolerance or ub[i] - z[i] <= tolerance:
+                return True
+    return False
+
+
+@njit
+def absent_as_infinite(
+    h: np.ndarray, lb: np.ndarray, ub: np.ndarray, infinity: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Copies of the right-hand sides ``h`` and the bounds ``lb``, ``ub`` with the stand-in
+    ``+-infinity`` of an absent bound (or beyond it) as ``+-inf``."""
+    h_out, lb_out, ub_out = h.copy(), lb.copy(), ub.copy()
+    for r in range(h.shape[0]):
+        if h[r] >= infinity:
+            h_out[r] = math.inf
+    for i in range(lb.shape[0]):
+        if lb[i] <= -infinity:
+            lb_out[i] = -math.inf
+        if ub[i] >= infinity:
+            ub_out[i] = math.inf
+    return h_out, lb_out, ub_out

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 import time as _time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,7 +38,9 @@ from ..controller import Command, Controller, Observation
 from ..errors import InvalidInputError
 from ..limits import Limit, default_limits
 from ..resolvers import Status
+from .assembly import absent_as_infinite, commanded_at_bound
 from .formulation import INFINITY, HorizonGrid, HorizonQP, MPCWeights, QPData
+from .ticks import node_targets, shifted_plan
 
 __all__ = ["MPCController", "MPCPlan", "PlanActivity", "PlanMargins", "VARIANTS", "make_mpc"]
 
@@ -147,8 +150,9 @@ class PlanMargins:
     """The margins of a plan's hard-limit rows and simple bounds, named on demand.
 
     A control tick needs only whether a limit is at its bound on the commanded interval
-    (:attr:`commanded_active`); the names, nodes and indices of every active row are formed
-    when asked for (:attr:`activity`), from the labels the horizon gave its rows.
+    (:attr:`commanded_active`); the margins of every entry, and the names, nodes and indices
+    of the active ones, are formed when asked for (:attr:`activity`), from the labels the
+    horizon gave its rows (:meth:`of_plan` defers all of it).
 
     Args:
         margin: ``(m,)`` margins ``b - A z`` of the rows, then ``z - lb`` and ``ub - z`` of the
@@ -172,15 +176,58 @@ class PlanMargins:
         self._entries = np.flatnonzero(margin <= tolerance)
         self._margin = margin
         self._labels, self._nodes, self._indices, self._names = labels, nodes, indices, names
+        self._commanded: bool | None = None
+        self._deferred: Callable[[], tuple[np.ndarray, ...]] | None = None
+        self._tolerance = tolerance
+
+    @classmethod
+    def of_plan(
+        cls,
+        qp: HorizonQP,
+        data: QPData,
+        z: np.ndarray,
+        tolerance: float,
+    ) -> PlanMargins:
+        """The margins of the solution ``z`` of the horizon QP ``data`` that ``qp`` built last.
+
+        Only :attr:`commanded_active` is computed now (in one compiled pass over the rows and
+        bounds of the commanded interval); the rest when :attr:`activity` is read.
+        """
+        self = cls.__new__(cls)
+        self._names = qp.names + qp.fixed_names
+        self._tolerance = tolerance
+        bounds = qp.sets_bounds
+        self._commanded = bool(commanded_at_bound(
+            data.A, data.b, data.lb, data.ub, z, qp.row_node, qp.n, bounds, tolerance
+        ))
+        labels = qp.deferred_labels()
+
+        def margins() -> tuple[np.ndarray, ...]:
+            rows = data.b - data.A @ z
+            margin = np.concatenate([rows, z - data.lb, data.ub - z]) if bounds else rows
+            return (margin, *labels())
+
+        self._deferred = margins
+        return self
+
+    def _formed(self) -> None:
+        if self._deferred is not None:
+            self._margin, self._labels, self._nodes, self._indices = self._deferred()
+            self._entries = np.flatnonzero(self._margin <= self._tolerance)
+            self._deferred = None
 
     @property
     def commanded_active(self) -> bool:
         """Whether a limit is at its bound on the commanded interval (node 0)."""
-        return bool(np.any(self._nodes[self._entries] == 0))
+        if self._commanded is None:
+            self._formed()
+            self._commanded = bool(np.any(self._nodes[self._entries] == 0))
+        return self._commanded
 
     @property
     def activity(self) -> tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray]:
         """``(names, nodes, indices, margins)`` of the active entries (margins clipped at 0)."""
+        self._formed()
         entries = self._entries
         names = tuple(self._names[i] for i in self._labels[entries].tolist())
         return (
@@ -323,10 +370,8 @@ class MPCController(Controller):
         if obs.signals is not None:
             for lim in self.commanded_limits:
                 lim.observe(obs.signals)
-        current, targets = self._node_targets(obs)
         # Error shaping: the measured tool error is asked to decay as exp(-K tau), not at once.
-        error = self.arm._forward(q0) - current
-        targets = targets + np.outer(self._decay, error)
+        targets = self._node_targets(obs, q0)
         qbar = self._linearisation(obs.t, q0)
         warm = qbar is not None
         if qbar is None:
@@ -377,7 +422,7 @@ class MPCController(Controller):
         its bound, MET otherwise.
         """
         tool = self.qp.kinematics.points(nodes[1:])
-        miss = float(np.hypot(*(tool[0] - targets[0])))
+        miss = math.hypot(tool[0, 0] - targets[0, 0], tool[0, 1] - targets[0, 1])
         margins = self._margins(data, z)
         if recovering:
             status = Status.RECOVERING
@@ -418,25 +463,26 @@ class MPCController(Controller):
         )
 
     # ------------------------------------------------------------------ helpers
-    def _node_targets(self, obs: Observation) -> tuple[np.ndarray, np.ndarray]:
-        """The target now ``(2,)`` and at nodes 1..N ``(N, 2)``, from the preview.
+    def _node_targets(self, obs: Observation, q0: np.ndarray) -> np.ndarray:
+        """The targets at nodes 1..N ``(N, 2)``, from the preview, with the error shaping.
 
         The preview is interpolated linearly onto the node times and held beyond its end.
-        Without a preview the current target is held over the horizon. The target now is
-        ``obs.target`` except for the ``"mpc-oracle"`` variant: its preview comes from the true
-        base motion while ``obs.target`` comes from the estimated one, and mixing the two would
-        feed the estimator's error into the error shaping, so the target now is the preview
+        Without a preview the current target is held over the horizon. The measured tool
+        error ``e_0`` (tool at ``q0`` minus the target now) is added as ``e_0 exp(-K tau)``
+        (:func:`~redundancy.mpc.ticks.node_targets`). The target now is ``obs.target`` except
+        for the ``"mpc-oracle"`` variant: its preview comes from the true base motion while
+        ``obs.target`` comes from the estimated one, and mixing the two would feed the
+        estimator's error into the error shaping, so the target now is the preview
         extrapolated back by one period (quadratically from its first three samples; the
         oracle's preview is noise-free).
         """
         target = as_vector("target", obs.target, 2)
         if obs.preview is None:
-            return target, np.tile(target, (self.grid.intervals, 1))
-        preview = np.asarray(obs.preview, dtype=float)
-        if preview.ndim != 2 or preview.shape[1] != 2 or preview.shape[0] == 0:
-            raise InvalidInputError("preview", f"expected shape (H, 2), got {preview.shape}")
-        if not math.isfinite(float(preview.sum())):  # any inf or NaN (the sum never overflows)
-            raise InvalidInputError("preview", "has non-finite entries")
+            preview = np.zeros((0, 2))
+        else:
+            preview = np.asarray(obs.preview, dtype=float)
+            if preview.ndim != 2 or preview.shape[1] != 2 or preview.shape[0] == 0:
+                raise InvalidInputError("preview", f"expected shape (H, 2), got {preview.shape}")
         H = preview.shape[0]
         current = target
         if self.variant == "mpc-oracle" and H >= 3:
@@ -448,7 +494,12 @@ class MPCController(Controller):
             samples = np.arange(H + 1, dtype=float)
             weights = _interpolation(samples, np.minimum(self._node_times[1:] / self.dt, H))
             self._interp_cache[H] = weights
-        return current, weights[:, :1] * current + weights[:, 1:] @ preview
+        error = self.arm._forward(q0) - current
+        out = np.empty((self.grid.intervals, 2))
+        if not node_targets(weights, current, np.ascontiguousarray(preview), self._decay, error,
+                            out):
+            raise InvalidInputError("preview", "has non-finite entries")
+        return out
 
     def _linearisation(
         self, t: float, q0: np.ndarray
@@ -464,15 +515,11 @@ class MPCController(Controller):
         return self._anchored(t, plan.q, q0)
 
     def _anchored(self, t: float, series: np.ndarray, start: np.ndarray) -> np.ndarray | None:
-        """:meth:`_shifted`, offset so that its first node is ``start`` (or ``None``)."""
-        shifted = self._shifted(t, series)
-        return None if shifted is None else shifted + (start - shifted[0])
-
-    def _shifted(self, t: float, series: np.ndarray) -> np.ndarray | None:
-        """A planned node series ``(N + 1, n)`` of the last plan at this tick's node times.
+        """A planned node series ``(N + 1, n)`` of the last plan at this tick's node times,
+        offset so that its first node is ``start`` (``None`` when ``t`` is outside the plan).
 
         Interpolated linearly between the old nodes (every joint at once), and beyond the old
-        plan's end extended with its last velocity. ``None`` when ``t`` is outside the old plan.
+        plan's end extended with its last velocity (:func:`~redundancy.mpc.ticks.shifted_plan`).
         The interpolation depends only on the shift since the last plan (one period in steady
         state), so its matrix is made once per shift (:func:`_interpolation`).
         """
@@ -485,25 +532,16 @@ class MPCController(Controller):
         cached = self._shift_cache.get(key)
         if cached is None:
             weights = _interpolation(self._node_times, key + self._node_times)
-            beyond = np.maximum(key + self._node_times - self._node_times[-1], 0.0)[:, None]
+            beyond = np.maximum(key + self._node_times - self._node_times[-1], 0.0)
             cached = self._shift_cache[key] = (weights, beyond)
             if len(self._shift_cache) > 64:  # irregular ticks: keep the cache small
                 self._shift_cache.pop(next(iter(self._shift_cache)))
         weights, beyond = cached
-        return weights @ series + beyond * self._plan_u[-1]
+        return shifted_plan(weights, beyond, series, self._plan_u[-1], start)
 
     def _margins(self, data: QPData, z: np.ndarray) -> PlanMargins:
         """The margins of the rows, then of the simple bounds a limit sets (when any does)."""
-        qp = self.qp
-        rows = data.b - data.A @ z
-        if not qp.sets_bounds:
-            margin = rows
-        else:
-            margin = np.concatenate([rows, z - data.lb, data.ub - z])
-        labels, nodes, indices = qp.entry_labels()
-        return PlanMargins(
-            margin, labels, nodes, indices, qp.names + qp.fixed_names, self.active_tolerance
-        )
+        return PlanMargins.of_plan(self.qp, data, z, self.active_tolerance)
 
 
 def _interpolation(knots: np.ndarray, at: np.ndarray) -> np.ndarray:
@@ -523,16 +561,9 @@ def _problem(data: QPData) -> QPProblem:
     layer unchecked (:meth:`QPProblem.prepared`); every solution is still verified.
     """
     n = data.f.shape[0]
+    h, lb, ub = absent_as_infinite(data.b, data.lb, data.ub, INFINITY)
     return QPProblem.prepared(
-        data.H,
-        data.f,
-        data.A,
-        np.where(data.b >= INFINITY, np.inf, data.b),
-        np.zeros((0, n)),
-        np.zeros(0),
-        np.where(data.lb <= -INFINITY, -np.inf, data.lb),
-        np.where(data.ub >= INFINITY, np.inf, data.ub),
-        data.keys,
+        data.H, data.f, data.A, h, np.zeros((0, n)), np.zeros(0), lb, ub, data.keys
     )
 
 

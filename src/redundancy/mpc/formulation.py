@@ -60,6 +60,7 @@ Hard constraints (the limits of :mod:`redundancy.limits` at every interval ``k``
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -73,6 +74,7 @@ from ..limits import POSITION, BoxLimit, Configuration, Constraint, Limit
 from ..limits.compiled import PackedLimits
 from .assembly import merge_bounds, node_bounds, node_rows, position_rows, tracking_cost
 from .model import HorizonKinematics
+from .ticks import planned_positions
 
 INFINITY = 1e20
 """Stand-in for an absent bound inside the horizon QP (the presolve needs finite reach)."""
@@ -223,6 +225,11 @@ class HorizonQP:
             + weights.smoothness * D.T @ D
             + weights.posture * self._posture_rows.T @ self._posture_rows
         )
+        # The posture's linear cost term -pi P^T ((q_c - q_0) / s), per node, is affine in q_0:
+        # posture_map @ q_0 - posture_offset.
+        gain = weights.posture * self._posture_rows.T / self._span  # (nN, nN)
+        self._posture_map = np.ascontiguousarray(gain.reshape(nN, N, n).sum(axis=1))
+        self._posture_offset = gain @ self._posture_target
         self._joint_node = np.repeat(np.arange(N), n)
         self._joint_index = np.tile(np.arange(n), N)
         self.bound_node = np.tile(self._joint_node, 2)
@@ -292,14 +299,9 @@ class HorizonQP:
         H, f = np.empty((nN, nN)), np.empty(nN)
         M, c = np.empty((2 * N, nN)), np.empty(2 * N)
         tracking_cost(
-            points, jac, q0, qbar, targets, self.scale, self._L, self._w2, self.H0, H, f, M, c
+            points, jac, q0, qbar, targets, self.scale, self._L, self._w2, self.H0,
+            self._posture_map, self._posture_offset, self.weights.smoothness, z_prev, H, f, M, c,
         )
-        wt = self.weights
-        if wt.posture:
-            offset = ((self._posture_target.reshape(N, n) - q0) / self._span.reshape(N, n)).ravel()
-            f -= wt.posture * (self._posture_rows.T @ offset)
-        if wt.smoothness:
-            f[:n] -= wt.smoothness * z_prev
         self.M, self.c = M, c
         nodes = self._node_configurations(qbar[:N])
         lb, ub = self._simple_bounds(qbar, nodes)
@@ -415,18 +417,27 @@ class HorizonQP:
         The limit is an index into :attr:`names` followed by :attr:`fixed_names`; the simple
         bounds (lower, then upper) are included when a limit sets them (:attr:`sets_bounds`).
         """
+        return self.deferred_labels()()
+
+    def deferred_labels(self) -> Callable[[], tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """:meth:`entry_labels` of the last build, formed when called (after later builds too)."""
+        limit, node, index = self.row_limit, self.row_node, self.row_index
         if not self.sets_bounds:
-            return self.row_limit, self.row_node, self.row_index
-        return (
-            np.concatenate([self.row_limit, self.bound_limit.ravel() + len(self.names)]),
-            np.concatenate([self.row_node, self.bound_node]),
-            np.concatenate([self.row_index, self.bound_index]),
-        )
+            return lambda: (limit, node, index)
+        bound_limit, offset = self.bound_limit, len(self.names)
+
+        def labels() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            return (
+                np.concatenate([limit, bound_limit.ravel() + offset]),
+                np.concatenate([node, self.bound_node]),
+                np.concatenate([index, self.bound_index]),
+            )
+
+        return labels
 
     def positions(self, q0: np.ndarray, z: np.ndarray) -> np.ndarray:
         """Planned positions ``(N + 1, n)`` at the nodes, ``q0`` first."""
-        nodes = q0 + (self.TV @ z).reshape(self.N, self.n)
-        return np.vstack([q0, nodes])
+        return planned_positions(q0, self.TV, z)
 
     def tool_residual(self, z: np.ndarray) -> np.ndarray:
         """Linearised tool error ``p_k - p*_k`` ``(N, 2)`` [m] at nodes 1..N."""

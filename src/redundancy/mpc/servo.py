@@ -662,9 +662,7 @@ class ServoMPCController(MPCController):
             s0 = self.observer.state.copy()
             self._started = True
         y0 = s0[:, Y]
-        current, targets = self._node_targets(obs)
-        error = self.arm._forward(y0) - current
-        targets = targets + np.outer(self._decay, error)
+        targets = self._node_targets(obs, y0)
         N = self.grid.intervals
         lin = self._servo_linearisation(obs.t, s0)
         warm = lin is not None

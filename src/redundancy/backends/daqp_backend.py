@@ -102,8 +102,11 @@ def daqp_bounds(
     upper: np.ndarray,
     lower: np.ndarray,
 ) -> None:
-    """DAQP's ``bupper``, ``blower`` ``(n + k + me,)``: the simple bounds, then the rows
-    ``G x <= h`` (no lower side), then the equalities ``A x = b``; infinities as DAQP's."""
+    """DAQP's ``bupper``, ``blower`` ``(n + k + me,)`` from a problem's bounds and rows.
+
+    The simple bounds first, then the rows ``G x <= h`` (no lower side), then the equalities
+    ``A x = b``; infinities as DAQP's.
+    """
     n, k = lb.shape[0], h.shape[0]
     for i in range(n):
         upper[i] = min(ub[i], DAQP_INF)
@@ -118,9 +121,11 @@ def daqp_bounds(
 
 @njit
 def warm_senses(lam: np.ndarray) -> np.ndarray:
-    """DAQP's ``sense`` for a warm start from the multipliers ``lam`` of a solution: every
-    constraint with a multiplier active (``ACTIVE``), at its lower side when it is negative
-    (``ACTIVE | LOWER``)."""
+    """DAQP's ``sense`` for a warm start from the multipliers ``lam`` of a solution.
+
+    Every constraint with a multiplier is active (``ACTIVE``), at its lower side when the
+    multiplier is negative (``ACTIVE | LOWER``).
+    """
     sense = np.zeros(lam.shape[0], dtype=np.int32)
     for i in range(lam.shape[0]):
         if lam[i] > 0.0:
@@ -132,10 +137,12 @@ def warm_senses(lam: np.ndarray) -> np.ndarray:
 
 @njit
 def carried_senses(sense: np.ndarray, old: np.ndarray, new: np.ndarray, me: int) -> np.ndarray:
-    """The warm start ``sense`` of a problem whose rows were keyed ``old`` moved to rows keyed
-    ``new`` (both increasing): the bounds keep theirs, a row kept keeps its own, a new row
-    starts inactive, and the ``me`` equalities follow (zero: :meth:`DaqpWorkspace._solve`
-    marks them)."""
+    """The warm start ``sense`` moved from rows keyed ``old`` to rows keyed ``new``.
+
+    Both key vectors are increasing. The bounds keep their senses, a row kept keeps its own,
+    a new row starts inactive, and the ``me`` equalities follow (zero:
+    :meth:`DaqpWorkspace._solve` marks them).
+    """
     k, m = old.shape[0], new.shape[0]
     n = sense.shape[0] - k - me
     out = np.zeros(n + m + me, dtype=np.int32)

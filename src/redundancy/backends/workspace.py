@@ -244,8 +244,7 @@ def _dims(problem: QPProblem) -> tuple[int, int, int]:
 def _clean(
     z: np.ndarray, y: np.ndarray, z_box: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Multipliers as float vectors (copies), non-finite entries (a solver's placeholders) as
-    zero."""
+    """Multipliers as float vectors (copies), non-finite entries (placeholders) as zero."""
     return _finite_copies(
         np.asarray(z, dtype=float).reshape(-1),
         np.asarray(y, dtype=float).reshape(-1),

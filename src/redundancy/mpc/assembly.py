@@ -357,8 +357,11 @@ def commanded_at_bound(
     bounds: bool,
     tolerance: float,
 ) -> bool:
-    """Whether a row of node 0 (``row_node == 0``), or with ``bounds`` a simple bound of its
-    ``n`` variables, has a margin (``b - A z``, ``z - lb``, ``ub - z``) at most ``tolerance``."""
+    """Whether a limit of the commanded interval is at its bound at the solution ``z``.
+
+    That is: a row of node 0 (``row_node == 0``), or with ``bounds`` a simple bound of its
+    ``n`` variables, has a margin (``b - A z``, ``z - lb``, ``ub - z``) at most ``tolerance``.
+    """
     for r in range(A.shape[0]):
         if row_node[r] == 0 and b[r] - dot(A[r], z) <= tolerance:
             return True
@@ -373,8 +376,10 @@ def commanded_at_bound(
 def absent_as_infinite(
     h: np.ndarray, lb: np.ndarray, ub: np.ndarray, infinity: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Copies of the right-hand sides ``h`` and the bounds ``lb``, ``ub`` with the stand-in
-    ``+-infinity`` of an absent bound (or beyond it) as ``+-inf``."""
+    """Copies of ``h``, ``lb``, ``ub`` with the stand-ins of absent bounds as infinities.
+
+    A right-hand side or bound at (or beyond) ``+-infinity`` becomes ``+-inf``.
+    """
     h_out, lb_out, ub_out = h.copy(), lb.copy(), ub.copy()
     for r in range(h.shape[0]):
         if h[r] >= infinity:

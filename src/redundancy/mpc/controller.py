@@ -515,8 +515,10 @@ class MPCController(Controller):
         return self._anchored(t, plan.q, q0)
 
     def _anchored(self, t: float, series: np.ndarray, start: np.ndarray) -> np.ndarray | None:
-        """A planned node series ``(N + 1, n)`` of the last plan at this tick's node times,
-        offset so that its first node is ``start`` (``None`` when ``t`` is outside the plan).
+        """A planned node series ``(N + 1, n)`` of the last plan at this tick's node times.
+
+        It is offset so that its first node is ``start`` (``None`` when ``t`` is outside the
+        plan).
 
         Interpolated linearly between the old nodes (every joint at once), and beyond the old
         plan's end extended with its last velocity (:func:`~redundancy.mpc.ticks.shifted_plan`).

@@ -133,7 +133,7 @@ def test_user_limits_written_in_python_hold_over_the_plan():
 
 
 @pytest.mark.parametrize("where", [0.5, 0.03, 0.97])
-def test_the_presolve_drops_only_rows_the_bounds_keep_out_of_reach(where):
+def test_the_presolve_drops_only_rows_out_of_reach_or_implied_by_a_kept_row(where):
     mpc = make_mpc(ARM, CYL, limits=LIMITS)
     qp = mpc.qp
     n, N = qp.n, qp.N
@@ -146,15 +146,28 @@ def test_the_presolve_drops_only_rows_the_bounds_keep_out_of_reach(where):
     assert full.keys is None and kept.keys is not None
     assert kept.b.shape[0] < full.b.shape[0]
     assert np.all(np.diff(kept.keys) > 0)
-    # Each kept row is the full build's row of the same key; the others cannot be reached.
+    # Each kept row is the full build's row of the same key; each other one either cannot be
+    # reached within the bounds, or a kept row implies it there: max (a_d - a_k) z over the
+    # bounds is at most b_d - b_k.
     at = np.searchsorted(full_keys, kept.keys)
     np.testing.assert_array_equal(full_keys[at], kept.keys)
     np.testing.assert_array_equal(full.A[at], kept.A)
     np.testing.assert_array_equal(full.b[at], kept.b)
     dropped = np.setdiff1d(np.arange(full.b.shape[0]), at)
     lb, ub = full.lb, full.ub
-    reach = np.maximum(full.A[dropped], 0) @ ub + np.minimum(full.A[dropped], 0) @ lb
-    assert np.all(reach <= full.b[dropped] + 1e-9)
+
+    def reach(rows):
+        return np.maximum(rows, 0) @ ub + np.minimum(rows, 0) @ lb
+
+    implied = 0
+    for d in dropped:
+        if reach(full.A[d]) <= full.b[d] + 1e-9:
+            continue
+        gaps = reach(full.A[d] - kept.A) - (full.b[d] - kept.b)
+        assert gaps.min() <= 1e-9, f"row {full_keys[d]}: neither out of reach nor implied"
+        implied += 1
+    if where != 0.5:  # near a joint limit the joint and stroke rows overlap: one implies another
+        assert implied > 0
     x_full = make_workspace("daqp").solve_problem(_problem(full)).x
     x_kept = make_workspace("daqp").solve_problem(_problem(kept)).x
     np.testing.assert_allclose(x_kept, x_full, atol=1e-9)

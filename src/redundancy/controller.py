@@ -30,6 +30,7 @@ from typing import Any, cast
 
 import numpy as np
 
+from ._jit import njit
 from ._validation import as_scalar, as_vector, check_bounds
 from .arm import PlanarArm
 from .errors import InvalidInputError
@@ -171,18 +172,41 @@ class CommandGuard:
 
         ``recovering`` is True when some joint was outside the box.
         """
+        q, qdot = np.asarray(q, dtype=float), np.asarray(qdot, dtype=float)
+        v, q_ref = np.empty_like(q), np.empty_like(q)
+        if not _guarded(q, qdot, float(dt), self.lower, self.upper, self.speed, v, q_ref):
+            return v, q_ref, False
         below = q < self.lower
         above = q > self.upper
-        v = np.clip(qdot, -self.speed, self.speed)
-        q_ref = np.clip(q + v * dt, self.lower, self.upper)
-        v = (q_ref - q) / dt
-        outside = below | above
-        if not outside.any():
-            return v, q_ref, False
         down, up = self._return_speed(q, dt)
         v = np.where(below, up, np.where(above, -down, v))
         q_ref = np.where(below, self.lower, np.where(above, self.upper, q_ref))
         return v, q_ref, True
+
+
+@njit
+def _guarded(
+    q: np.ndarray,
+    qdot: np.ndarray,
+    dt: float,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    speed: np.ndarray,
+    v: np.ndarray,
+    q_ref: np.ndarray,
+) -> bool:
+    """The guard inside the box: ``v``, ``q_ref`` of :meth:`CommandGuard.apply` for ``q``.
+
+    Returns whether some joint is outside the box (the caller then takes the way back).
+    """
+    outside = False
+    for i in range(q.shape[0]):
+        rate = min(max(qdot[i], -speed[i]), speed[i])
+        q_ref[i] = min(max(q[i] + rate * dt, lower[i]), upper[i])
+        v[i] = (q_ref[i] - q[i]) / dt
+        if q[i] < lower[i] or q[i] > upper[i]:
+            outside = True
+    return outside
 
 
 class GuardedController(Controller):

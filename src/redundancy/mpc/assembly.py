@@ -209,12 +209,30 @@ def position_rows(
     variable's node and joint in ``node_of[m]``, ``index_of[m]``, and in ``key_of[m]`` its
     identity ``(2 limit + side) nN + p``, the same whichever rows are kept (it carries a
     solver's warm start over a presolve, :attr:`~redundancy.backends.QPProblem.row_keys`).
-    With ``presolve`` a row is kept only if some ``z`` within ``lb, ub`` can reach it:
-    ``TV >= 0``, so its reach is closed-form.
+
+    With ``presolve`` two kinds of rows are left out, both exactly (the set of ``z`` within
+    ``lb, ub`` that satisfy the rows is unchanged):
+
+    * a row no ``z`` within ``lb, ub`` can reach (``TV >= 0``, so its reach is closed-form);
+    * a row implied by another limit's row on the same side and variable. Two such rows
+      differ only in their coefficient ``c`` of ``T_p`` and their right-hand side ``r``; row
+      ``a`` implies row ``b`` within the bounds when ``max (c_b - c_a) T_p z <= r_b - r_a``
+      there (the same closed-form reach), asked with a margin for round-off. The test is
+      transitive and no two rows pass it both ways, so dropping every row implied by
+      another leaves rows that imply all the dropped ones.
     """
     L, nN = values.shape[0], values.shape[3]
     n = lin.shape[1]
-    m = 0
+    coefs = np.empty((L, 2, nN))
+    rhss = np.empty((L, 2, nN))
+    keep = np.ones((L, 2, nN), dtype=np.bool_)
+    half = np.zeros(nN)  # reach of T_p z over the bounds: half-width and mid-point terms
+    mid = np.zeros(nN)
+    if presolve:
+        for p in range(nN):
+            for s in range(nN):
+                half[p] += TV[p, s] * (0.5 * (ub[s] - lb[s]))
+                mid[p] += TV[p, s] * (0.5 * (ub[s] + lb[s]))
     for limit in range(L):
         for side in range(2):
             sign = 1.0 if side == 0 else -1.0
@@ -226,25 +244,62 @@ def position_rows(
                 coef = -sign * sens  # multiplies the row TV_p
                 dq = q0[p % n] - lin[p // n, p % n]
                 rhs = sign * bound - coef * dq
+                coefs[limit, side, p] = coef
+                rhss[limit, side, p] = rhs
                 if presolve:
-                    reach_half, reach_mid = 0.0, 0.0
-                    for s in range(nN):
-                        reach_half += TV[p, s] * (0.5 * (ub[s] - lb[s]))
-                        reach_mid += TV[p, s] * (0.5 * (ub[s] + lb[s]))
                     corner = scale[p] * ub[p] if side == 0 else -scale[p] * lb[p]
-                    reach = corner + abs(coef) * reach_half + coef * reach_mid
+                    reach = corner + abs(coef) * half[p] + coef * mid[p]
                     if not rhs < reach + 1e-9 * (1.0 + abs(rhs)):
+                        keep[limit, side, p] = False
+    if presolve and L > 1:
+        for side in range(2):
+            for p in range(nN):
+                for i in range(L):
+                    if not keep[i, side, p]:
                         continue
+                    for j in range(L):
+                        if j != i and _implies(coefs, rhss, half, mid, j, i, side, p):
+                            keep[i, side, p] = False
+                            break
+    m = 0
+    for limit in range(L):
+        for side in range(2):
+            sign = 1.0 if side == 0 else -1.0
+            for p in range(nN):
+                if not keep[limit, side, p]:
+                    continue
+                coef = coefs[limit, side, p]
                 for s in range(nN):
                     A[m, s] = coef * TV[p, s]
                 A[m, p] = sign * scale[p]
-                b[m] = rhs
+                b[m] = rhss[limit, side, p]
                 limit_of[m] = limit
                 node_of[m] = p // n
                 index_of[m] = p % n
                 key_of[m] = (2 * limit + side) * nN + p
                 m += 1
     return m
+
+
+@njit
+def _implies(
+    coefs: np.ndarray,
+    rhss: np.ndarray,
+    half: np.ndarray,
+    mid: np.ndarray,
+    a: int,
+    b: int,
+    side: int,
+    p: int,
+) -> bool:
+    """Whether limit ``a``'s row implies limit ``b``'s within the bounds.
+
+    Both rows are on the same side and variable ``p`` (:func:`position_rows`); the margin
+    must exceed a round-off allowance.
+    """
+    delta = coefs[b, side, p] - coefs[a, side, p]
+    gap = rhss[b, side, p] - rhss[a, side, p]
+    return abs(delta) * half[p] + delta * mid[p] <= gap - 1e-12 * (1.0 + abs(rhss[b, side, p]))
 
 
 @njit

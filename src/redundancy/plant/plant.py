@@ -172,6 +172,13 @@ class _Plant:
         self._flag_columns = np.r_[o["end_stop"], o["cavitation"], o["contact"]]
         self._flag_list = self._flag_columns.tolist()
         self._pump_column = o["pump_flow"].start
+        # the fault names of each pattern of raised flags, formed once (_faults)
+        kinds = ("end_stop", "contact", "cavitation")
+        self._fault_flags = [o[kind].start + i for kind in kinds for i in range(3)]
+        self._fault_labels = [f"{kind}:{name}" for kind in kinds for name in self.names] + [
+            "pump_overload"
+        ]
+        self._fault_names: dict[tuple[bool, ...], tuple[str, ...]] = {}
         self.t = 0.0
         self._ready = False
 
@@ -351,7 +358,7 @@ class _Plant:
             x, ref, self._tau(steps), base_input, self._params[moving], PRESSURE_LIMIT,
             SPEED_LIMIT,
         )
-        if bad.max() >= 0:
+        if (bad[0] if self.batch == 1 else bad.max()) >= 0:
             self._fail(t, bad, code, x_bad)
         self.t = t + steps * self.dt
         return self._sample(steps, y_last, y_max, y_sum, extra_faults)
@@ -388,27 +395,23 @@ class _Plant:
         )
 
     def _faults(self, y_max: np.ndarray, extra_faults) -> tuple:
-        o = OUTPUT_SLICES
         capacity = self.cylinders.supply.pump_flow * (1.0 + 1e-9)
         if extra_faults is None and self._quiet(y_max, capacity):
             return self._no_faults
-        pump_peak = y_max[:, o["pump_flow"].start]
-        flags = (
-            ("end_stop", y_max[:, o["end_stop"]] > 0.5),
-            ("contact", y_max[:, o["contact"]] > 0.5),
-            ("cavitation", y_max[:, o["cavitation"]] > 0.5),
-        )
-        overload = pump_peak > capacity
         faults = []
-        for b in range(self.batch):
-            names = [
-                f"{kind}:{self.names[i]}" for kind, mask in flags for i in range(3) if mask[b, i]
-            ]
-            if overload[b]:
-                names.append("pump_overload")
+        for b, row in enumerate(y_max.tolist()):
+            # which flags are up (end stop, contact, cavitation per joint) and the overload
+            pattern = tuple(row[i] > 0.5 for i in self._fault_flags) + (
+                row[self._pump_column] > capacity,
+            )
+            names = self._fault_names.get(pattern)
+            if names is None:
+                names = self._fault_names[pattern] = tuple(sorted(
+                    name for name, up in zip(self._fault_labels, pattern, strict=True) if up
+                ))
             if extra_faults is not None:
-                names.extend(extra_faults[b])
-            faults.append(tuple(sorted(names)))
+                names = tuple(sorted(names + tuple(extra_faults[b])))
+            faults.append(names)
         return tuple(faults)
 
     def _sample(self, steps, y_last, y_max, y_sum, extra_faults) -> PlantSample:

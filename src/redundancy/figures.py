@@ -177,8 +177,14 @@ def figure_path(path: str | os.PathLike[str]) -> Path:
 
 
 def save_figure(fig: Figure, path: str | os.PathLike[str]) -> Path:
-    """Save ``fig`` (creating missing folders) and return the file written."""
+    """Save ``fig`` (creating missing folders) and return the file written.
+
+    A figure laid out by a layout engine (constrained layout: the project's figures) is
+    saved as laid out; one without is cropped to its drawn extent (``bbox_inches="tight"``,
+    which costs a second draw).
+    """
     target = figure_path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(target, dpi=120, bbox_inches="tight")
+    crop = None if fig.get_layout_engine() is not None else "tight"
+    fig.savefig(target, dpi=120, bbox_inches=crop)
     return target

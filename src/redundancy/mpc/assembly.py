@@ -11,7 +11,8 @@ to these functions, which form the QP in one pass each, without temporaries:
 * :func:`merge_bounds`: the tightest velocity-level box bound of every variable, scaled;
 * :func:`position_rows`: the rows of the position-level box limits, their bounds linearised
   about the nodes with the forward-difference sensitivity;
-* :func:`node_rows`: the rows of a general row limit, each on one node's variables;
+* :func:`node_rows`: the rows of a general row limit, each on one node's variables
+  (:func:`packed_node_rows`: of the compiled ones, evaluated in the same call);
 * :func:`absent_as_infinite`: the QP's stand-ins for absent bounds as infinities, for the
   solver layer;
 * :func:`commanded_at_bound`: whether a solution has a limit at its bound on the commanded
@@ -30,7 +31,7 @@ import numpy as np
 
 from .._jit import njit
 from .._linalg import dot
-from ..limits.compiled import box_bounds
+from ..limits.compiled import box_bounds, row_count, row_values
 
 __all__ = [
     "absent_as_infinite",
@@ -39,6 +40,8 @@ __all__ = [
     "merge_bounds",
     "node_bounds",
     "node_rows",
+    "packed_node_rows",
+    "packed_row_count",
     "position_rows",
     "tracking_cost",
 ]
@@ -327,28 +330,121 @@ def node_rows(
     is clipped to ``infinity``. With ``presolve`` a row no ``z`` within ``lb, ub`` can reach
     is left out.
     """
-    N, k, n = G.shape
+    N, k, _ = G.shape
     m = start
     for r in range(N):
         for j in range(k):
-            rhs = min(h[r, j], infinity)
-            if presolve:
-                reach = 0.0
-                for i in range(n):
-                    g = G[r, j, i] * scale[i]
-                    p = r * n + i
-                    reach += abs(g) * (0.5 * (ub[p] - lb[p])) + g * (0.5 * (ub[p] + lb[p]))
-                if not rhs < reach + 1e-9 * (1.0 + abs(rhs)):
-                    continue
-            A[m, :] = 0.0
-            for i in range(n):
-                A[m, r * n + i] = G[r, j, i] * scale[i]
-            b[m] = rhs
-            node_of[m] = r
-            index_of[m] = j
-            key_of[m] = key_start + r * k + j
-            m += 1
+            m = _node_row(
+                G[r, j], h[r, j], r, j, key_start + r * k + j, scale, lb, ub, infinity,
+                presolve, m, A, b, node_of, index_of, key_of,
+            )
     return m
+
+
+@njit
+def packed_node_rows(
+    kinds: np.ndarray,
+    offsets: np.ndarray,
+    params: np.ndarray,
+    Q: np.ndarray,
+    levers: np.ndarray,
+    steps: np.ndarray,
+    scale: np.ndarray,
+    lb: np.ndarray,
+    ub: np.ndarray,
+    infinity: float,
+    presolve: bool,
+    start: int,
+    key_start: int,
+    label_start: int,
+    A: np.ndarray,
+    b: np.ndarray,
+    limit_of: np.ndarray,
+    node_of: np.ndarray,
+    index_of: np.ndarray,
+    key_of: np.ndarray,
+) -> tuple[int, int]:
+    """:func:`node_rows` of compiled row limits, their rows evaluated here, in one call.
+
+    Limit ``l`` (kind ``kinds[l]``, parameters ``params[offsets[l]:offsets[l + 1]]``, the
+    layout of :class:`~redundancy.limits.compiled.PackedLimits`) is evaluated at the nodes
+    ``Q (B, n)`` with levers ``levers`` and steps ``steps (B,)``
+    (:func:`~redundancy.limits.compiled.row_values`) and written as :func:`node_rows`
+    does, with ``label_start + l`` in ``limit_of``; the keys run on from ``key_start``, each
+    limit taking ``B k`` of them. Returns the next free row and the next key.
+    """
+    n = Q.shape[1]
+    m, key = start, key_start
+    for limit in range(kinds.shape[0]):
+        p = params[offsets[limit] : offsets[limit + 1]]
+        k = row_count(kinds[limit], p, n)
+        G = np.empty((k, n))
+        h = np.empty(k)
+        for r in range(Q.shape[0]):
+            G[:, :] = 0.0
+            row_values(kinds[limit], p, Q[r], levers[r], steps[r], G, h)
+            for j in range(k):
+                written = _node_row(
+                    G[j], h[j], r, j, key + r * k + j, scale, lb, ub, infinity, presolve, m,
+                    A, b, node_of, index_of, key_of,
+                )
+                if written > m:
+                    limit_of[m] = label_start + limit
+                m = written
+        key += Q.shape[0] * k
+    return m, key
+
+
+@njit
+def packed_row_count(kinds: np.ndarray, offsets: np.ndarray, params: np.ndarray, n: int) -> int:
+    """Rows per node of the compiled row limits of :func:`packed_node_rows`, all together."""
+    total = 0
+    for limit in range(kinds.shape[0]):
+        total += row_count(kinds[limit], params[offsets[limit] : offsets[limit + 1]], n)
+    return total
+
+
+@njit
+def _node_row(
+    g: np.ndarray,
+    h: float,
+    r: int,
+    j: int,
+    key: int,
+    scale: np.ndarray,
+    lb: np.ndarray,
+    ub: np.ndarray,
+    infinity: float,
+    presolve: bool,
+    m: int,
+    A: np.ndarray,
+    b: np.ndarray,
+    node_of: np.ndarray,
+    index_of: np.ndarray,
+    key_of: np.ndarray,
+) -> int:
+    """Row ``j`` of node ``r`` (``g (n,)``, ``h``) written at ``m``; returns the next free row.
+
+    The row is left out when the presolve drops it (:func:`node_rows`).
+    """
+    n = g.shape[0]
+    rhs = min(h, infinity)
+    if presolve:
+        reach = 0.0
+        for i in range(n):
+            coef = g[i] * scale[i]
+            p = r * n + i
+            reach += abs(coef) * (0.5 * (ub[p] - lb[p])) + coef * (0.5 * (ub[p] + lb[p]))
+        if not rhs < reach + 1e-9 * (1.0 + abs(rhs)):
+            return m
+    A[m, :] = 0.0
+    for i in range(n):
+        A[m, r * n + i] = g[i] * scale[i]
+    b[m] = rhs
+    node_of[m] = r
+    index_of[m] = j
+    key_of[m] = key
+    return m + 1
 
 
 @njit

@@ -72,7 +72,15 @@ from ..arm import PlanarArm
 from ..errors import InvalidInputError
 from ..limits import POSITION, BoxLimit, Configuration, Constraint, Limit
 from ..limits.compiled import PackedLimits
-from .assembly import merge_bounds, node_bounds, node_rows, position_rows, tracking_cost
+from .assembly import (
+    merge_bounds,
+    node_bounds,
+    node_rows,
+    packed_node_rows,
+    packed_row_count,
+    position_rows,
+    tracking_cost,
+)
 from .model import HorizonKinematics
 from .ticks import planned_positions
 
@@ -263,6 +271,8 @@ class HorizonQP:
         self._fixed_group = _BoxGroup([self.fixed[i] for i in self._varying], levers)
         self._coupled_group = _BoxGroup(self.coupled, levers)
         self._commanded_group = _BoxGroup(self.commanded_box, levers)
+        self._general_group = _RowGroup(self.general, levers)
+        self._commanded_row_group = _RowGroup(self.commanded_rows, levers)
         self.names = tuple(lim.name for lim in self.coupled + self.general + self.commanded_rows)
         """Names of the row limits, in the order of :attr:`row_limit`."""
         self.fixed_names = tuple(lim.name for lim in self.fixed + self.commanded_box)
@@ -365,14 +375,14 @@ class HorizonQP:
         nN = n * N
         lin = qbar[:N]
         config, perturbed = nodes or self._node_configurations(lin)
-        general = []
-        for lim in self.general:
-            G, h = _rows(lim, config, self._durations)  # (N, k, n), (N, k)
-            general.append((np.ascontiguousarray(G, dtype=float), np.asarray(h, dtype=float)))
-        for lim in self.commanded_rows:  # on the commanded interval: node 0's rows only
-            G, h = _rows(lim, _first(config), self._durations[:1])  # (1, k, n), (1, k)
-            general.append((np.ascontiguousarray(G, dtype=float), np.asarray(h, dtype=float)))
-        total = 2 * len(self.coupled) * nN + sum(h.size for _, h in general)
+        groups = (
+            (self._general_group, config, self._durations),  # every node
+            (self._commanded_row_group, _first(config), self._durations[:1]),  # node 0 only
+        )
+        evaluated = [group.evaluated(at, steps) for group, at, steps in groups]
+        total = 2 * len(self.coupled) * nN + sum(
+            group.capacity(at, rows) for (group, at, _), rows in zip(groups, evaluated, strict=True)
+        )
         A, b = np.empty((total, nN)), np.empty(total)
         limit, node, index, key = (np.empty(total, dtype=np.int64) for _ in range(4))
         m = 0
@@ -384,16 +394,26 @@ class HorizonQP:
                 values, q0, lin, self.TV_lim, self.scale, lb, ub, _SENSITIVITY_STEP, INFINITY,
                 presolve, A, b, limit, node, index, key,
             )
-        offset = len(self.coupled)
+        label = len(self.coupled)
         key_start = 2 * len(self.coupled) * nN
-        for gi, (G, h) in enumerate(general):
-            end = node_rows(
-                G, h, self.scale, lb, ub, INFINITY, presolve, m, key_start, A, b, node, index,
-                key,
-            )
-            limit[m:end] = offset + gi
-            key_start += h.size
-            m = end
+        for (group, at, steps), rows in zip(groups, evaluated, strict=True):
+            if group.packed is not None:
+                packed = group.packed
+                m, key_start = packed_node_rows(
+                    packed.kinds, packed.offsets, packed.params, at.q, group.levers(at), steps,
+                    self.scale, lb, ub, INFINITY, presolve, m, key_start, label, A, b, limit,
+                    node, index, key,
+                )
+            else:
+                for gi, (G, h) in enumerate(rows):
+                    end = node_rows(
+                        G, h, self.scale, lb, ub, INFINITY, presolve, m, key_start, A, b, node,
+                        index, key,
+                    )
+                    limit[m:end] = label + gi
+                    key_start += h.size
+                    m = end
+            label += len(group.limits)
         self.row_limit, self.row_node, self.row_index = limit[:m], node[:m], index[:m]
         self.row_key = key[:m]
         self.key_count = key_start
@@ -470,6 +490,50 @@ def _rows(limit: Limit, config: Configuration, steps: np.ndarray) -> Constraint:
     if limit.uses_levers and config.levers is None:
         return limit.rows(config, steps)
     return limit.rows_at(config, steps)
+
+
+class _RowGroup:
+    """Row limits written as horizon rows together.
+
+    When all are compiled (:attr:`Limit.kind` >= 0, with the horizon's levers when they use
+    levers) one kernel call evaluates and writes them
+    (:func:`~.assembly.packed_node_rows`, their parameters refreshed for those that observe
+    the plant); otherwise each is evaluated through its ``rows_at`` and written by
+    :func:`~.assembly.node_rows`.
+    """
+
+    def __init__(self, limits: list[Limit], levers: bool) -> None:
+        self.limits = limits
+        compiled = all(lim.kind >= 0 and (levers or not lim.uses_levers) for lim in limits)
+        self.packed = PackedLimits(limits) if limits and compiled else None
+
+    def levers(self, config: Configuration) -> np.ndarray:
+        """The levers the kernel reads (ones when the horizon has none)."""
+        return config.levers if config.levers is not None else np.ones_like(config.q)
+
+    def evaluated(
+        self, config: Configuration, steps: np.ndarray
+    ) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Each limit's rows ``(G (B, k, n), h (B, k))`` at ``config``.
+
+        A packed group returns none (its kernel evaluates them) and refreshes its parameters.
+        """
+        if self.packed is not None:
+            self.packed.refresh()
+            return []
+        out = []
+        for lim in self.limits:
+            G, h = _rows(lim, config, steps)
+            out.append((np.ascontiguousarray(G, dtype=float), np.asarray(h, dtype=float)))
+        return out
+
+    def capacity(self, config: Configuration, rows: list[tuple[np.ndarray, np.ndarray]]) -> int:
+        """Rows the group writes at ``config`` at most (``rows``: what :meth:`evaluated` gave)."""
+        if self.packed is None:
+            return sum(h.size for _, h in rows)
+        packed = self.packed
+        per_node = packed_row_count(packed.kinds, packed.offsets, packed.params, config.q.shape[1])
+        return per_node * config.q.shape[0]
 
 
 class _BoxGroup:

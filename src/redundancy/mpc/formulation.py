@@ -248,7 +248,6 @@ class HorizonQP:
         self.coupled: list[BoxLimit] = []
         self.general: list[Limit] = []
         self._constant: list[bool] = []
-        self._constant_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.commanded_box: list[BoxLimit] = []
         self.commanded_rows: list[Limit] = []
         for limit in commanded or []:
@@ -268,6 +267,12 @@ class HorizonQP:
                 self._constant.append(not limit.varies)
         levers = cylinders is not None
         self._varying = [i for i, constant in enumerate(self._constant) if not constant]
+        # which rows of the box bounds they fill: a slice when they are adjacent (no copy)
+        first, last = (self._varying[0], self._varying[-1] + 1) if self._varying else (0, 0)
+        self._varying_rows: slice | list[int] = (
+            slice(first, last) if list(range(first, last)) == self._varying else self._varying
+        )
+        self._bound_buffers: tuple[np.ndarray, np.ndarray] | None = None
         self._fixed_group = _BoxGroup([self.fixed[i] for i in self._varying], levers)
         self._coupled_group = _BoxGroup(self.coupled, levers)
         self._commanded_group = _BoxGroup(self.commanded_box, levers)
@@ -338,22 +343,13 @@ class HorizonQP:
             self.bound_limit = np.full((2, nN), -1)
             return np.full(nN, -INFINITY), np.full(nN, INFINITY)
         config = (nodes or self._node_configurations(qbar[: self.N]))[0]
-        lo, hi = np.empty((count, nN)), np.empty((count, nN))
-        for i, constant in enumerate(self._constant):
-            if constant:
-                cached = self._constant_cache.get(i)
-                if cached is None:
-                    a, b = self.fixed[i].bounds(Configuration(qbar[:1]), self._d[0])
-                    cached = (np.tile(a[0], self.N), np.tile(b[0], self.N))
-                    self._constant_cache[i] = cached
-                lo[i], hi[i] = cached
+        lo, hi = self._bound_rows(qbar)
         if self._varying:
             values = self._fixed_group.values(config, self._durations)  # (L, 2, N, n)
-            hi[self._varying] = values[:, 0].reshape(-1, nN)
-            lo[self._varying] = values[:, 1].reshape(-1, nN)
+            hi[self._varying_rows] = values[:, 0].reshape(-1, nN)
+            lo[self._varying_rows] = values[:, 1].reshape(-1, nN)
         if self.commanded_box:
             first = len(self.fixed)
-            lo[first:], hi[first:] = -np.inf, np.inf  # the later intervals: not bounded
             values = self._commanded_group.values(_first(config), self._durations[:1])
             hi[first:, :n] = values[:, 0, 0]
             lo[first:, :n] = values[:, 1, 0]
@@ -361,6 +357,24 @@ class HorizonQP:
         self.bound_limit = np.empty((2, nN), dtype=np.int64)
         merge_bounds(lo, hi, self.scale, INFINITY, lb, ub, self.bound_limit)
         return lb, ub
+
+    def _bound_rows(self, qbar: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The box limits' lower and upper bounds ``(L, nN)`` that :meth:`_simple_bounds` merges.
+
+        Kept from build to build: the rows of the constant limits are filled once (at the
+        first build's configuration, the first interval's duration, for every node), and
+        the commanded limits' later intervals once as unbounded; each build overwrites the
+        rest.
+        """
+        if self._bound_buffers is None:
+            nN, count = self.n * self.N, len(self.fixed) + len(self.commanded_box)
+            lo, hi = np.full((count, nN), -np.inf), np.full((count, nN), np.inf)
+            for i, constant in enumerate(self._constant):
+                if constant:
+                    a, b = self.fixed[i].bounds(Configuration(qbar[:1]), self._d[0])
+                    lo[i], hi[i] = np.tile(a[0], self.N), np.tile(b[0], self.N)
+            self._bound_buffers = (lo, hi)
+        return self._bound_buffers
 
     def _rows(
         self,

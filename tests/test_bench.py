@@ -387,3 +387,24 @@ def test_the_tracking_check_flags_what_lags_the_best_reactive_method_on_its_own_
     assert lag["best_method"] == "qp-dls" and abs(lag["best_mm"] - 5.0) < 1e-9
     assert "2 episodes over 2x the best reactive QP method" in format_lagging(lags)
     assert format_lagging([]).startswith("tracking check: no episode over")
+
+
+def test_a_sweep_skips_the_precompile_once_the_kernels_are_marked_ready(tmp_path, monkeypatch):
+    import redundancy.bench.runner as runner
+    from redundancy._jit import COMPILED, kernel_cache_dir
+    from redundancy.bench import Grid
+    from redundancy.precompile import precompile, precompiled
+
+    precompile()  # the session has compiled them (conftest): this only leaves the marker
+    assert precompiled()
+    if COMPILED:
+        assert (kernel_cache_dir() / "precompiled").is_file()
+    calls = []
+    monkeypatch.setattr(runner, "precompile", lambda: calls.append(1))
+    grid = Grid(methods=("pinv",), trajectories=("hold",), sizes=("nominal",), duration=0.2,
+                settle=0.1, sea_states=("still",), seeds=2)
+    run_sweep(grid.scenarios(), tmp_path / "ready", workers=2, progress=False)
+    assert calls == []
+    monkeypatch.setattr(runner, "precompiled", lambda: False)  # a cache without the marker
+    run_sweep(grid.scenarios(), tmp_path / "cold", workers=2, progress=False)
+    assert calls == [1]

@@ -39,7 +39,16 @@ from typing import Any, TypeVar
 
 from ._compile import cache_dir
 
-__all__ = ["COMPILED", "KEEP_BUILDS", "KERNEL_CACHE_ENV", "dual", "njit", "overload", "prange"]
+__all__ = [
+    "COMPILED",
+    "KEEP_BUILDS",
+    "KERNEL_CACHE_ENV",
+    "dual",
+    "kernel_cache_dir",
+    "njit",
+    "overload",
+    "prange",
+]
 
 KEEP_BUILDS = 3
 """Compiled-kernel directories kept (the most recently used; older ones are evicted)."""
@@ -114,6 +123,14 @@ if _numba is not None and not os.environ.get("NUMBA_CACHE_DIR"):
     _directory = _numba_cache_dir()
     if _directory is not None:
         _numba.config.CACHE_DIR = str(_directory)
+
+def kernel_cache_dir() -> Path | None:
+    """The folder numba caches the compiled kernels in (``None`` without numba)."""
+    if _numba is None:
+        return None
+    folder = getattr(_numba.config, "CACHE_DIR", "")
+    return Path(folder) if folder else None
+
 
 COMPILED: bool = _numba is not None and os.environ.get("NUMBA_DISABLE_JIT", "0") in ("", "0")
 """Whether the hot loops run compiled (numba present and not disabled)."""

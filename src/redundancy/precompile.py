@@ -11,13 +11,15 @@ or ``python -m redundancy.precompile``).
 
 from __future__ import annotations
 
+import contextlib
 import time
+from pathlib import Path
 
 import numpy as np
 
-from ._jit import COMPILED
+from ._jit import COMPILED, kernel_cache_dir
 
-__all__ = ["precompile"]
+__all__ = ["precompile", "precompiled"]
 
 _DONE = False
 
@@ -54,7 +56,29 @@ def precompile() -> float:
     samples[:, 2] = 9.81
     MotionReferenceUnit(0.01).run(np.zeros((4, 3)), samples)
     _DONE = True
+    marker = _marker()
+    if marker is not None:
+        with contextlib.suppress(OSError):
+            marker.touch()
     return time.perf_counter() - start
+
+
+def precompiled() -> bool:
+    """Whether :func:`precompile` has completed for these sources (in any process).
+
+    A completed run leaves a marker in the kernels' cache folder, which is keyed by the
+    sources (:mod:`redundancy._jit`), so an edit of any compiled module clears it. Without
+    numba there is nothing to compile: True.
+    """
+    if not COMPILED or _DONE:
+        return True
+    marker = _marker()
+    return marker is not None and marker.is_file()
+
+
+def _marker() -> Path | None:
+    folder = kernel_cache_dir()
+    return None if folder is None else folder / "precompiled"
 
 
 def main() -> None:

@@ -29,7 +29,7 @@ from typing import Any
 from .._validation import check_choice
 from ..episode import METRIC_NAMES, SCENARIO_COLUMNS, Scenario, run_episode
 from ..errors import InvalidInputError, RedundancyError
-from ..precompile import precompile
+from ..precompile import precompile, precompiled
 from .store import ResultsStore
 
 __all__ = [
@@ -180,7 +180,8 @@ def run_sweep(
         store.save(scenario.key, row)
         bar.update(1)
 
-    if episode is episode_row and len(todo) > 1 and (executor == "dask" or workers > 1):
+    parallel = executor == "dask" or workers > 1
+    if episode is episode_row and len(todo) > 1 and parallel and not precompiled():
         precompile()  # once here, not once per worker (each would compile the same kernels)
     try:
         if not todo:

@@ -66,9 +66,11 @@ def precompile() -> float:
 def precompiled() -> bool:
     """Whether :func:`precompile` has completed for these sources (in any process).
 
-    A completed run leaves a marker in the kernels' cache folder, which is keyed by the
-    sources (:mod:`redundancy._jit`), so an edit of any compiled module clears it. Without
-    numba there is nothing to compile: True.
+    A completed run leaves a marker in the kernels' cache folder. The project's folder is
+    keyed by the sources (:mod:`redundancy._jit`), so an edit of any compiled module starts
+    one without the marker; a folder the user names with ``NUMBA_CACHE_DIR`` is not, and a
+    stale marker there only lets workers compile what is missing themselves. Without numba
+    there is nothing to compile: True.
     """
     if not COMPILED or _DONE:
         return True

@@ -414,7 +414,7 @@ class HorizonQP:
             if group.packed is not None:
                 packed = group.packed
                 m, key_start = packed_node_rows(
-                    packed.kinds, packed.offsets, packed.params, at.q, group.levers(at), steps,
+                    packed.kinds, packed.offsets, packed.params, at.q, _kernel_levers(at), steps,
                     self.scale, lb, ub, INFINITY, presolve, m, key_start, label, A, b, limit,
                     node, index, key,
                 )
@@ -506,6 +506,11 @@ def _rows(limit: Limit, config: Configuration, steps: np.ndarray) -> Constraint:
     return limit.rows_at(config, steps)
 
 
+def _kernel_levers(config: Configuration) -> np.ndarray:
+    """The levers the packed kernels read at ``config`` (ones when the horizon has none)."""
+    return config.levers if config.levers is not None else np.ones_like(config.q)
+
+
 class _RowGroup:
     """Row limits written as horizon rows together.
 
@@ -520,10 +525,6 @@ class _RowGroup:
         self.limits = limits
         compiled = all(lim.kind >= 0 and (levers or not lim.uses_levers) for lim in limits)
         self.packed = PackedLimits(limits) if limits and compiled else None
-
-    def levers(self, config: Configuration) -> np.ndarray:
-        """The levers the kernel reads (ones when the horizon has none)."""
-        return config.levers if config.levers is not None else np.ones_like(config.q)
 
     def evaluated(
         self, config: Configuration, steps: np.ndarray
@@ -573,7 +574,7 @@ class _BoxGroup:
         if self.compiled:
             packed = self.packed
             packed.refresh()
-            levers = config.levers if config.levers is not None else np.ones_like(config.q)
+            levers = _kernel_levers(config)
             target = out if not self.python else np.empty((len(self.compiled), 2, B, n))
             node_bounds(
                 packed.kinds, packed.offsets, packed.params, config.q, levers, steps, target

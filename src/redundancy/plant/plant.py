@@ -169,12 +169,12 @@ class _Plant:
         self._squeeze = False
         self._no_faults = ((),) * self.batch
         o = OUTPUT_SLICES
-        self._flag_columns = np.r_[o["end_stop"], o["cavitation"], o["contact"]]
-        self._flag_list = self._flag_columns.tolist()
         self._pump_column = o["pump_flow"].start
-        # the fault names of each pattern of raised flags, formed once (_faults)
+        # the flag outputs (end stop, contact, cavitation per joint), and the fault names of
+        # each pattern of raised flags, formed once (_faults)
         kinds = ("end_stop", "contact", "cavitation")
-        self._fault_flags = [o[kind].start + i for kind in kinds for i in range(3)]
+        self._flag_list = [o[kind].start + i for kind in kinds for i in range(3)]
+        self._flag_columns = np.array(self._flag_list)
         self._fault_labels = [f"{kind}:{name}" for kind in kinds for name in self.names] + [
             "pump_overload"
         ]
@@ -401,7 +401,7 @@ class _Plant:
         faults = []
         for b, row in enumerate(y_max.tolist()):
             # which flags are up (end stop, contact, cavitation per joint) and the overload
-            pattern = tuple(row[i] > 0.5 for i in self._fault_flags) + (
+            pattern = tuple(row[i] > 0.5 for i in self._flag_list) + (
                 row[self._pump_column] > capacity,
             )
             names = self._fault_names.get(pattern)

@@ -284,3 +284,113 @@ def test_limited_when_a_limit_is_active_but_the_task_is_met(method):
     assert res.status is Status.LIMITED
     assert res.task_residual < 1e-12
     assert any(a.name == "joint_position" and a.index == 0 for a in res.active_limits)
+
+
+def test_active_limits_are_the_ones_an_independent_solver_finds_active():
+    """The step's named active limits against daqp's duals on the same QP (``build``).
+
+    Random problems over the whole joint range, |xdot| ~ 0.3 m/s (many with active rows).
+    qp-dls's built QP is its whole step, so the duals of a second solver name the active
+    limits independently of the step's own naming: every limit daqp finds clearly active is
+    reported, nothing reported is inactive there, and the margins are ``h - g^T qdot``.
+    """
+    qpsolvers = pytest.importorskip("qpsolvers")
+    if "daqp" not in qpsolvers.available_solvers:
+        pytest.skip("daqp not installed")
+    r = make_resolver("qp-dls", ARM)
+    rng = np.random.default_rng(7)
+    rows_seen = 0
+    for _ in range(300):
+        q = LO + rng.uniform(size=3) * (HI - LO)
+        xdot = rng.normal(size=2) * 0.3
+        r.reset()
+        res = r.step(q, xdot, DT)
+        built = r.build(q, xdot, DT)
+        qp = built.qp
+        finite = np.isfinite(qp.h)
+        problem = qpsolvers.Problem(
+            qp.H, qp.f, qp.G[finite], qp.h[finite], lb=qp.lb, ub=qp.ub
+        )
+        sol = qpsolvers.solve_problem(problem, solver="daqp", primal_tol=1e-12)
+        assert sol.found
+        np.testing.assert_allclose(res.qdot, sol.x, atol=1e-7)
+        z = np.zeros(qp.h.shape[0])
+        z[finite] = sol.z
+        clear, weak = 1e-6, TOLERANCES.dual
+        reference = {(built.upper_owner[i], i) for i in range(3) if sol.z_box[i] > clear}
+        reference |= {(built.lower_owner[i], i) for i in range(3) if sol.z_box[i] < -clear}
+        reference |= {(built.row_owner[j], built.row_index[j]) for j in np.flatnonzero(z > clear)}
+        possible = {(built.upper_owner[i], i) for i in range(3) if sol.z_box[i] > weak / 10}
+        possible |= {(built.lower_owner[i], i) for i in range(3) if sol.z_box[i] < -weak / 10}
+        possible |= {
+            (built.row_owner[j], built.row_index[j]) for j in np.flatnonzero(z > weak / 10)
+        }
+        named = {(a.name, a.index) for a in res.active_limits}
+        assert reference - {("", i) for i in range(3)} <= named <= possible, (q, xdot)
+        allowed = (Status.LIMITED if named else Status.MET, Status.TASK_RELAXED)
+        assert res.status in allowed
+        for a in res.active_limits:
+            if a.name in built.row_owner:
+                j = next(
+                    j for j in range(len(built.row_owner))
+                    if built.row_owner[j] == a.name and built.row_index[j] == a.index
+                )
+                assert a.margin == pytest.approx(qp.h[j] - qp.G[j] @ res.qdot, abs=1e-12)
+                rows_seen += 1
+            else:
+                assert abs(a.margin) < 1e-9
+    assert rows_seen > 0  # the workload exercises row limits, not only bounds
+
+
+
+_FLOOR_SCRIPT = """
+import numpy as np
+import redundancy as rd
+import redundancy.resolvers.lexicographic as lexicographic
+from redundancy.resolvers import resolve
+calls = []
+solve = lexicographic.qp_solve
+def counted(*args):
+    calls.append(1)
+    return solve(*args)
+lexicographic.qp_solve = counted
+q = np.array([1.6967957180353606, -1.8325765090621546, 0.17985820269731906])
+xdot = np.array([-0.7524267885139159, -0.10776040738300297])
+arm = rd.thesis_arm()
+new = resolve("qp-pinv", arm, q, xdot, 0.01)
+print(len(calls), new.status.name, *new.qdot.tolist())
+calls.clear()
+lexicographic.PROX_FLOOR = 0.0
+old = resolve("qp-pinv", arm, q, xdot, 0.01)
+print(len(calls), old.status.name, *old.qdot.tolist())
+"""
+
+
+def test_level_one_ends_at_the_round_off_floor():
+    """Level 1's proximal iterations stop when ``J x`` only drifts by round-off.
+
+    At this configuration (found on the hard workload) the move of ``J x`` per iteration
+    settles at about 2.4e-13, above the convergence threshold 1e-13 (1 + |xdot|): without the
+    floor rule (``PROX_FLOOR = 0``) the step runs all 50 iterations (52 solves) for a change of
+    round-off size. The solves are counted with the same source interpreted
+    (``NUMBA_DISABLE_JIT=1``, in a subprocess), where the solver call can be wrapped.
+    """
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    run = subprocess.run(
+        [sys.executable, "-c", _FLOOR_SCRIPT], env=env, capture_output=True, text=True,
+        check=True, timeout=120,
+    )
+    new, old = (line.split() for line in run.stdout.strip().splitlines())
+    assert new[1] == old[1] == "TASK_RELAXED"
+    assert int(new[0]) <= 8 < 50 < int(old[0])
+    np.testing.assert_allclose(
+        np.array(new[2:], dtype=float), np.array(old[2:], dtype=float), atol=1e-10
+    )
+    q = np.array([1.6967957180353606, -1.8325765090621546, 0.17985820269731906])
+    xdot = np.array([-0.7524267885139159, -0.10776040738300297])
+    compiled = resolve("qp-pinv", ARM, q, xdot, DT)
+    np.testing.assert_allclose(compiled.qdot, np.array(new[2:], dtype=float), atol=1e-12)

@@ -58,6 +58,7 @@ __all__ = [
     "MET",
     "TASK_RELAXED",
     "TASK_SCALE_CAP",
+    "active_entries",
     "condition_weights",
     "prepare",
     "qp_terms",
@@ -487,8 +488,16 @@ def solve_step(
 
 HEADER = 12
 """Integer header of ``ints``: n, m, compiled limits L, their rows, then reserved."""
-OUT_STATUS, OUT_RESIDUAL, OUT_ITERATIONS, OUT_WARM_COUNT, OUT_ROWS, OUT_CAPACITY = range(6)
-OUT_HEADER = 6
+(
+    OUT_STATUS,
+    OUT_RESIDUAL,
+    OUT_ITERATIONS,
+    OUT_WARM_COUNT,
+    OUT_ROWS,
+    OUT_CAPACITY,
+    OUT_ACTIVE_COUNT,
+) = range(7)
+OUT_HEADER = 7
 
 
 def pack(
@@ -580,7 +589,8 @@ def no_extra(n: int, m: int, J: np.ndarray | None = None) -> np.ndarray:
 
 def out_size(n: int, m: int, capacity: int) -> int:
     """Length of the ``out`` buffer of :func:`step` for ``capacity`` rows."""
-    return OUT_HEADER + m * n + 6 * n + capacity * (n + 3) + 2 * n + capacity
+    warm = 2 * n + capacity
+    return OUT_HEADER + m * n + 6 * n + capacity * (n + 3) + warm + 3 * warm
 
 
 def out_buffer(n: int, m: int, capacity: int) -> np.ndarray:
@@ -592,10 +602,11 @@ def out_buffer(n: int, m: int, capacity: int) -> np.ndarray:
 
 @njit
 def out_views(out: np.ndarray, n: int, m: int) -> tuple:
-    """Views of ``out``: ``(J, x, z_box, lo, hi, owner, z, h, row_owner, G, warm)``.
+    """Views of ``out``: ``(J, x, z_box, lo, hi, owner, z, h, row_owner, G, warm, active)``.
 
     ``owner`` holds the lower sides' owners, then the upper sides'; owners are limit indices
-    (``-1`` none) stored as floats.
+    (``-1`` none) stored as floats. ``active`` ``(2 n + K, 3)`` holds the last step's active
+    limits (:func:`active_entries`; ``out[OUT_ACTIVE_COUNT]`` of them).
     """
     K = int(out[OUT_CAPACITY])
     o = OUT_HEADER
@@ -613,7 +624,9 @@ def out_views(out: np.ndarray, n: int, m: int) -> tuple:
     G = out[o + 3 * K : o + 3 * K + K * n].reshape((K, n))
     o += 3 * K + K * n
     warm = out[o : o + 2 * n + K]
-    return J, x, z_box, lo, hi, owner, z, h, row_owner, G, warm
+    o += 2 * n + K
+    active = out[o : o + 3 * (2 * n + K)].reshape((2 * n + K, 3))
+    return J, x, z_box, lo, hi, owner, z, h, row_owner, G, warm, active
 
 
 def step(
@@ -639,7 +652,7 @@ def step(
         return -1
     n, m = ints[0], ints[1]
     spec = unpack(data, ints)
-    J, x, z_box, lo, hi, owner, z, h, row_owner, G, warm_o = out_views(out, n, m)
+    J, x, z_box, lo, hi, owner, z, h, row_owner, G, warm_o, entries = out_views(out, n, m)
     count = int(out[OUT_WARM_COUNT])
     floats, ints = scratch_size(n, m, int(out[OUT_CAPACITY]))
     work = np.empty(floats)
@@ -659,7 +672,66 @@ def step(
     for i in range(count):
         warm_o[i] = active[i]
     out[OUT_WARM_COUNT] = count
+    named = 0
+    if status == LIMITED or status == TASK_RELAXED:
+        named = active_entries(
+            int(spec[11][O_METHOD]) >= QP_PINV, x, z_box, lo, hi, owner, z, h, row_owner, G, k,
+            entries,
+        )
+    out[OUT_ACTIVE_COUNT] = named
     return status
+
+
+@njit
+def active_entries(
+    by_dual: bool, x: np.ndarray, z_box: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+    owner: np.ndarray, z: np.ndarray, h: np.ndarray, row_owner: np.ndarray, G: np.ndarray,
+    k: int, entries: np.ndarray,
+) -> int:
+    """The active limits of a step as ``(limit, index, margin)`` rows of ``entries``; their count.
+
+    A QP method's limit is active when its multiplier exceeds the dual tolerance (a bound of
+    joint ``i``: ``index = i``; a row: ``index`` counts that limit's rows from 0). The other
+    methods have no multipliers: a bound they meet (to ``1e-12`` relative) is active. The
+    margin is ``h - g^T x`` (``hi - x`` or ``x - lo`` for a bound), in the limit's unit. Sides
+    without an owning limit are left out. Order: per joint the upper then the lower bound,
+    then the rows.
+    """
+    n = x.shape[0]
+    count = 0
+    for i in range(n):
+        if by_dual:
+            upper = z_box[i] > _DUAL
+            lower = z_box[i] < -_DUAL
+        else:
+            upper = abs(x[i] - hi[i]) <= 1e-12 * (1.0 + abs(hi[i]))
+            lower = abs(x[i] - lo[i]) <= 1e-12 * (1.0 + abs(lo[i]))
+        if upper and owner[n + i] >= 0.0:
+            entries[count, 0] = owner[n + i]
+            entries[count, 1] = i
+            entries[count, 2] = hi[i] - x[i]
+            count += 1
+        if lower and owner[i] >= 0.0:
+            entries[count, 0] = owner[i]
+            entries[count, 1] = i
+            entries[count, 2] = x[i] - lo[i]
+            count += 1
+    if not by_dual:
+        return count
+    for j in range(k):
+        if not z[j] > _DUAL:
+            continue
+        first = j  # the limit's first row: its rows are contiguous
+        while first > 0 and row_owner[first - 1] == row_owner[j]:
+            first -= 1
+        margin = h[j]
+        for i in range(n):
+            margin -= G[j, i] * x[i]
+        entries[count, 0] = row_owner[j]
+        entries[count, 1] = j - first
+        entries[count, 2] = margin
+        count += 1
+    return count
 
 
 step_compiled = njit(step)

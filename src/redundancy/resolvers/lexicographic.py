@@ -35,7 +35,14 @@ from .._jit import dual, njit
 from .._linalg import norm, residual_norm
 from ..backends.bridge import qp_scratch_size, qp_solve
 
-__all__ = ["PROX_ITERATIONS", "PROX_WEIGHT", "lexicographic", "lexicographic_scratch_size"]
+__all__ = [
+    "PROX_CONVERGED",
+    "PROX_FLOOR",
+    "PROX_ITERATIONS",
+    "PROX_WEIGHT",
+    "lexicographic",
+    "lexicographic_scratch_size",
+]
 
 PROX_ITERATIONS = 50
 """Largest number of proximal iterations of level 1."""
@@ -44,6 +51,14 @@ PROX_WEIGHT = 1e-4
 error converges by about that factor per iteration, large enough to keep ``H`` well conditioned."""
 EXACT = 1e-9
 """The task counts as met when ``||J x - xdot*|| <= EXACT (1 + ||xdot*||)``."""
+PROX_CONVERGED = 1e-13
+"""Level 1 has converged when an iteration moves ``J x`` by at most this times
+``1 + ||xdot*||``."""
+PROX_FLOOR = 1e-10
+"""Below this move of ``J x`` (times ``1 + ||xdot*||``), an iteration that does not halve the
+previous move has reached the round-off floor of the solves and ends level 1 too: there the
+iterate only drifts by the same round-off every iteration (about ``2e-13`` on the thesis arm),
+and the remaining iterations up to :data:`PROX_ITERATIONS` would change nothing."""
 
 
 @njit
@@ -151,6 +166,8 @@ def lexicographic(
     found = False
     count = 0
     start = active
+    scale = 1.0 + norm(xdot)
+    previous = math.inf
     for _ in range(PROX_ITERATIONS):
         for i in range(n):
             f1[i] = -Jt_xdot[i] - mu * d[i] * xk[i]
@@ -173,8 +190,12 @@ def lexicographic(
         for j in range(count):
             kept[j] = start[j]
         found = True
-        if residual_norm(J, moved_by, xdot[:0]) <= 1e-13 * (1.0 + norm(xdot)):
+        moved = residual_norm(J, moved_by, xdot[:0])
+        if moved <= PROX_CONVERGED * scale or (
+            moved <= PROX_FLOOR * scale and moved > 0.5 * previous
+        ):
             break
+        previous = moved
     if not found:
         for i in range(n):
             x[i] = 0.0

@@ -38,7 +38,7 @@ from .._jit import COMPILED
 from .._validation import as_matrix, as_scalar, as_vector, check_options
 from ..actuators import CylinderSet, cylinder_levers_batch, thesis_cylinders
 from ..arm import PlanarArm
-from ..backends import TOLERANCES, SolveLimits, Workspace, make_workspace
+from ..backends import SolveLimits, Workspace, make_workspace
 from ..errors import InvalidInputError, UnknownChoiceError
 from ..limits import (
     POSITION,
@@ -56,7 +56,7 @@ from . import kernels
 from .classic import FIXED, MANIPULABILITY, SINGULAR_VALUE
 from .problem import ResolverProblem
 from .registry import defaults, method_spec
-from .result import ActiveLimit, Resolution, Status
+from .result import ActiveEntries, Resolution, Status
 
 __all__ = ["Resolver", "make_resolver", "resolve"]
 
@@ -180,6 +180,7 @@ class Resolver:
         views = getattr(kernels.out_views, "py_func", kernels.out_views)
         self._views = views(self._out, self.n, self.m)
         self._x = self._views[1]
+        self._entries = self._views[11]
 
     # ------------------------------------------------------------------ construction
     def _make_weights(self, weights: object, vmax: np.ndarray | None) -> np.ndarray:
@@ -480,38 +481,15 @@ class Resolver:
         t2 = time.perf_counter()
         if code < 0:
             self._reject(q, xdot, dt)
-        x = self._x.copy()
-        active = self._active(x) if code == 1 or code == 2 else ()
+        count = int(out.item(kernels.OUT_ACTIVE_COUNT))  # named by the kernel (active_entries)
+        active = ActiveEntries(self._names, self._entries[:count].copy()) if count else ()
         message = ""
         if code == 3 and self.workspace is not None and self.workspace.last is not None:
             message = self.workspace.last.message
         return Resolution(
-            x, _STATUS[code], out.item(kernels.OUT_RESIDUAL), active, t1 - t0, t2 - t1,
-            int(out.item(kernels.OUT_ITERATIONS)), message,
+            self._x.copy(), _STATUS[code], out.item(kernels.OUT_RESIDUAL), active, t1 - t0,
+            t2 - t1, int(out.item(kernels.OUT_ITERATIONS)), message,
         )
-
-    def _active(self, x: np.ndarray) -> tuple[ActiveLimit, ...]:
-        """Name the limits whose multipliers are positive (or, for condition, that it hit)."""
-        _, _, z_box, lo, hi, owner, z, h, row_owner, G, _ = self._views
-        lo_owner, hi_owner = owner[: self.n], owner[self.n :]
-        k = int(self._out[kernels.OUT_ROWS])
-        z, h, row_owner, G = z[:k], h[:k], row_owner[:k], G[:k]
-        names = self._names
-        tol = TOLERANCES.dual
-        active = []
-        by_dual = self.spec.kind == "qp"
-        for i in range(self.n):
-            upper = z_box[i] > tol if by_dual else abs(x[i] - hi[i]) <= 1e-12 * (1 + abs(hi[i]))
-            lower = z_box[i] < -tol if by_dual else abs(x[i] - lo[i]) <= 1e-12 * (1 + abs(lo[i]))
-            if upper and hi_owner[i] >= 0:
-                active.append(ActiveLimit(names[int(hi_owner[i])], i, float(hi[i] - x[i])))
-            if lower and lo_owner[i] >= 0:
-                active.append(ActiveLimit(names[int(lo_owner[i])], i, float(x[i] - lo[i])))
-        for j in np.flatnonzero(z > tol).tolist() if by_dual else ():
-            owner = int(row_owner[j])
-            first = self._first_row(owner, row_owner)
-            active.append(ActiveLimit(names[owner], j - first, float(h[j] - G[j] @ x)))
-        return tuple(active)
 
     def _first_row(self, owner: int, row_owner: np.ndarray) -> int:
         """Index of limit ``owner``'s first row among this step's rows ``row_owner``."""

@@ -7,7 +7,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["ActiveLimit", "Resolution", "Status"]
+__all__ = ["ActiveEntries", "ActiveLimit", "Resolution", "Status"]
 
 
 class Status(enum.Enum):
@@ -48,6 +48,30 @@ class ActiveLimit(NamedTuple):
     margin: float
 
 
+class ActiveEntries:
+    """A step's active limits as the compiled step found them, named when first read.
+
+    Args:
+        names: The resolver's limit names, indexed by the entries' first column.
+        entries: ``(count, 3)`` rows ``(limit, index, margin)``
+            (:func:`redundancy.resolvers.kernels.active_entries`), owned by this object.
+    """
+
+    __slots__ = ("names", "entries")
+
+    def __init__(self, names: tuple[str, ...], entries: np.ndarray) -> None:
+        self.names = names
+        self.entries = entries
+
+    def named(self) -> tuple[ActiveLimit, ...]:
+        """The entries as :class:`ActiveLimit` tuples."""
+        names = self.names
+        return tuple(
+            ActiveLimit(names[int(limit)], int(index), margin)
+            for limit, index, margin in self.entries.tolist()
+        )
+
+
 class Resolution:
     """Result of one resolution step (treat as read-only).
 
@@ -70,7 +94,7 @@ class Resolution:
         "qdot",
         "status",
         "task_residual",
-        "active_limits",
+        "_active",
         "build_time",
         "solve_time",
         "iterations",
@@ -82,7 +106,7 @@ class Resolution:
         qdot: np.ndarray,
         status: Status,
         task_residual: float,
-        active_limits: tuple[ActiveLimit, ...] = (),
+        active_limits: tuple[ActiveLimit, ...] | ActiveEntries = (),
         build_time: float = 0.0,
         solve_time: float = 0.0,
         iterations: int = 0,
@@ -91,7 +115,7 @@ class Resolution:
         self.qdot = qdot
         self.status = status
         self.task_residual = task_residual
-        self.active_limits = active_limits
+        self._active = active_limits
         self.build_time = build_time
         self.solve_time = solve_time
         self.iterations = iterations
@@ -104,6 +128,14 @@ class Resolution:
             f"status={self.status.name}, "
             f"task_residual={self.task_residual:.3g}, active_limits={names})"
         )
+
+    @property
+    def active_limits(self) -> tuple[ActiveLimit, ...]:
+        """The active limit rows with their margins (named on first access)."""
+        active = self._active
+        if isinstance(active, ActiveEntries):
+            active = self._active = active.named()
+        return active
 
     @property
     def ok(self) -> bool:

@@ -86,15 +86,20 @@ def test_oracle_reports_the_true_motion_and_its_true_future():
     np.testing.assert_allclose(sensed.forecast[k], want, atol=1e-12)
 
 
-def test_platform_sensing_is_the_delayed_pose_within_the_encoder_figures():
+def test_platform_readings_are_the_delayed_pose_and_sensing_brings_them_forward():
+    """The readings hold the pose of 2 ms earlier within the encoder figures; the sensed pose
+    is the reading brought forward over its age, near the pose now."""
+    from redundancy.episode.sensing.platform import platform_readings
+
     sc = _scenario("platform", duration=3.0)
     truth = true_base_motion(sc.sea_state, sc.seed, sc.dt, sc.steps, sc.warmup)
     sensed = sense_base(truth, sc)
+    reading, _ = platform_readings(sc.sea_state, sc.seed, sc.dt, sc.steps, sc.warmup)
     sensor = PlatformSensor()  # the source's figures: 1 kHz, 2 ticks, 2 um noise, 2 um quantum
     delay = sensor.latency / sensor.rate
     t = truth.offset + np.arange(sc.steps) * DT
     seen = truth.motion_source.sample(t - delay).pose  # the pose the legs had 2 ms earlier
-    error = sensed.pose - seen
+    error = reading - seen
     platform = StewartPlatform.thesis()
     # per pose: quantisation at most sum_i |J^-1_ci| q / 2, plus 5 sigma of the encoder noise
     bound = np.empty_like(error)
@@ -108,28 +113,36 @@ def test_platform_sensing_is_the_delayed_pose_within_the_encoder_figures():
     # the noise is really there, at its size: RMS within 40 % of the noise and quantum RMS
     total = np.sqrt(noise_sd**2 + (sensor.resolution**2 / 12.0)
                     * (noise_sd / sensor.noise) ** 2)
-    ratio = np.sqrt(np.mean(error**2, axis=0)) / np.sqrt(np.mean(total**2, axis=0))
+    encoder_rms = np.sqrt(np.mean(total**2, axis=0))
+    ratio = np.sqrt(np.mean(error**2, axis=0)) / encoder_rms
     assert np.all((ratio > 0.6) & (ratio < 1.4))
-    # the latency is modelled: against the undelayed pose the heave error is far larger
-    assert np.abs(sensed.pose[:, 2] - truth.pose[:, 2]).max() > 20 * bound[:, 2].max()
+    # the latency is modelled: against the pose now the reading's heave error is far larger
+    late = np.sqrt(np.mean((reading - truth.pose) ** 2, axis=0))
+    assert late[2] > 20 * bound[:, 2].max()
+    # brought forward over its age (measured 1.2-1.8x the encoder figure; in surge, heave and
+    # pitch 1/60-1/200 of the reading's error): the rate's noise times 2 ms adds about as
+    # much as the encoders
+    now = np.sqrt(np.mean((sensed.pose - truth.pose) ** 2, axis=0))
+    assert np.all(now < 2.5 * encoder_rms)
+    in_plane = [0, 2, 4]
+    assert np.all(now[in_plane] < late[in_plane] / 30)
 
 
 def test_platform_forecast_continues_the_reading_brought_forward_over_the_delay():
     """The predictor runs on a 0.1 s grid and its path starts from its last grid sample; the
-    forecast is joined to the reading brought forward over the sensor's 2 ms, so its first
-    step is the reading extrapolated with its rate (within 0.3 % of each coordinate's RMS), and
-    its first steps are near the true future."""
+    forecast is joined to the reading brought forward over the sensor's 2 ms (the sensed pose
+    and rate), so its first step is the sensed pose extrapolated with its rate (within 0.3 % of
+    each coordinate's RMS), and its first steps are near the true future."""
     from redundancy.episode.sensing.oracle import true_future
 
     sc = _scenario("platform", controller="mpc", method="mpc", duration=10.0)
     truth = true_base_motion(sc.sea_state, sc.seed, sc.dt, sc.steps, sc.warmup)
     horizon = 10
     sensed = sense_base(truth, sc, horizon=horizon)
-    delay = PlatformSensor().delay
     future, _ = true_future(truth, horizon)
     scale = truth.pose[:, 2].std()
     for axis in (0, 2, 4):
-        ahead = sensed.pose[:, axis] + sensed.rate[:, axis] * (delay + DT)
+        ahead = sensed.pose[:, axis] + sensed.rate[:, axis] * DT
         gap = sensed.forecast[:, 0, axis] - ahead
         assert np.sqrt(np.mean(gap**2)) < 0.003 * truth.pose[:, axis].std()
     error = np.sqrt(np.mean((sensed.forecast[:, :, 2] - future[:, :, 2]) ** 2, axis=0)) / scale
@@ -145,7 +158,7 @@ def test_episode_rows_carry_sensing_imu_and_estimation_errors():
     for name in ("heave_error_rms_m", "surge_error_rms_m", "pitch_error_rms_rad"):
         assert oracle[name] == 0.0
     platform = episode_row(_scenario("platform", plant="kinematic", duration=1.0))
-    # 2 ms behind a heave rate of at most ~0.3 m/s: well under a millimetre, and not zero
+    # brought forward over its 2 ms: microns (the encoders and the rate's noise), not zero
     assert 0.0 < platform["heave_error_rms_m"] < 1e-3
     assert 0.0 < platform["pitch_error_rms_rad"] < 1e-3
     imu = episode_row(_scenario("imu:modern", plant="kinematic", duration=1.0, warmup=5.0))

@@ -4,7 +4,13 @@ r"""The ``platform`` sensing source: the motion platform's own leg encoders.
   defaults: 1 kHz controller, 2-tick latency, 2 um encoder resolution and noise, the
   Savitzky-Golay velocity over 20 ticks) at the control instants, seeded from the scenario's
   seed plus :data:`PLATFORM_SEED_OFFSET`: the leg lengths, noisy and quantised, through the
-  Stewart platform's forward kinematics. The reading at ``t`` is the pose of 2 ms earlier.
+  Stewart platform's forward kinematics. The reading at ``t`` is the pose of 2 ms earlier
+  (the sensor stamps the tick it sampled); the controller is told the reading and its rate
+  brought forward over that age (:func:`sensed_now`). Without that, the delay alone (0.37 mm
+  of heave RMS in the moderate sea) cost the predictor MPC 3.65 % residual heave on the held
+  point on the kinematic plant, against 0.65 % with no delay, and qp-dls 1.95 % against
+  1.33 %; brought forward, the pose errs by about 3 um RMS there and both figures are those
+  of no delay to within 0.02 % (seed 0).
 * The predictor MPC's forecast: an on-line autoregressive predictor
   (:class:`~redundancy.estimation.HeavePredictor`, its defaults: order 64 on a 10 Hz grid,
   recursive least squares with forgetting) per in-plane coordinate (heave above the neutral
@@ -47,6 +53,7 @@ __all__ = [
     "PREDICTOR_WARMUP",
     "platform_readings",
     "platform_sensing",
+    "sensed_now",
 ]
 
 NAME = "platform"
@@ -78,7 +85,7 @@ def platform_readings(
         n: Control steps.
         warmup: Warm-up [s] (episode time 0 is motion time ``warmup``).
     """
-    return _readings(sea, int(seed), float(dt), int(n), float(warmup))
+    return _readings(sea, int(seed), float(dt), int(n), float(warmup))[:2]
 
 
 def platform_sensing(truth: BaseTruth, scenario: Scenario, horizon: int) -> SensedBase:
@@ -98,40 +105,66 @@ def platform_sensing(truth: BaseTruth, scenario: Scenario, horizon: int) -> Sens
 @functools.lru_cache(maxsize=4)
 def _readings(
     sea: str, seed: int, dt: float, n: int, warmup: float
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Poses, rates and ages ``(N,)`` [s] of the readings at the control instants."""
     truth = true_base_motion(sea, seed, dt, n, warmup)
     sensor = PlatformSensor(truth.motion_source.platform, seed=seed + PLATFORM_SEED_OFFSET)
     data = sensor.measure(truth.motion_source, truth.offset + np.arange(n) * dt)
-    for array in (data.pose, data.velocity):
+    age = data.time - data.sample_time
+    for array in (data.pose, data.velocity, age):
         array.flags.writeable = False
-    return data.pose, data.velocity
+    return data.pose, data.velocity, age
+
+
+def sensed_now(
+    pose: np.ndarray, rate: np.ndarray, age: np.ndarray, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Readings brought forward over their age: the pose and rate ``(N, 6)`` now.
+
+    With ``a_k = (rate_k - rate_{k-1}) / dt`` the rate's backward difference over the control
+    period (causal; zero at the first instant), the pose is ``pose + rate age + a age^2 / 2``
+    and the rate ``rate + a age``. Over the default sensor's 2 ms the pose's error is of the
+    order of the jerk times ``age^3`` plus the rate's noise times ``age`` (microns).
+
+    Args:
+        pose: ``(N, 6)`` readings [m, rad].
+        rate: ``(N, 6)`` their rates [m/s, rad/s].
+        age: ``(N,)`` time since the tick each reading describes [s].
+        dt: Control period between the readings [s].
+    """
+    pose = np.asarray(pose, dtype=float)
+    rate = np.asarray(rate, dtype=float)
+    accel = np.zeros_like(rate)
+    accel[1:] = np.diff(rate, axis=0) / dt
+    age = np.asarray(age, dtype=float)[:, None]
+    return pose + rate * age + 0.5 * accel * age**2, rate + accel * age
 
 
 @functools.lru_cache(maxsize=4)
 def _sensed(sea: str, seed: int, dt: float, n: int, warmup: float, horizon: int) -> SensedBase:
     truth = true_base_motion(sea, seed, dt, n, warmup)
-    pose, rate = _readings(sea, seed, dt, n, warmup)
+    reading, reading_rate, age = _readings(sea, seed, dt, n, warmup)
+    pose, rate = sensed_now(reading, reading_rate, age, dt)
     ahead, _ = held_forecast(pose, horizon)
     if horizon:
         motion = truth.motion_source
-        n_warm = int(round(min(PREDICTOR_WARMUP, truth.offset) / dt))
-        start = truth.offset - n_warm * dt
         # the poses of each tick are the full sensor's (same noise stream), whatever the window
         early = PlatformSensor(motion.platform, window=3, seed=seed + PLATFORM_SEED_OFFSET)
+        n_warm = int(round(min(PREDICTOR_WARMUP, truth.offset) / dt))
+        start = truth.offset - n_warm * dt
         past = early.measure(motion, start + np.arange(n_warm) * dt).pose
-        delay = early.delay
         neutral = truth.neutral
         position, velocity = join_profiles(horizon, dt, JOIN_TIME)
         for axis in FORECAST_AXES:
             predictor = HeavePredictor(dt, horizon)
             for value in (past[:, axis] - neutral[axis]).tolist():
                 predictor.update(value)
-            path = neutral[axis] + predictor.run(pose[:, axis] - neutral[axis])
+            path = neutral[axis] + predictor.run(reading[:, axis] - neutral[axis])
             # the predictor's path starts from its last grid sample, up to one grid step old:
-            # join it to the reading brought forward over the sensor's delay, with its rate
+            # join it to the reading brought forward over its age, with its rate
             own_now = 2.0 * path[:, 0] - path[:, 1]
             own_rate = (path[:, 1] - path[:, 0]) / dt
-            offset = pose[:, axis] + rate[:, axis] * delay - own_now
+            offset = pose[:, axis] - own_now
             path += position * offset[:, None] + velocity * (rate[:, axis] - own_rate)[:, None]
             ahead[:, :, axis] = path
     return freeze(NAME, pose, rate, ahead, forecast_rates(pose, ahead, dt))

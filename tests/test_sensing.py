@@ -329,3 +329,28 @@ def test_the_predictor_mpc_on_the_motion_reference_unit_does_not_lose_to_a_react
     mpc, reactive = heave("mpc", "mpc"), heave("qp-dls", "reactive")
     # 17 % against 13.5 % over these 7 s (over 15 s: 10.7 against 10.8 %); 2.8x before
     assert mpc <= 1.5 * reactive
+
+
+def test_the_mpc_on_platform_sensing_is_not_set_back_by_the_sensor_delay(monkeypatch):
+    """Closed loop: bringing the readings forward over their 2 ms keeps the predictor MPC near
+    its no-delay figure on the held point (kinematic plant, moderate sea, 10 s).
+
+    Measured 1.06 % residual heave with the readings brought forward, and 1.67 % with them
+    passed on as they are (``sensed_now`` made the identity; the forecast is then joined to
+    the delayed reading too). The version before ``sensed_now`` joined the forecast to the
+    reading brought forward but gave the delayed one as the pose now, and left 3.65 % on the
+    20 s episode.
+    """
+    from redundancy.episode import run_episode
+    from redundancy.episode.sensing import platform
+
+    sc = _scenario("platform", controller="mpc", method="mpc", duration=10.0, settle=3.0,
+                   warmup=60.0)
+    platform._sensed.cache_clear()
+    brought_forward = run_episode(sc).metrics["residual_heave_ratio"]
+    monkeypatch.setattr(platform, "sensed_now", lambda pose, rate, age, dt: (pose, rate))
+    platform._sensed.cache_clear()
+    as_read = run_episode(sc).metrics["residual_heave_ratio"]
+    platform._sensed.cache_clear()
+    assert brought_forward < 0.013
+    assert as_read > 1.3 * brought_forward

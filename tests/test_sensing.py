@@ -354,3 +354,31 @@ def test_the_mpc_on_platform_sensing_is_not_set_back_by_the_sensor_delay(monkeyp
     platform._sensed.cache_clear()
     assert brought_forward < 0.013
     assert as_read > 1.3 * brought_forward
+
+
+def test_sensed_now_is_exact_for_motion_quadratic_in_time():
+    """Worked by hand: for ``p(t) = a + b t + c t^2`` read ``age`` late with its exact rate,
+    the rate's backward difference over the readings' own spacing is ``2 c`` exactly, so
+    ``sensed_now`` returns the pose and the rate now, whatever each reading's age."""
+    from redundancy.episode.sensing.platform import sensed_now
+
+    dt = 0.01
+    t = np.arange(50) * dt
+    rng = np.random.default_rng(3)
+    a, b, c = rng.normal(size=(3, 6))
+    age = 0.001 + 0.004 * rng.uniform(size=t.shape[0])  # 1-5 ms, varying per reading
+    age[21] = age[20] + dt  # readings 20 and 21 hold the same tick: no acceleration from them
+    seen = t - age
+    pose = a + b * seen[:, None] + c * seen[:, None] ** 2
+    rate = b + 2.0 * c * seen[:, None]
+    now, now_rate = sensed_now(pose, rate, age, dt)
+    exact = a + b * t[:, None] + c * t[:, None] ** 2
+    exact_rate = b + 2.0 * c * t[:, None]
+    exact_from = np.ones(t.shape[0], dtype=bool)
+    exact_from[[0, 21]] = False
+    np.testing.assert_allclose(now[exact_from], exact[exact_from], rtol=0, atol=1e-13)
+    np.testing.assert_allclose(now_rate[exact_from], exact_rate[exact_from], rtol=0, atol=1e-11)
+    # the first reading has no previous one, and reading 21 the same tick as reading 20:
+    # brought forward with their rates alone
+    for k in (0, 21):
+        np.testing.assert_allclose(now[k], pose[k] + rate[k] * age[k], rtol=0, atol=1e-15)

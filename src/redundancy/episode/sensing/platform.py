@@ -121,10 +121,12 @@ def sensed_now(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Readings brought forward over their age: the pose and rate ``(N, 6)`` now.
 
-    With ``a_k = (rate_k - rate_{k-1}) / dt`` the rate's backward difference over the control
-    period (causal; zero at the first instant), the pose is ``pose + rate age + a age^2 / 2``
-    and the rate ``rate + a age``. Over the default sensor's 2 ms the pose's error is of the
-    order of the jerk times ``age^3`` plus the rate's noise times ``age`` (microns).
+    With ``a_k`` the rate's backward difference between the ticks two successive readings
+    describe (``(rate_k - rate_{k-1}) / (dt - age_k + age_{k-1})``; causal; zero at the first
+    instant and where two readings hold the same tick), the pose is
+    ``pose + rate age + a age^2 / 2`` and the rate ``rate + a age``: exact for motion
+    quadratic in time. Over the default sensor's 2 ms the pose's error is of the order of the
+    jerk times ``age^3`` plus the rate's noise times ``age`` (microns).
 
     Args:
         pose: ``(N, 6)`` readings [m, rad].
@@ -134,9 +136,12 @@ def sensed_now(
     """
     pose = np.asarray(pose, dtype=float)
     rate = np.asarray(rate, dtype=float)
+    age = np.asarray(age, dtype=float)
     accel = np.zeros_like(rate)
-    accel[1:] = np.diff(rate, axis=0) / dt
-    age = np.asarray(age, dtype=float)[:, None]
+    spacing = dt - np.diff(age)  # time between the ticks of successive readings
+    apart = spacing > 1e-12 * dt
+    accel[1:][apart] = np.diff(rate, axis=0)[apart] / spacing[apart, None]
+    age = age[:, None]
     return pose + rate * age + 0.5 * accel * age**2, rate + accel * age
 
 

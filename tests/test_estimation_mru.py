@@ -174,6 +174,35 @@ def test_streaming_equals_batch_and_is_deterministic(short_case):
     assert isinstance(est.heave, float) and isinstance(est.bridged, bool)
 
 
+@needs_jit
+def test_streaming_equals_batch_across_the_line_trackers_start():
+    """The same numbers however the record is fed, once the line tracker is in use (~180 s).
+
+    Its start read the reported estimate, which ``run`` left stale until it returned: one
+    ``run`` over a thesis regular wave, ``run`` in 1 s blocks and ``update`` per sample gave
+    three different heaves (RMS error 3.6 / 10.7 / 6.4 % over 120-600 s on seed 1, 0.1 m
+    apart at worst). Now the line starts from zero (its replay fits it to the record) and
+    ``run`` keeps the reported estimate current at every check.
+    """
+    motion, imu, data, truth = _case(
+        200.0, grade="thesis", spectrum=SeaSpectrum.regular(0.16, 0.15), surge_gain=0.0,
+        sway_gain=0.0, roll_gain=0.0, pitch_gain=0.0, yaw_gain=0.0,
+    )
+    whole = MotionReferenceUnit(DT, grade="thesis").run(data.gyro, data.accel).heave
+    blocks_unit = MotionReferenceUnit(DT, grade="thesis")
+    blocks = np.concatenate([
+        blocks_unit.run(data.gyro[k : k + 137], data.accel[k : k + 137]).heave
+        for k in range(0, len(data.time), 137)
+    ])
+    stream = MotionReferenceUnit(DT, grade="thesis")
+    heave = np.array(
+        [stream.update(g, a).heave for g, a in zip(data.gyro, data.accel, strict=True)]
+    )
+    assert stream.line_mode  # the heave comes from the line tracker by the record's end
+    np.testing.assert_array_equal(whole, heave)
+    np.testing.assert_array_equal(blocks, heave)
+
+
 def test_grade_figures_are_read_from_the_spec():
     mru = MotionReferenceUnit(DT, grade="tactical")
     assert mru.accel_noise == pytest.approx(Imu.grade("tactical").spec.accel_sigma)

@@ -965,9 +965,11 @@ class MotionReferenceUnit:
         omega = 2.0 * math.pi * f / self._crossing
         var_z = std * std
         x = self._x[kern.HEAVE]
-        z = self._out[kern.O_HEAVE_BB]
-        v = self._out[kern.O_HEAVE_RATE] if not self.line_mode else float(self._rows[0, 1] @ x)
-        self._line_x[:] = (z, -v / omega, x[kern.EXTRA], omega)
+        # The line's phase and amplitude start at zero, known to the sea's std: the replay
+        # fits them to the recorded accelerations. (Started from the broadband estimate now,
+        # the fit inherits that estimate's error: the thesis wave, seeds 1-8, gave 3.9-100 %,
+        # median 7.7 %, against 1.7-3.6 %, median 2.7 %, from zero.)
+        self._line_x[:] = (0.0, 0.0, x[kern.EXTRA], omega)
         std = math.sqrt(var_z)
         self._line_p[:] = np.diag(
             [
@@ -1125,11 +1127,11 @@ class MotionReferenceUnit:
             end = min(n, k + to_next)
             kern.advance(g[k:end], f[k:end], *args, outs[k:end], self._work, self._rot)
             self._count += end - k
+            if end > k:  # the estimate reported now, as after update(): the checks read it
+                self._out[:] = outs[end - 1]
             k = end
             if self._count % offset == 0:
                 self._after(self._count)
-        if n:
-            self._out[:] = outs[-1]  # the estimate reported now, as after update()
         bridged = outs[:, kern.O_BRIDGED] != 0.0
         self.bridged_count += int(bridged.sum())
         return MotionEstimates(

@@ -966,9 +966,9 @@ class MotionReferenceUnit:
         var_z = std * std
         x = self._x[kern.HEAVE]
         # The line's phase and amplitude start at zero, known to the sea's std: the replay
-        # fits them to the recorded accelerations. (Started from the broadband estimate now,
-        # the fit inherits that estimate's error: the thesis wave, seeds 1-8, gave 3.9-100 %,
-        # median 7.7 %, against 1.7-3.6 %, median 2.7 %, from zero.)
+        # fits them to the recorded accelerations. (Started from the broadband estimate of
+        # the moment, the fit inherits that estimate's error: on the thesis wave, seeds 1-8,
+        # 3.9-100 %, median 7.7 %, against 1.7-3.6 %, median 2.7 %, from zero.)
         self._line_x[:] = (0.0, 0.0, x[kern.EXTRA], omega)
         std = math.sqrt(var_z)
         self._line_p[:] = np.diag(
@@ -993,10 +993,10 @@ class MotionReferenceUnit:
     def _replay_line(self) -> None:
         """Start the line tracker on the recorded acceleration rather than from now.
 
-        The start state (now) is turned back over the record with the tracker's frequency
-        and the tracker then runs over the recorded vertical accelerations (the ring of the
-        Wiener filters: up to ``FIR_MEMORY``), so that a line found after ``LINE_AFTER``
-        seconds is fitted to all of them.
+        The start state (now: zero amplitude, the heave channel's bias) is turned back over
+        the record with the tracker's frequency and the tracker then runs over the recorded
+        vertical accelerations (the ring of the Wiener filters: up to ``FIR_MEMORY``), so that
+        a line found after ``LINE_AFTER`` seconds is fitted to all of them.
         """
         nh = self._hist.shape[1] // 2
         available = min(self._count, nh) - 1

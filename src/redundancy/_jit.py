@@ -124,6 +124,7 @@ if _numba is not None and not os.environ.get("NUMBA_CACHE_DIR"):
     if _directory is not None:
         _numba.config.CACHE_DIR = str(_directory)
 
+
 def kernel_cache_dir() -> Path | None:
     """The folder numba caches the compiled kernels in (``None`` without numba)."""
     if _numba is None:

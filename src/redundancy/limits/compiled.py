@@ -44,6 +44,7 @@ __all__ = [
     "PackedLimits",
     "evaluate",
     "is_box",
+    "row_capacity",
     "row_count",
     "row_values",
     "row_values_batch",
@@ -90,6 +91,19 @@ def row_count(kind: int, p: np.ndarray, n: int) -> int:
     if kind == SERVO_PUMP_FLOW:
         return int(p[0])
     return 2 * n
+
+
+@njit
+def row_capacity(kinds: np.ndarray, offsets: np.ndarray, params: np.ndarray, n: int) -> int:
+    """Rows per configuration of the row limits among packed limits (box limits give none).
+
+    ``kinds``, ``offsets``, ``params`` as in :class:`PackedLimits`.
+    """
+    total = 0
+    for limit in range(kinds.shape[0]):
+        if not is_box(kinds[limit]):
+            total += row_count(kinds[limit], params[offsets[limit] : offsets[limit + 1]], n)
+    return total
 
 
 @njit

@@ -41,7 +41,6 @@ __all__ = [
     "node_bounds",
     "node_rows",
     "packed_node_rows",
-    "packed_row_count",
     "position_rows",
     "tracking_cost",
 ]
@@ -393,15 +392,6 @@ def packed_node_rows(
                 m = written
         key += Q.shape[0] * k
     return m, key
-
-
-@njit
-def packed_row_count(kinds: np.ndarray, offsets: np.ndarray, params: np.ndarray, n: int) -> int:
-    """Rows per node of the compiled row limits of :func:`packed_node_rows`, all together."""
-    total = 0
-    for limit in range(kinds.shape[0]):
-        total += row_count(kinds[limit], params[offsets[limit] : offsets[limit + 1]], n)
-    return total
 
 
 @njit

@@ -173,12 +173,11 @@ class PlanMargins:
         names: tuple[str, ...],
         tolerance: float,
     ) -> None:
-        self._entries = np.flatnonzero(margin <= tolerance)
-        self._margin = margin
-        self._labels, self._nodes, self._indices, self._names = labels, nodes, indices, names
+        self._names, self._tolerance = names, tolerance
         self._commanded: bool | None = None
-        self._deferred: Callable[[], tuple[np.ndarray, ...]] | None = None
-        self._tolerance = tolerance
+        self._deferred: Callable[[], tuple[np.ndarray, ...]] | None = lambda: (
+            margin, labels, nodes, indices
+        )
 
     @classmethod
     def of_plan(
@@ -193,13 +192,7 @@ class PlanMargins:
         Only :attr:`commanded_active` is computed now (in one compiled pass over the rows and
         bounds of the commanded interval); the rest when :attr:`activity` is read.
         """
-        self = cls.__new__(cls)
-        self._names = qp.names + qp.fixed_names
-        self._tolerance = tolerance
         bounds = qp.sets_bounds
-        self._commanded = bool(commanded_at_bound(
-            data.A, data.b, data.lb, data.ub, z, qp.row_node, qp.n, bounds, tolerance
-        ))
         labels = qp.deferred_labels()
 
         def margins() -> tuple[np.ndarray, ...]:
@@ -207,10 +200,15 @@ class PlanMargins:
             margin = np.concatenate([rows, z - data.lb, data.ub - z]) if bounds else rows
             return (margin, *labels())
 
-        self._deferred = margins
-        return self
+        plan = cls.__new__(cls)
+        plan._names, plan._tolerance, plan._deferred = qp.names + qp.fixed_names, tolerance, margins
+        plan._commanded = bool(commanded_at_bound(
+            data.A, data.b, data.lb, data.ub, z, qp.row_node, qp.n, bounds, tolerance
+        ))
+        return plan
 
     def _formed(self) -> None:
+        """Form the margins and labels (once; :meth:`of_plan` and ``__init__`` defer them)."""
         if self._deferred is not None:
             self._margin, self._labels, self._nodes, self._indices = self._deferred()
             self._entries = np.flatnonzero(self._margin <= self._tolerance)

@@ -71,13 +71,12 @@ from ..actuators import CylinderSet, cylinder_levers_batch
 from ..arm import PlanarArm
 from ..errors import InvalidInputError
 from ..limits import POSITION, BoxLimit, Configuration, Constraint, Limit
-from ..limits.compiled import PackedLimits
+from ..limits.compiled import PackedLimits, row_capacity
 from .assembly import (
     merge_bounds,
     node_bounds,
     node_rows,
     packed_node_rows,
-    packed_row_count,
     position_rows,
     tracking_cost,
 )
@@ -547,7 +546,7 @@ class _RowGroup:
         if self.packed is None:
             return sum(h.size for _, h in rows)
         packed = self.packed
-        per_node = packed_row_count(packed.kinds, packed.offsets, packed.params, config.q.shape[1])
+        per_node = row_capacity(packed.kinds, packed.offsets, packed.params, config.q.shape[1])
         return per_node * config.q.shape[0]
 
 

@@ -47,7 +47,7 @@ from ..actuators import cylinder_levers
 from ..arm import tool_jacobian, tool_point
 from ..backends.bridge import qp_scratch_size, qp_solve
 from ..backends.problem import TOLERANCES
-from ..limits.compiled import evaluate, is_box, row_count
+from ..limits.compiled import evaluate, row_capacity
 from .classic import adaptive_damping, damped_least_squares, pseudo_inverse
 from .condition import condition_faithful, condition_step
 from .lexicographic import lexicographic, lexicographic_scratch_size
@@ -111,16 +111,6 @@ ABSOLUTE_TOLERANCE = 1e-9
 _DUAL = TOLERANCES.dual
 _GRADIENT_STEP = 1e-6
 """Central-difference step of the manipulability gradient [rad, m]."""
-
-
-@njit
-def row_capacity(kinds: np.ndarray, offsets: np.ndarray, params: np.ndarray, n: int) -> int:
-    """Number of rows the compiled row limits give per configuration."""
-    total = 0
-    for limit in range(kinds.shape[0]):
-        if not is_box(kinds[limit]):
-            total += row_count(kinds[limit], params[offsets[limit] : offsets[limit + 1]], n)
-    return total
 
 
 @njit

@@ -2,8 +2,8 @@
 
 Run: ``python benchmarks/limits_on_plant.py [--methods pinv,dls,qp-pinv,qp-dls,qp-condition,mpc,
 mpc-servo] [--trajectories circle,square] [--sizes stretched] [--sea-states still] [--seeds 1]
-[--duration 20] [--limit-sets standard,plant] [--csv out.csv]``; ``--trajectories all`` runs
-every trajectory.
+[--first-seed 0] [--duration 20] [--limit-sets standard,plant] [--csv out.csv]``;
+``--trajectories all`` runs every trajectory; ``--seeds N --first-seed S`` the seeds S..S+N-1.
 
 ``mpc-servo`` is the machine-aware MPC (:mod:`redundancy.mpc.servo`): with the plant-aware
 limits at every node and the joint servos in its horizon model; it is never guarded.
@@ -91,7 +91,10 @@ def main() -> None:
     parser.add_argument("--trajectories", default="circle,square")
     parser.add_argument("--sizes", default="stretched")
     parser.add_argument("--sea-states", default="still")
-    parser.add_argument("--seeds", type=int, default=1)
+    parser.add_argument("--seeds", type=int, default=1, help="how many seeds")
+    parser.add_argument(
+        "--first-seed", type=int, default=0, help="the first of them (a held-out set: 3)"
+    )
     parser.add_argument("--duration", type=float, default=20.0)
     parser.add_argument("--limit-sets", default="standard,plant")
     parser.add_argument("--csv", default=None, help="also write one row per episode here")
@@ -109,7 +112,7 @@ def main() -> None:
         for trajectory, size in paths:
             cell = table.setdefault((method, trajectory, size), {"standard": [], "plant": []})
             for sea in seas:
-                for seed in range(args.seeds):
+                for seed in range(args.first_seed, args.first_seed + args.seeds):
                     scenario = Scenario(
                         method=method,
                         controller=controller,
@@ -137,7 +140,7 @@ def main() -> None:
     print()
     print(
         f"hydraulic plant, {args.duration:g} s episodes, seas {','.join(seas)}, "
-        f"{args.seeds} seed(s)"
+        f"seeds {args.first_seed}-{args.first_seed + args.seeds - 1}"
     )
     print(f"{'':13s} {'':18s} | {'before (standard limits)':33s} | after (plant-aware limits)")
     print(f"{'method':13s} {'path':18s} | {header} | {header}")

@@ -203,3 +203,25 @@ def test_a_short_stretched_hydraulic_episode_has_no_actual_violation(plant_servo
     assert result.metrics["cmd_violation_steps"] == 0
     q = result.q
     assert np.all(q >= LOWER - 1e-9) and np.all(q <= UPPER + 1e-9)
+
+
+def test_the_first_stretched_corner_stays_within_the_pump(plant_servo):
+    """The stretched square-corners path at rest: at its first corner (5.7 s) the servo
+    transients took the pump to 1.13x its capacity with the reactive methods' pump headroom
+    and the observer's former process noise; with the MPC's own headroom it stays inside."""
+    from redundancy.episode import Scenario, run_episode
+
+    scenario = Scenario(
+        method="mpc-servo",
+        controller="mpc-servo",
+        plant="hydraulic",
+        trajectory="square-corners",
+        size="stretched",
+        sea_state="still",
+        duration=6.5,
+        settle=1.0,
+    )
+    metrics = run_episode(scenario).metrics
+    assert metrics["pump_peak_ratio"] <= 1.0
+    assert metrics["violation_steps"] == 0
+    assert metrics["cmd_violation_steps"] == 0

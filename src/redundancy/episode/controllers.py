@@ -12,8 +12,9 @@ On the hydraulic plant the default limit set is the plant-aware one (``limits="a
 :class:`~redundancy.controller.CommandGuard` on the hard box. ``limits="standard"`` gives the
 limits of the kinematic loop alone (commands unguarded), ``limits="plant"`` the plant-aware set
 on either plant. The machine-aware MPC (``"mpc-servo"``) gets the same plant-aware limits at
-every node (but the one-period command window, which its servo model replaces) and the servo
-model of :func:`thesis_servo_dynamics`; it keeps its commands inside the hard box itself.
+every node (but the one-period command window, which its servo model replaces), with its own
+pump headroom (:data:`SERVO_MPC_PUMP_HEADROOM`), and the servo model of
+:func:`thesis_servo_dynamics`; it keeps its commands inside the hard box itself.
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ __all__ = [
     "LIMIT_SETS",
     "MethodFactory",
     "RegisteredMethod",
+    "SERVO_MPC_PUMP_HEADROOM",
     "available_methods",
     "build_controller",
     "method_plants",
@@ -71,6 +73,22 @@ third more than the feed-forward's demand for a few periods, so a quarter of the
 kept for them (with 0.85, stretched square paths reached 1.06 times the capacity). One
 stretched square in a moderate sea (seed 1) still peaks at 1.005 for one period, and at 1.007
 with 0.7: that transient does not scale with the headroom, so 0.75 is kept.
+"""
+
+SERVO_MPC_PUMP_HEADROOM = 0.55
+"""Share of the pump capacity the machine-aware MPC's pump rows give the feed-forward.
+
+The MPC drives the joints harder than the reactive methods (it brakes late for a corner it
+sees coming and runs at the speed limits on the stretched paths), and the servo transients it
+excites draw more on top of the feed-forward: with :data:`PUMP_HEADROOM` (0.75) the pump
+peaked above its capacity (up to 1.27x) or a joint passed a limit in 30 of 84 hydraulic
+episodes (every trajectory, both sizes, still and moderate seas, seeds 0-2). Measured on that
+grid with the observer's default process noise (:data:`redundancy.mpc.servo.ACCEL_NOISE`):
+0.65 left 2 episodes failing, 0.6 left 4 (neither fails monotonically in the headroom), 0.55
+none (largest pump peak 0.96x); on the held-out seas and seeds of
+``benchmarks/limits_on_plant.py`` the same. The price is tracking on the stretched paths,
+where the pump is the binding limit (the RMS error rose by 8-100 %; on the nominal paths it
+fell or held).
 """
 
 
@@ -181,11 +199,16 @@ def method_plants(method: str) -> tuple[str, ...]:
     return entry.plants if entry is not None else PLANTS
 
 
-def _plant_limits(scenario: Scenario, arm: PlanarArm, cylinders: CylinderSet) -> list:
+def _plant_limits(
+    scenario: Scenario,
+    arm: PlanarArm,
+    cylinders: CylinderSet,
+    pump_headroom: float = PUMP_HEADROOM,
+) -> list:
     """:func:`redundancy.limits.plant_limits` with the episodes' headrooms."""
     return plant_limits(
         arm, cylinders, thesis_servo_model(), scenario.dt, valve_headroom=VALVE_HEADROOM,
-        pump_headroom=PUMP_HEADROOM,
+        pump_headroom=pump_headroom,
     )
 
 
@@ -220,9 +243,9 @@ def build_controller(
             # only (the servo model's acceleration rows bound the predicted motion after it).
             # Without the window the first command chattered between its speed bounds near a
             # joint limit: the pump peaked at 1.20-1.27x on the stretched circle, 0.96-1.00x
-            # with it (seeds 0-1, still and moderate seas). Over every path, both sizes and
-            # seeds 0-2 it still peaks at up to 1.25x (benchmarks/limits_on_plant.py).
-            every = _plant_limits(scenario, arm, cylinders)
+            # with it (seeds 0-1, still and moderate seas). The pump rows keep a larger
+            # reserve for the transients it excites (SERVO_MPC_PUMP_HEADROOM).
+            every = _plant_limits(scenario, arm, cylinders, SERVO_MPC_PUMP_HEADROOM)
             window = [lim for lim in every if isinstance(lim, CommandAccelLimit)]
             limits = [lim for lim in every if not isinstance(lim, CommandAccelLimit)]
         return make_mpc(

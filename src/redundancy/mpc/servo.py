@@ -93,14 +93,19 @@ __all__ = [
     "ServoPrediction",
 ]
 
-ACCEL_NOISE = 0.05
+ACCEL_NOISE = 0.01
 """Default ``sigma_a`` of the observer [rad/s^2 / sqrt(Hz)]. The encoders' quantisation
 (0.05 deg) is the measurement noise; with ``sigma_a`` of 2 the speed gain was ~110 /s and
 the estimate followed each count (0.046 rad/s rms on the model's own quantised motion, 0.0009
 at 0.05), and the plan chased it: on the hydraulic plant the servo MPC's peak pump flow fell
 from 1.79 / 1.50 to 0.99 / 1.04 times the pump (square stretched at rest, circle nominal in
-the moderate sea, seed 0: the cases it was chosen on) and on five other paths, seas and seeds
-from 1.20-1.48 to 0.80-1.20, the RMS error lower in every case."""
+the moderate sea, seed 0) with 0.05. A lower gain also keeps the plan from feeding back the
+second joint's hydraulic mode (~11 Hz on the thesis plant, which the second-order model does
+not have): at 0.05 that joint's actual speed rang at +-0.7 rad/s about a smooth command in the
+stretched hold in the moderate sea (pump 1.09x), at 0.01 it did not (0.83x, the RMS error
+27.0 to 26.8 mm); with the MPC's pump headroom
+(:data:`redundancy.episode.controllers.SERVO_MPC_PUMP_HEADROOM`) 0.01 was chosen with it."""
+
 SMOOTHNESS = 10.0
 """Default smoothness weight of the machine-aware MPC (the base MPC's is 1e-2)."""
 

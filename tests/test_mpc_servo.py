@@ -139,6 +139,30 @@ def test_the_plan_keeps_the_predicted_actual_positions_inside(seed):
         assert np.all(s[:, 1] >= LOWER - 1e-9) and np.all(s[:, 1] <= UPPER + 1e-9)
 
 
+def test_the_strict_command_window_gives_way_when_only_a_stop_keeps_the_limit():
+    """Moving at 0.25 rad/s 1 mrad from the upper bound: the strict window (at most 0.01
+    rad/s of change) would carry the joint past it, so the default window's stop is used."""
+    from redundancy.limits import CommandAccelLimit, PlantSignals
+
+    window = CommandAccelLimit(np.full(3, 1.0))
+    mpc = _servo_mpc(commanded_limits=[window])
+    q = 0.5 * (LOWER + UPPER)
+    q[0] = UPPER[0] - 1e-3
+    mpc.reset(q)
+    last = np.array([0.25, 0.0, 0.0])
+    signals = PlantSignals(np.full(3, 3e6), np.zeros(3), last)
+    target = ARM.forward(q)
+    cmd = mpc.command(Observation(0.0, DT, q, target, np.zeros(2), None, None, signals))
+    assert cmd.status not in (rd.Status.FAILED, rd.Status.RECOVERING)  # the actual rows kept
+    assert cmd.qdot[0] < last[0] - 1.0 * DT  # outside the strict window: it stopped
+    assert np.all(cmd.q_ref <= UPPER) and np.all(cmd.q_ref >= LOWER)
+    # The window is left as it was made: the default one.
+    lo, hi = window.bounds(q, DT)
+    assert lo[0][0] == pytest.approx(0.0) and hi[0][0] == pytest.approx(0.26)
+    with pytest.raises(InvalidInputError, match="strict_window"):
+        _servo_mpc(strict_window=1)
+
+
 def test_mpc_servo_needs_its_model():
     with pytest.raises(InvalidInputError, match="dynamics"):
         make_mpc("mpc-servo", ARM, CYL)
@@ -156,9 +180,10 @@ def plant_servo():
     return thesis_servo_dynamics()
 
 
-def test_the_model_predicts_the_plant_better_than_the_reference(plant_servo):
-    """On the hydraulic plant, a command sequence the model was not fitted on: the model's
-    0.5 s predictions from the true state beat taking the reference as the position."""
+@pytest.fixture(scope="module")
+def held_out_run(plant_servo):
+    """Commands ``u (K, 3)`` the model was not fitted on, and the plant's references, true
+    positions and speeds ``(K + 1, 3)`` under them."""
     plant = rd.plant.HydraulicPlant.thesis()
     q0 = 0.5 * (LOWER + UPPER)
     plant.reset(q0)
@@ -174,7 +199,13 @@ def test_the_model_predicts_the_plant_better_than_the_reference(plant_servo):
         ref.append(r.copy())
         q.append(np.asarray(sample.q))
         qd.append(np.asarray(sample.qdot))
-    ref, q, qd = map(np.array, (ref, q, qd))
+    return (u, *map(np.array, (ref, q, qd)))
+
+
+def test_the_model_predicts_the_plant_better_than_the_reference(plant_servo, held_out_run):
+    """On the hydraulic plant, a command sequence the model was not fitted on: the model's
+    0.5 s predictions from the true state beat taking the reference as the position."""
+    u, ref, q, qd = held_out_run
     model_err, ref_err = [], []
     for k0 in range(0, u.shape[0] - 50, 10):
         s0 = np.stack([ref[k0], q[k0], qd[k0]], axis=1)
@@ -185,43 +216,59 @@ def test_the_model_predicts_the_plant_better_than_the_reference(plant_servo):
     assert np.all(model_err < ref_err), (model_err, ref_err)
 
 
-def test_a_short_stretched_hydraulic_episode_has_no_actual_violation(plant_servo):
+def test_the_identified_prediction_error_bounds_held_out_predictions(plant_servo, held_out_run):
+    """The margin the MPC adds (ServoDynamics.prediction_error, measured on the fitting
+    test) bounds the model's 0.1 s predictions on commands it was not measured on."""
+    u, ref, q, qd = held_out_run
+    steps = 10  # the fitting test's hold, 0.1 s
+    worst = np.zeros(3)
+    for k in range(u.shape[0] - steps):
+        s0 = np.stack([ref[k], q[k], qd[k]], axis=1)
+        ahead = plant_servo.simulate(s0, u[k : k + steps], np.full(steps, DT))[-1, :, 1]
+        worst = np.maximum(worst, np.abs(ahead - q[k + steps]))
+    error = plant_servo.prediction_error
+    assert np.all(error > 0.0)
+    assert np.all(worst <= error), (worst, error)
+    assert np.argmax(error) == 1  # the second joint, whose hydraulic mode the model lacks
+
+
+def test_servo_dynamics_refuses_a_negative_prediction_error():
+    assert np.all(SERVO.prediction_error == 0.0)
+    with pytest.raises(InvalidInputError, match="prediction_error"):
+        ServoDynamics(
+            SERVO.natural_frequency, SERVO.damping, SERVO.rate_limit, SERVO.accel_limit,
+            SERVO.resolution, prediction_error=np.array([0.0, -1e-3, 0.0]),
+        )
+
+
+@pytest.mark.parametrize(
+    ("trajectory", "duration"),
+    [
+        ("circle", 3.0),
+        # At its first corner (5.7 s) the plan held the speed limits and then stopped a joint
+        # within one period: the servo transients took the pump to 1.13x its capacity.
+        ("square-corners", 6.5),
+    ],
+)
+def test_a_short_stretched_hydraulic_episode_keeps_every_limit(
+    plant_servo, trajectory, duration
+):
+    """No actual or commanded position past a limit, the pump within its capacity."""
     from redundancy.episode import Scenario, run_episode
 
     scenario = Scenario(
         method="mpc-servo",
         controller="mpc-servo",
         plant="hydraulic",
-        trajectory="circle",
+        trajectory=trajectory,
         size="stretched",
         sea_state="still",
-        duration=3.0,
+        duration=duration,
         settle=1.0,
     )
     result = run_episode(scenario)
     assert result.metrics["violation_steps"] == 0
     assert result.metrics["cmd_violation_steps"] == 0
+    assert result.metrics["pump_peak_ratio"] <= 1.0
     q = result.q
     assert np.all(q >= LOWER - 1e-9) and np.all(q <= UPPER + 1e-9)
-
-
-def test_the_first_stretched_corner_stays_within_the_pump(plant_servo):
-    """The stretched square-corners path at rest: at its first corner (5.7 s) the servo
-    transients took the pump to 1.13x its capacity with the reactive methods' pump headroom
-    and the observer's former process noise; with the MPC's own headroom it stays inside."""
-    from redundancy.episode import Scenario, run_episode
-
-    scenario = Scenario(
-        method="mpc-servo",
-        controller="mpc-servo",
-        plant="hydraulic",
-        trajectory="square-corners",
-        size="stretched",
-        sea_state="still",
-        duration=6.5,
-        settle=1.0,
-    )
-    metrics = run_episode(scenario).metrics
-    assert metrics["pump_peak_ratio"] <= 1.0
-    assert metrics["violation_steps"] == 0
-    assert metrics["cmd_violation_steps"] == 0

@@ -160,6 +160,23 @@ def test_command_accel_window_always_contains_the_recovery_speeds():
     np.testing.assert_allclose(hi[0], [0.05, 0.22])
 
 
+def test_the_strict_command_window_has_neither_the_band_nor_the_stop():
+    lim = CommandAccelLimit([2.0, 2.0], recovery=0.05)
+    lim.observe(PlantSignals(np.zeros(2), np.zeros(2), np.array([0.5, -0.001])))
+    lim.set_strict(True)
+    lo, hi = lim.bounds([0.0, 0.0], DT)
+    np.testing.assert_allclose(lo[0], [0.48, -0.021])  # last -+ a dt: no stop at 0, no band
+    np.testing.assert_allclose(hi[0], [0.52, 0.019])
+    lim.set_strict(np.array([False, True]))  # per joint: the first back to the default
+    lo, hi = lim.bounds([0.0, 0.0], DT)
+    np.testing.assert_allclose(lo[0], [-0.05, -0.021])
+    np.testing.assert_allclose(hi[0], [0.52, 0.019])
+    lim.set_strict(False)
+    lo, hi = lim.bounds([0.0, 0.0], DT)
+    np.testing.assert_allclose(lo[0], [-0.05, -0.05])
+    np.testing.assert_allclose(hi[0], [0.52, 0.05])
+
+
 # ---------------------------------------------------------------- commands never outside
 _OFFSETS = st.lists(st.floats(-0.3, 0.3), min_size=3, max_size=3)
 _RATES = st.lists(st.floats(-5.0, 5.0), min_size=3, max_size=3)

@@ -13,7 +13,8 @@ On the hydraulic plant the default limit set is the plant-aware one (``limits="a
 limits of the kinematic loop alone (commands unguarded), ``limits="plant"`` the plant-aware set
 on either plant. The machine-aware MPC (``"mpc-servo"``) gets the same plant-aware limits at
 every node (but the one-period command window, which its servo model replaces), with its own
-pump headroom (:data:`SERVO_MPC_PUMP_HEADROOM`), and the servo model of
+pump headroom (:data:`SERVO_MPC_PUMP_HEADROOM`) and its servo margin widened by its model's
+prediction error, and the servo model of
 :func:`thesis_servo_dynamics`; it keeps its commands inside the hard box itself.
 """
 
@@ -75,20 +76,20 @@ stretched square in a moderate sea (seed 1) still peaks at 1.005 for one period,
 with 0.7: that transient does not scale with the headroom, so 0.75 is kept.
 """
 
-SERVO_MPC_PUMP_HEADROOM = 0.55
+SERVO_MPC_PUMP_HEADROOM = 0.65
 """Share of the pump capacity the machine-aware MPC's pump rows give the feed-forward.
 
-The MPC drives the joints harder than the reactive methods (it brakes late for a corner it
-sees coming and runs at the speed limits on the stretched paths), and the servo transients it
-excites draw more on top of the feed-forward: with :data:`PUMP_HEADROOM` (0.75) the pump
-peaked above its capacity (up to 1.27x) or a joint passed a limit in 30 of 84 hydraulic
-episodes (every trajectory, both sizes, still and moderate seas, seeds 0-2). Measured on that
-grid with the observer's default process noise (:data:`redundancy.mpc.servo.ACCEL_NOISE`):
-0.65 left 2 episodes failing, 0.6 left 4 (neither fails monotonically in the headroom), 0.55
-none (largest pump peak 0.96x); on the held-out seas and seeds of
-``benchmarks/limits_on_plant.py`` the same. The price is tracking on the stretched paths,
-where the pump is the binding limit (the RMS error rose by 8-100 %; on the nominal paths it
-fell or held).
+The MPC runs the joints at their speed limits on the stretched paths and the servo transients
+it excites draw more on top of the feed-forward than the reactive methods' do. Measured with
+its strict command windows and prediction margin (:class:`redundancy.mpc.ServoMPCController`)
+on three grids of 84 hydraulic episodes each (every path, both sizes; A: still and moderate
+seas, seeds 0-2, where it was chosen; B: calm, rough and thesis-regular seas, seeds 3-4;
+C: calm, moderate and rough seas, seeds 5-6), the episodes over the pump or a limit:
+0.75 (:data:`PUMP_HEADROOM`): 0 / 1 / 4 (pump up to 1.003 / 1.18x); 0.7: 0 / 0 / 1 (1.015x);
+0.65: 0 / 0 / 0 (largest peaks 0.996 / 0.964 / 0.985x); without the strict windows and the
+margin, 0.55: 0 / 0 / 2 (1.054x), and 0.75: 30 / 24 on A / B. The price is tracking where
+the pump binds (the stretched paths): on A the RMS error of the stretched circle is 100 mm at
+0.75, 112 mm at 0.65 (130 mm at 0.55 without the strict windows).
 """
 
 
@@ -204,11 +205,12 @@ def _plant_limits(
     arm: PlanarArm,
     cylinders: CylinderSet,
     pump_headroom: float = PUMP_HEADROOM,
+    position_margin: object = 0.0,
 ) -> list:
     """:func:`redundancy.limits.plant_limits` with the episodes' headrooms."""
     return plant_limits(
         arm, cylinders, thesis_servo_model(), scenario.dt, valve_headroom=VALVE_HEADROOM,
-        pump_headroom=pump_headroom,
+        pump_headroom=pump_headroom, position_margin=position_margin,
     )
 
 
@@ -237,20 +239,25 @@ def build_controller(
         # box) and predicts the servos, so it is not wrapped in the guard, which would restart
         # the reference at the measured position every period.
         limits, window = default_limits(arm, cylinders), []
+        dynamics = thesis_servo_dynamics()
         if plant_aware:
             # Every plant-aware limit at every node, the machine's signals held over the
             # horizon, but the one-period command window, which bounds the commanded interval
             # only (the servo model's acceleration rows bound the predicted motion after it).
             # Without the window the first command chattered between its speed bounds near a
             # joint limit: the pump peaked at 1.20-1.27x on the stretched circle, 0.96-1.00x
-            # with it (seeds 0-1, still and moderate seas). The pump rows keep a larger
-            # reserve for the transients it excites (SERVO_MPC_PUMP_HEADROOM).
-            every = _plant_limits(scenario, arm, cylinders, SERVO_MPC_PUMP_HEADROOM)
+            # with it (seeds 0-1, still and moderate seas). The servo margin is widened by
+            # the model's prediction error: braking toward a joint limit in the moderate sea,
+            # the second joint ran up to 10 mrad ahead of its prediction and 2-2.5 mrad past
+            # the limit (3 of 84 episodes) without it.
+            every = _plant_limits(
+                scenario, arm, cylinders, SERVO_MPC_PUMP_HEADROOM, dynamics.prediction_error
+            )
             window = [lim for lim in every if isinstance(lim, CommandAccelLimit)]
             limits = [lim for lim in every if not isinstance(lim, CommandAccelLimit)]
         return make_mpc(
             "mpc-servo", arm, cylinders=cylinders, dt=scenario.dt, limits=limits,
-            commanded_limits=window, dynamics=thesis_servo_dynamics(),
+            commanded_limits=window, dynamics=dynamics,
         )
     if scenario.controller != "reactive":
         if not plant_aware:

@@ -127,6 +127,7 @@ def plant_limits(
     valve_headroom: float = 0.8,
     pump_headroom: float = 0.85,
     accel: bool = True,
+    position_margin: object = 0.0,
 ) -> list[Limit]:
     """The limits that hold on the hydraulic machine, from its identified servo model.
 
@@ -150,6 +151,9 @@ def plant_limits(
         pump_headroom: Fraction of the pump capacity the feed-forward and the servo reserve
             may use.
         accel: Also limit the change of the velocity command (:class:`CommandAccelLimit`).
+        position_margin: Added to the servo margin of the :class:`ServoMarginLimit` (not to
+            the braking distance's), scalar or ``(n,)`` [rad or m]: a planner's own model
+            error (the machine-aware MPC's :attr:`~redundancy.mpc.ServoDynamics.prediction_error`).
 
     Raises:
         InvalidInputError: Out-of-range fractions, or a margin larger than a range allows.
@@ -162,7 +166,9 @@ def plant_limits(
     braking = servo.braking_accel(braking_fraction)
     limits: list[Limit] = [
         *default_limits(arm, cylinders),
-        ServoMarginLimit(lower, upper, margin, recovery=recovery),
+        ServoMarginLimit(
+            lower, upper, margin + np.asarray(position_margin, dtype=float), recovery=recovery
+        ),
         BrakingDistanceLimit(
             lower, upper, braking, margin=margin,
             delay=servo.delay, recovery=recovery,

@@ -17,6 +17,9 @@ the window never contradicts them (their bounds are capped at ``r``). Until the
 plant has reported (:meth:`observe`) the last command is taken as zero (the arm starts at
 rest). The last command comes from the plant each period: :meth:`CommandAccelLimit.observe`
 writes it into the parameters the compiled formula (:func:`accel_box`) reads.
+
+The *strict* window (:meth:`CommandAccelLimit.set_strict`) is ``[\dot q^- - a \Delta t,\;
+\dot q^- + a \Delta t]`` alone, for a planner that keeps the position limits itself.
 """
 
 from __future__ import annotations
@@ -82,6 +85,19 @@ class CommandAccelLimit(CompiledBoxLimit):
     def last_command(self) -> np.ndarray:
         """The last period's velocity command ``(n,)`` [rad/s or m/s] (a copy)."""
         return self._parameters[2 * self.n :].copy()
+
+    def set_strict(self, strict: bool | np.ndarray) -> None:
+        """Strict windows ``[last - a dt, last + a dt]`` for the joints ``strict`` marks.
+
+        ``strict`` is one bool for every joint or ``(n,)`` bools; the other joints keep the
+        default window. The strict window has neither the band ``[-r, r]`` nor the stop: a
+        planner that keeps the position limits itself (the machine-aware MPC) changes its
+        commands no faster than the servo follows, and falls back to the default window
+        only where no strict one is feasible. (Written as a recovery speed of minus
+        infinity, which the formula of :func:`accel_box` turns into the strict window.)
+        """
+        mask = np.broadcast_to(np.asarray(strict, dtype=bool), (self.n,))
+        self._parameters[self.n : 2 * self.n] = np.where(mask, -np.inf, self.recovery)
 
     def observe(self, signals: PlantSignals) -> None:
         """Use the reported last command from now on."""

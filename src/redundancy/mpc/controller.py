@@ -79,7 +79,9 @@ OPTIONS: tuple[str, ...] = (
 )
 """Keyword options of :class:`MPCController` besides the ones :func:`make_mpc` names."""
 
-SERVO_OPTIONS: tuple[str, ...] = ("accel_noise", "dynamics", "lower", "subsamples", "upper")
+SERVO_OPTIONS: tuple[str, ...] = (
+    "accel_noise", "dynamics", "lower", "strict_window", "subsamples", "upper"
+)
 """Further options of the ``"mpc-servo"`` variant
 (:class:`redundancy.mpc.servo.ServoMPCController`)."""
 

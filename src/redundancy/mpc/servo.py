@@ -65,10 +65,10 @@ import scipy.linalg
 from .._validation import as_scalar, as_vector
 from ..actuators import CylinderSet
 from ..arm import PlanarArm
-from ..backends import QPStatus
+from ..backends import QPSolution, QPStatus
 from ..controller import Command, Observation
 from ..errors import InvalidInputError
-from ..limits import Limit
+from ..limits import CommandAccelLimit, Limit
 from ..resolvers import Status
 from .assembly import actual_position_rows
 from .controller import MPCController, _problem
@@ -103,8 +103,8 @@ the moderate sea, seed 0) with 0.05. A lower gain also keeps the plan from feedi
 second joint's hydraulic mode (~11 Hz on the thesis plant, which the second-order model does
 not have): at 0.05 that joint's actual speed rang at +-0.7 rad/s about a smooth command in the
 stretched hold in the moderate sea (pump 1.09x), at 0.01 it did not (0.83x, the RMS error
-27.0 to 26.8 mm); with the MPC's pump headroom
-(:data:`redundancy.episode.controllers.SERVO_MPC_PUMP_HEADROOM`) 0.01 was chosen with it."""
+27.0 to 26.8 mm). Chosen together with the strict command windows
+(:class:`ServoMPCController`) and the prediction margin (:class:`ServoDynamics`)."""
 
 SMOOTHNESS = 10.0
 """Default smoothness weight of the machine-aware MPC (the base MPC's is 1e-2)."""
@@ -123,6 +123,10 @@ class ServoDynamics:
         rate_limit: Largest actual joint speed the model is used for [rad/s or m/s].
         accel_limit: Largest actual joint acceleration [rad/s^2 or m/s^2].
         resolution: Position sensor resolution [rad or m] (the observer's measurement noise).
+        prediction_error: The model's largest error predicting the plant's position one
+            horizon interval ahead [rad or m] (:func:`identify_command_response` measures it;
+            zeros when not measured). The episodes widen the machine-aware MPC's servo
+            margin by it (``position_margin`` of :func:`redundancy.limits.plant_limits`).
     """
 
     natural_frequency: np.ndarray
@@ -130,6 +134,7 @@ class ServoDynamics:
     rate_limit: np.ndarray
     accel_limit: np.ndarray
     resolution: np.ndarray
+    prediction_error: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = np.asarray(self.natural_frequency).shape[0]
@@ -140,6 +145,14 @@ class ServoDynamics:
             value = value.copy()
             value.flags.writeable = False
             object.__setattr__(self, name, value)
+        error = np.zeros(n) if self.prediction_error is None else self.prediction_error
+        error = np.array(error, dtype=float).ravel()
+        if error.shape != (n,) or not np.all(np.isfinite(error)) or np.any(error < 0.0):
+            raise InvalidInputError(
+                "prediction_error", f"expected {n} finite values >= 0, got {error}"
+            )
+        error.flags.writeable = False
+        object.__setattr__(self, "prediction_error", error)
 
     @property
     def n(self) -> int:
@@ -567,9 +580,15 @@ class ServoMPCController(MPCController):
     1. the observer takes the measured joints: the servo state ``s_0 = (r_0, y_0, \dot y_0)``,
        ``r_0`` the last command's reference;
     2. the previous plan (references and predicted actual positions) shifted to now is the
-       linearisation; the QP (:class:`ServoHorizonQP`) is built and solved; if the measured
-       state makes it infeasible (the machine is already past what its model allows), it is
-       solved again without the rows on the actual motion, and the status says
+       linearisation; the QP (:class:`ServoHorizonQP`) is built and solved, its command
+       acceleration windows (:class:`~redundancy.limits.CommandAccelLimit` among the
+       commanded limits) strict: the first command changes by at most ``a dt`` from the last,
+       with neither the window's always-allowed band nor its instant stop, which the plan
+       does not need for the position limits it keeps itself. If that is infeasible (a bound
+       fell faster than the servo can slow down) it is solved with the default window for
+       one joint, the first of them that makes it feasible, else for all; if the measured
+       state makes it infeasible still (the machine is already past what its model allows),
+       it is solved again without the rows on the actual motion, and the status says
        ``RECOVERING``;
     3. the first interval is commanded: ``qdot = u_0``, ``q_ref = r_0 + u_0 dt`` (inside the
        hard box by the rows; clipped to it as a last guard, with ``qdot`` made consistent).
@@ -587,6 +606,12 @@ class ServoMPCController(MPCController):
         subsamples: Check points inside each longer interval (:class:`ServoPrediction`).
         accel_noise: The observer's process noise (:class:`ServoObserver`, default
             :data:`ACCEL_NOISE`).
+        strict_window: Solve with the strict command windows first (step 2; default True).
+            With the default windows only, the plan held the speed limits up to a corner and
+            then stopped a joint within one period: the servo transients took the pump to
+            1.14 / 1.31x its capacity on the stretched square-corners path (still / moderate
+            sea, seed 0) with the reactive methods' pump headroom (0.75), 0.85 / 0.83x with
+            the strict windows.
         **options: Those of :class:`MPCController` (the variant is ``"mpc-servo"``).
     """
 
@@ -602,6 +627,7 @@ class ServoMPCController(MPCController):
         upper: np.ndarray | None = None,
         subsamples: int = 1,
         accel_noise: float = ACCEL_NOISE,
+        strict_window: bool = True,
         **options: object,
     ) -> None:
         if not isinstance(dynamics, ServoDynamics):
@@ -611,6 +637,9 @@ class ServoMPCController(MPCController):
         self.dynamics = dynamics
         self.subsamples = subsamples
         self.accel_noise = as_scalar("accel_noise", accel_noise, positive=True)
+        if not isinstance(strict_window, bool):
+            raise InvalidInputError("strict_window", f"expected a bool, got {strict_window!r}")
+        self.strict_window = strict_window
         lo, hi = np.asarray(arm.lower, float), np.asarray(arm.upper, float)
         if cylinders is not None:
             lo = np.maximum(lo, cylinders.joint_lower)
@@ -677,17 +706,26 @@ class ServoMPCController(MPCController):
         rounds = self.iterations if warm else self.cold_iterations
         total, z, data = 0, None, None
         recovering = bool(np.any(q_meas < self.lower) or np.any(q_meas > self.upper))
+        windows = [lim for lim in self.commanded_limits if isinstance(lim, CommandAccelLimit)]
+        strict = self.strict_window and bool(windows)
         for _ in range(rounds):
             actual = True
-            data = self.qp.build_servo(s0, rbar, ybar, targets, self._z_prev, actual)
             if not self.warm_start:
                 self.workspace.reset()
-            outcome = self.workspace.solve_problem(_problem(data))
+            data, outcome = self._solve_round(s0, rbar, ybar, targets, actual, windows, strict)
+            if outcome.status is QPStatus.INFEASIBLE and strict:
+                # a bound fell faster than the servo can slow down: the default window for
+                # one joint, the first that makes it feasible, else for all
+                for mask in [*~np.eye(self.arm.n, dtype=bool), np.zeros(self.arm.n, bool)]:
+                    data, outcome = self._solve_round(
+                        s0, rbar, ybar, targets, actual, windows, mask
+                    )
+                    if outcome.status is not QPStatus.INFEASIBLE:
+                        break
             if outcome.status is QPStatus.INFEASIBLE:
                 actual = False
                 recovering = True
-                data = self.qp.build_servo(s0, rbar, ybar, targets, self._z_prev, actual)
-                outcome = self.workspace.solve_problem(_problem(data))
+                data, outcome = self._solve_round(s0, rbar, ybar, targets, actual, windows, False)
             total += max(outcome.iterations, 0)
             if not outcome.found:
                 z = None
@@ -707,6 +745,26 @@ class ServoMPCController(MPCController):
         return self._conclude(
             obs, data, z, u, ybar, targets, total, qdot, q_ref, start, recovering, reference=rbar
         )
+
+    def _solve_round(
+        self,
+        s0: np.ndarray,
+        rbar: np.ndarray,
+        ybar: np.ndarray,
+        targets: np.ndarray,
+        actual: bool,
+        windows: list[CommandAccelLimit],
+        strict: bool | np.ndarray,
+    ) -> tuple[QPData, QPSolution]:
+        """Build the QP (the command windows strict for the joints ``strict`` marks) and solve."""
+        for lim in windows:
+            lim.set_strict(strict)
+        try:
+            data = self.qp.build_servo(s0, rbar, ybar, targets, self._z_prev, actual)
+        finally:
+            for lim in windows:  # as the caller made them
+                lim.set_strict(False)
+        return data, self.workspace.solve_problem(_problem(data))
 
     def _servo_failed(self, start: float) -> Command:
         self.plan = None
@@ -757,7 +815,11 @@ def identify_command_response(
     and each followed by its opposite (so the joints return), with the continuous reference
     ``r`` they integrate to, and fits ``omega_n``, ``zeta`` of the model of the module
     docstring to each joint's response by least squares (from the step fit's values). The
-    rate and acceleration limits are the identified ones (``model``), scaled by the fractions.
+    rate and acceleration limits are the identified ones (``model``), scaled by the fractions;
+    :attr:`ServoDynamics.prediction_error` is the fitted model's largest error predicting the
+    position ``hold`` seconds ahead from a true state of the test (on the thesis plant 2.7 mrad,
+    20 mrad and 0.1 mm: the second joint's lightly damped hydraulic mode is beyond a
+    second-order model).
 
     Args:
         plant: A :class:`redundancy.plant.HydraulicPlant` (it is reset; its state is lost).
@@ -800,12 +862,16 @@ def identify_command_response(
     plant.reset(q0)
     r, t = q0.copy(), plant.t
     actual = np.empty((K + 1, 3))
-    actual[0] = q0
+    speed = np.zeros((K + 1, 3))
+    reference = np.empty((K + 1, 3))
+    actual[0] = reference[0] = q0
     for k in range(K):
         r = r + u[k] * dt
         sample = plant.advance(t, dt, r, u[k])
         t = sample.t
         actual[k + 1] = sample.q
+        speed[k + 1] = sample.qdot
+        reference[k + 1] = r
     s0 = np.stack([q0, q0, np.zeros(3)], axis=1)
     steps = np.full(K, dt)
     wn, zeta = base.natural_frequency.copy(), base.damping.copy()
@@ -833,4 +899,13 @@ def identify_command_response(
                 "identify_command_response fit", float(fit.cost), int(fit.nfev), fit.x
             )
         wn[j], zeta[j] = fit.x
-    return ServoDynamics(wn, zeta, base.rate_limit, base.accel_limit, base.resolution)
+    fitted = ServoDynamics(wn, zeta, base.rate_limit, base.accel_limit, base.resolution)
+    # The largest error of a prediction over `hold` seconds from each true state of the test.
+    starts = np.stack([reference[: K - per + 1], actual[: K - per + 1], speed[: K - per + 1]], -1)
+    error = np.zeros(3)
+    for k in range(K - per + 1):
+        ahead = fitted.simulate(starts[k], u[k : k + per], steps[:per])[-1, :, Y]
+        error = np.maximum(error, np.abs(ahead - actual[k + per]))
+    return ServoDynamics(
+        wn, zeta, base.rate_limit, base.accel_limit, base.resolution, prediction_error=error
+    )

@@ -239,6 +239,26 @@ def test_a_resolver_follows_what_its_compiled_limits_observe(arm, cylinders):
     assert np.any(np.abs(before) > cap * 1.01)  # the nominal drop allowed more
 
 
+def test_plant_limits_widen_the_servo_margin_and_the_transient_allowance(arm, cylinders):
+    servo = _servo()
+    plain = plant_limits(arm, cylinders, servo, DT)
+    wide = plant_limits(
+        arm, cylinders, servo, DT, position_margin=[0.0, 0.02, 0.0], transient_factor=3.0
+    )
+    (m0,) = [lim for lim in plain if isinstance(lim, ServoMarginLimit)]
+    (m1,) = [lim for lim in wide if isinstance(lim, ServoMarginLimit)]
+    np.testing.assert_allclose(m1.margin - m0.margin, [0.0, 0.02, 0.0], atol=1e-15)
+    (p0,) = [lim for lim in plain if isinstance(lim, ServoPumpFlowLimit)]
+    (p1,) = [lim for lim in wide if isinstance(lim, ServoPumpFlowLimit)]
+    assert p0.overshoot == pytest.approx(0.2) and p1.overshoot == pytest.approx(0.6)
+    # the braking distance keeps the servo's own margin
+    (b0,) = [lim for lim in plain if isinstance(lim, BrakingDistanceLimit)]
+    (b1,) = [lim for lim in wide if isinstance(lim, BrakingDistanceLimit)]
+    np.testing.assert_array_equal(b0.parameters(), b1.parameters())
+    with pytest.raises(InvalidInputError, match="transient_factor"):
+        plant_limits(arm, cylinders, servo, DT, transient_factor=0.5)
+
+
 @pytest.fixture(scope="module")
 def plant_controller(arm, cylinders):
     from redundancy.episode.controllers import command_guard

@@ -44,6 +44,7 @@ from .scenario import PLANTS, Scenario
 __all__ = [
     "LIMIT_SETS",
     "MethodFactory",
+    "PUMP_TRANSIENT",
     "RegisteredMethod",
     "SERVO_MPC_PUMP_HEADROOM",
     "available_methods",
@@ -74,6 +75,20 @@ third more than the feed-forward's demand for a few periods, so a quarter of the
 kept for them (with 0.85, stretched square paths reached 1.06 times the capacity). One
 stretched square in a moderate sea (seed 1) still peaks at 1.005 for one period, and at 1.007
 with 0.7: that transient does not scale with the headroom, so 0.75 is kept.
+"""
+
+PUMP_TRANSIENT = 3.0
+"""Factor on the identified servo overshoot in the reactive methods' pump rows
+(``transient_factor`` of :func:`redundancy.limits.plant_limits`).
+
+After a joint reverses at a corner the servo overshoots the change of command by more than
+its step response does (a joint-2 transient at the stretched square's corner, moderate sea,
+seed 1, took the pump to 1.005x for one period with the identified overshoot). On the grids of
+:data:`SERVO_MPC_PUMP_HEADROOM` (84 episodes each) with 3, qp-pinv / qp-dls / qp-condition:
+A 0 / 0 / 0 episodes over the pump (largest peaks 0.976 / 0.986 / 0.97x; with 1: 1 / 0 / 0,
+1.005 / 0.987 / 0.996x), B 1 / 0 / 0 (qp-pinv 1.017x on the stretched square in the rough
+sea, seed 4, the same with 1), C 0 / 0 / 0 (1.000 / 0.92 / 0.917x); the RMS errors moved by
+under 1.5 %.
 """
 
 SERVO_MPC_PUMP_HEADROOM = 0.65
@@ -206,11 +221,13 @@ def _plant_limits(
     cylinders: CylinderSet,
     pump_headroom: float = PUMP_HEADROOM,
     position_margin: object = 0.0,
+    transient_factor: float = 1.0,
 ) -> list:
     """:func:`redundancy.limits.plant_limits` with the episodes' headrooms."""
     return plant_limits(
         arm, cylinders, thesis_servo_model(), scenario.dt, valve_headroom=VALVE_HEADROOM,
         pump_headroom=pump_headroom, position_margin=position_margin,
+        transient_factor=transient_factor,
     )
 
 
@@ -286,7 +303,7 @@ def build_controller(
     if entry is not None:
         return entry.factory(scenario, arm, cylinders)
     if plant_aware:
-        limits = _plant_limits(scenario, arm, cylinders)
+        limits = _plant_limits(scenario, arm, cylinders, transient_factor=PUMP_TRANSIENT)
         return ResolverController(
             scenario.method, arm, gain=scenario.gain, guard=command_guard(arm, cylinders),
             limits=limits, **options,

@@ -128,6 +128,7 @@ def plant_limits(
     pump_headroom: float = 0.85,
     accel: bool = True,
     position_margin: object = 0.0,
+    transient_factor: float = 1.0,
 ) -> list[Limit]:
     """The limits that hold on the hydraulic machine, from its identified servo model.
 
@@ -154,12 +155,16 @@ def plant_limits(
         position_margin: Added to the servo margin of the :class:`ServoMarginLimit` (not to
             the braking distance's), scalar or ``(n,)`` [rad or m]: a planner's own model
             error (the machine-aware MPC's :attr:`~redundancy.mpc.ServoDynamics.prediction_error`).
+        transient_factor: Factor ``>= 1`` on the servo's identified overshoot in the pump
+            rows' allowance for a change of command (:class:`ServoPumpFlowLimit`): the
+            transients after a joint reverses overshoot by more than a step response.
 
     Raises:
         InvalidInputError: Out-of-range fractions, or a margin larger than a range allows.
     """
     dt = as_scalar("dt", dt, positive=True)
     scale = as_scalar("margin_scale", margin_scale, low=1.0)
+    transient = as_scalar("transient_factor", transient_factor, low=1.0)
     lower, upper = working_box(arm, cylinders)
     recovery = RECOVERY_FRACTION * arm.velocity_limit
     margin = scale * servo.margin(arm.velocity_limit, dt)
@@ -175,7 +180,7 @@ def plant_limits(
         ),
         LoadValveFlowLimit(cylinders, headroom=valve_headroom),
         ServoPumpFlowLimit(
-            cylinders, correction_gain=servo.bandwidth, overshoot=servo.overshoot,
+            cylinders, correction_gain=servo.bandwidth, overshoot=transient * servo.overshoot,
             headroom=pump_headroom,
         ),
     ]

@@ -13,9 +13,10 @@ On the hydraulic plant the default limit set is the plant-aware one (``limits="a
 limits of the kinematic loop alone (commands unguarded), ``limits="plant"`` the plant-aware set
 on either plant. The machine-aware MPC (``"mpc-servo"``) gets the same plant-aware limits at
 every node (but the one-period command window, which its servo model replaces), with its own
-pump headroom (:data:`SERVO_MPC_PUMP_HEADROOM`) and its servo margin widened by its model's
-prediction error, and the servo model of
-:func:`thesis_servo_dynamics`; it keeps its commands inside the hard box itself.
+pump headroom (:data:`SERVO_MPC_PUMP_HEADROOM`), its servo margin widened by its model's
+prediction error, and the servo model of :func:`thesis_servo_dynamics`; it keeps its commands
+inside the hard box itself. The reactive methods' pump rows allow more for the transients of
+a change of command (:data:`PUMP_TRANSIENT`).
 """
 
 from __future__ import annotations
@@ -74,7 +75,8 @@ Measured on the thesis plant: while the joints change speed, the servo transient
 third more than the feed-forward's demand for a few periods, so a quarter of the capacity is
 kept for them (with 0.85, stretched square paths reached 1.06 times the capacity). One
 stretched square in a moderate sea (seed 1) still peaks at 1.005 for one period, and at 1.007
-with 0.7: that transient does not scale with the headroom, so 0.75 is kept.
+with 0.7: that transient does not scale with the headroom, so 0.75 is kept (the transient
+allowance of :data:`PUMP_TRANSIENT` removes it).
 """
 
 PUMP_TRANSIENT = 3.0

@@ -175,6 +175,8 @@ def test_the_strict_command_window_has_neither_the_band_nor_the_stop():
     lo, hi = lim.bounds([0.0, 0.0], DT)
     np.testing.assert_allclose(lo[0], [-0.05, -0.05])
     np.testing.assert_allclose(hi[0], [0.52, 0.05])
+    with pytest.raises(InvalidInputError, match="strict"):
+        lim.set_strict([True, False, True])
 
 
 # ---------------------------------------------------------------- commands never outside

@@ -96,7 +96,10 @@ class CommandAccelLimit(CompiledBoxLimit):
         only where no strict one is feasible. (Written as a recovery speed of minus
         infinity, which the formula of :func:`accel_box` turns into the strict window.)
         """
-        mask = np.broadcast_to(np.asarray(strict, dtype=bool), (self.n,))
+        mask = np.asarray(strict, dtype=bool)
+        if mask.shape not in ((), (self.n,)):
+            raise InvalidInputError("strict", f"expected a bool or {self.n} bools, got {strict!r}")
+        mask = np.broadcast_to(mask, (self.n,))
         self._parameters[self.n : 2 * self.n] = np.where(mask, -np.inf, self.recovery)
 
     def observe(self, signals: PlantSignals) -> None:

@@ -900,12 +900,14 @@ def identify_command_response(
             )
         wn[j], zeta[j] = fit.x
     fitted = ServoDynamics(wn, zeta, base.rate_limit, base.accel_limit, base.resolution)
-    # The largest error of a prediction over `hold` seconds from each true state of the test.
-    starts = np.stack([reference[: K - per + 1], actual[: K - per + 1], speed[: K - per + 1]], -1)
-    error = np.zeros(3)
-    for k in range(K - per + 1):
-        ahead = fitted.simulate(starts[k], u[k : k + per], steps[:per])[-1, :, Y]
-        error = np.maximum(error, np.abs(ahead - actual[k + per]))
+    # The largest error of a prediction over `hold` seconds from each true state of the test,
+    # all starts propagated together: u[k + j] drives the start k in its step j.
+    M = K - per + 1
+    ahead = np.stack([reference[:M], actual[:M], speed[:M]], axis=-1)  # (M, 3 joints, 3)
+    Phi, Gamma = fitted.transition(dt)
+    for j in range(per):
+        ahead = np.einsum("nij,bnj->bni", Phi, ahead) + Gamma * u[j : j + M][:, :, None]
+    error = np.max(np.abs(ahead[:, :, Y] - actual[per : per + M]), axis=0)
     return ServoDynamics(
         wn, zeta, base.rate_limit, base.accel_limit, base.resolution, prediction_error=error
     )

@@ -15,7 +15,9 @@ each is printed next to its bound for the spectrum simulated and the grade used:
 * surge, sway: ``causal_bound(gyro_noise=...)``, the attitude-coupling term included;
 * roll/pitch [deg]: against the best of a grid of the project's own complementary filter;
 * the thesis regular wave (0.16 Hz, 0.15 m, thesis grade): heave error over 120-600 s against
-  the Cramer-Rao figure of DESIGN.md (2.4 %).
+  the Cramer-Rao figure of DESIGN.md (2.4 %, an ensemble figure) and against the same record's
+  least-squares line fit (:func:`~redundancy.estimation.bounds.line_fit_reference`, the
+  efficient real-time estimate of that record).
 
 Then the update cost per 100 Hz sample (median, p99) of the whole estimator.
 """
@@ -32,7 +34,11 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from redundancy.estimation import ComplementaryFilter  # noqa: E402
-from redundancy.estimation.bounds import causal_bound, fixed_lag_bound  # noqa: E402
+from redundancy.estimation.bounds import (  # noqa: E402
+    causal_bound,
+    fixed_lag_bound,
+    line_fit_reference,
+)
 from redundancy.estimation.mru import MotionReferenceUnit  # noqa: E402
 from redundancy.estimation.signals import (  # noqa: E402
     SeaSpectrum,
@@ -144,9 +150,15 @@ def run_cell(spectrum, grade, duration, seed, settle, attitude_grid=True):
     return out, mru
 
 
+THESIS_WAVE = (0.16, 0.15)  # [Hz], [m]
+THESIS_WINDOW = (120.0, 600.0)  # [s] over which the thesis wave's heave error is measured
+
+
 def thesis_regular(duration, seed):
+    """Heave error of the unit and of the record's least-squares line fit on the thesis wave."""
+    frequency, amplitude = THESIS_WAVE
     motion = synthesize_motion(
-        SeaSpectrum.regular(0.16, 0.15),
+        SeaSpectrum.regular(frequency, amplitude),
         duration,
         DT,
         seed=seed,
@@ -161,8 +173,16 @@ def thesis_regular(duration, seed):
     truth = motion_truth(motion.samples)
     mru = MotionReferenceUnit(DT, grade="thesis")
     est = mru.run(data.gyro, data.accel)
-    mask = (data.time >= 120.0) & (data.time <= 600.0)
-    return rel(est.heave, truth.heave, mask), mru
+    start, end = THESIS_WINDOW
+    mask = (data.time >= start) & (data.time <= min(end, duration))
+    # The reference, once a second (the platform does not turn: the vertical is the z axis).
+    times = np.arange(start, min(end, duration - DT), 1.0)
+    grid = frequency * np.linspace(1.0 - 2.5e-3, 1.0 + 2.5e-3, 161)
+    fit = line_fit_reference(data.accel[:, 2], DT, times, grid)
+    at = np.rint(times / DT).astype(int)
+    scale = np.sqrt(np.mean(truth.heave[mask] ** 2))
+    reference = np.sqrt(np.mean((fit - truth.heave[at]) ** 2)) / scale
+    return rel(est.heave, truth.heave, mask), reference, mru
 
 
 def fmt(value, bound):
@@ -218,21 +238,27 @@ def main() -> None:
             f"{'  line' if r['line'] else ''}  [{time.time() - t0:.0f} s]"
         )
         print(line, flush=True)
-    errors = []
+    errors, references = [], []
     for seed in range(args.seed, args.seed + args.thesis_seeds):
-        err, mru = thesis_regular(args.duration, seed)
+        err, reference, mru = thesis_regular(args.duration, seed)
         errors.append(err)
+        references.append(reference)
         print(
             f"\nthesis regular wave (0.16 Hz, 0.15 m, thesis grade, defaults, seed {seed}): heave "
-            f"{100 * err:.2f} % RMS over 120-600 s (Cramer-Rao, frequency unknown: 2.4 %); line "
-            f"mode {mru.line_mode}, tracked {mru.line_frequency:.4f} Hz",
+            f"{100 * err:.2f} % RMS over 120-600 s, the record's least-squares line fit "
+            f"{100 * reference:.2f} % (ratio {err / reference:.2f}; Cramer-Rao, frequency "
+            f"unknown: 2.4 %); line mode {mru.line_mode}, tracked {mru.line_frequency:.4f} Hz",
             end="",
         )
     print()
     if len(errors) > 1:
+        ratios = np.array(errors) / np.array(references)
         print(
             f"thesis regular wave over {len(errors)} seeds: median {100 * np.median(errors):.2f} %,"
-            f" worst {100 * max(errors):.2f} %, {sum(e <= 0.03 for e in errors)} at or under 3 %"
+            f" worst {100 * max(errors):.2f} %, {sum(e <= 0.03 for e in errors)} at or under 3 %;"
+            f" ensemble RMS {100 * np.sqrt(np.mean(np.square(errors))):.2f} % against the line"
+            f" fits' {100 * np.sqrt(np.mean(np.square(references))):.2f} %, ratio to the fit"
+            f" {ratios.min():.2f}-{ratios.max():.2f} (median {np.median(ratios):.2f})"
         )
     # ------------------------------------------------------------------ timing
     motion = synthesize_motion(SeaSpectrum.jonswap(0.2, 2.21), 400.0, DT, seed=args.seed)

@@ -12,6 +12,7 @@ from redundancy.estimation.bounds import (
     causal_bound,
     fixed_lag_bound,
     heave_spectrum,
+    line_fit_reference,
     prediction_bound,
     wiener_bound,
 )
@@ -276,3 +277,44 @@ def test_fixed_lag_bounds_reproduce_design_md():
         assert fixed_lag_bound("moderate", 0.05, lag) == pytest.approx(expected, abs=0.0015)
     with pytest.raises(InvalidInputError):
         fixed_lag_bound("moderate", 0.05, -1.0)
+
+
+def test_line_fit_reference_recovers_a_noise_free_wave_exactly():
+    """Worked by hand: y = A w^2 (-cos(w t + phi)) + c is the acceleration of the heave
+    z = A cos(w t + phi); the fit on the grid point at w returns z with zero residual."""
+    dt, f, amplitude, phase, bias = 0.01, 0.2, 0.3, 0.7, -0.05
+    w = 2.0 * math.pi * f
+    t = np.arange(6000) * dt
+    accel = -amplitude * w * w * np.cos(w * t + phase) + bias
+    times = np.array([10.0, 25.5, 59.0])
+    grid = f * np.array([0.99, 0.995, 1.0, 1.005, 1.01])
+    heave = line_fit_reference(accel, dt, times, grid)
+    np.testing.assert_allclose(heave, amplitude * np.cos(w * times + phase), atol=1e-9)
+
+
+def test_line_fit_reference_error_falls_as_one_over_root_time_in_noise():
+    """Efficiency check: in white noise the fitted wave's error variance falls as 1/N (the
+    Cramer-Rao rate of a sinusoid's amplitude and phase, here at its known frequency); between
+    100 s and 400 s of record the RMS error over 100 noise draws halves (2 +- 15 %)."""
+    dt, f, amplitude, sigma = 0.01, 0.16, 0.15, 0.2
+    w = 2.0 * math.pi * f
+    t = np.arange(40001) * dt
+    clean = -amplitude * w * w * np.cos(w * t)
+    rng = np.random.default_rng(7)
+    errors = []
+    for _ in range(100):
+        accel = clean + sigma * rng.standard_normal(t.size)
+        heave = line_fit_reference(accel, dt, [100.0, 400.0], [f])
+        errors.append(heave - amplitude * np.cos(w * np.array([100.0, 400.0])))
+    rms = np.sqrt(np.mean(np.square(errors), axis=0))
+    assert rms[0] / rms[1] == pytest.approx(2.0, rel=0.15)
+
+
+def test_line_fit_reference_validates_its_inputs():
+    accel = np.zeros(1000)
+    with pytest.raises(InvalidInputError, match="times"):
+        line_fit_reference(accel, 0.01, [20.0], [0.1])
+    with pytest.raises(InvalidInputError, match="frequencies"):
+        line_fit_reference(accel, 0.01, [5.0], [0.0])
+    with pytest.raises(InvalidInputError, match="dt"):
+        line_fit_reference(accel, -0.01, [5.0], [0.1])

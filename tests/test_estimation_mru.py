@@ -10,7 +10,12 @@ from redundancy import _jit as kern_jit
 from redundancy.errors import InvalidInputError, UnknownChoiceError, UnknownOptionError
 from redundancy.estimation import _mru_kernel as kern
 from redundancy.estimation._wiener import mixed_fir, wiener_filters
-from redundancy.estimation.bounds import causal_bound, fixed_lag_bound, heave_spectrum
+from redundancy.estimation.bounds import (
+    causal_bound,
+    fixed_lag_bound,
+    heave_spectrum,
+    line_fit_reference,
+)
 from redundancy.estimation.mru import Forecast, MotionReferenceUnit
 from redundancy.estimation.signals import (
     SeaSpectrum,
@@ -382,21 +387,37 @@ def test_dropouts_and_a_gyro_bias_step_are_survived_and_forgotten():
 
 @needs_jit
 @pytest.mark.slow
-def test_regular_wave_with_defaults_converges():
-    """Guard at the measured level: the line tracker locks (the issue's 3 % over 120-600 s is
-    not reached on every seed: 3.3-14.8 % on seeds 0-2 of the 600 s benchmark record)."""
+def test_regular_wave_with_defaults_is_the_least_squares_fit_of_its_record():
+    """The line tracker locks and comes as near the truth as the efficient estimate of the same
+    record, the causal least-squares fit of a sinusoid of unknown frequency
+    (:func:`line_fit_reference`): within 25 %. (Before the tracker was refitted at the
+    frequency it found, this record's error was 1.49x the fit's: an extended Kalman filter
+    keeps the phase error of its first linearisation.) A record's error scatters around the
+    ensemble Cramer-Rao figure both ways, so the test holds the unit against its record's own
+    reference, not against a fixed percentage."""
     motion, imu, data, truth = _case(
         300.0,
         grade="thesis",
         spectrum=SeaSpectrum.regular(0.16, 0.15),
         surge_gain=0.0,
+        sway_gain=0.0,
+        roll_gain=0.0,
         pitch_gain=0.0,
+        yaw_gain=0.0,
     )
     mru = MotionReferenceUnit(DT, grade="thesis")
     est = mru.run(data.gyro, data.accel)
-    mask = data.time > 120.0
     assert mru.line_mode and mru.line_frequency == pytest.approx(0.16, rel=1e-3)
-    assert _rel(est.heave, truth.heave, mask) < 0.10
+    times = np.arange(120.0, 299.0, 1.0)
+    fit = line_fit_reference(
+        data.accel[:, 2], DT, times, 0.16 * np.linspace(0.9975, 1.0025, 161)
+    )
+    at = np.rint(times / DT).astype(int)
+    mask = data.time >= 120.0
+    scale = np.sqrt(np.mean(truth.heave[mask] ** 2))
+    reference = np.sqrt(np.mean((fit - truth.heave[at]) ** 2)) / scale
+    assert reference < 0.05  # the record is an ordinary one: the fit is near 2-3 %
+    assert _rel(est.heave, truth.heave, mask) < 1.25 * reference
 
 
 def test_kernel_layout_constants():

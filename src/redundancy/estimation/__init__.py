@@ -12,14 +12,23 @@
   delayed heave, forecasts with variances) from a six-axis IMU, told only the IMU grade.
 * :mod:`.signals`: continuous-spectrum 6-DOF test signals and the tune/held-out grid.
 * :func:`wiener_bound`, :func:`causal_bound`, :func:`prediction_bound`: the physical limits
-  of heave estimation and prediction from a noisy accelerometer (``bounds``).
+  of heave estimation and prediction from a noisy accelerometer (``bounds``);
+  :func:`line_fit_reference`: the efficient real-time estimate of a regular wave on a given
+  record, the per-record reference.
 
 Every estimator has a streaming ``update`` and a batch ``run`` that give the same numbers;
 non-finite samples (dropouts) are bridged and flagged instead of entering the state.
 """
 
 from .baseline import HighPassHeave, SpringDamperHeave
-from .bounds import causal_bound, fixed_lag_bound, heave_spectrum, prediction_bound, wiener_bound
+from .bounds import (
+    causal_bound,
+    fixed_lag_bound,
+    heave_spectrum,
+    line_fit_reference,
+    prediction_bound,
+    wiener_bound,
+)
 from .complementary import (
     ComplementaryFilter,
     accelerometer_attitude,
@@ -44,6 +53,7 @@ __all__ = [
     "causal_bound",
     "fixed_lag_bound",
     "heave_spectrum",
+    "line_fit_reference",
     "prediction_bound",
     "vertical_acceleration",
     "wave_component",

@@ -25,6 +25,12 @@ standard deviation ``accel_noise`` per sample and ``b`` a random walk of density
   level-frame acceleration carries ``g`` times the (random-walk) attitude error.
 * :func:`prediction_bound` is the error of the best linear predictor of the heave from its own
   past observed with white noise of standard deviation ``heave_noise`` [m] per sample.
+* :func:`line_fit_reference` is the reference of one record of a regular wave: at each time,
+  the least-squares fit of a sinusoid of unknown frequency plus a constant bias to the whole
+  acceleration record so far, the efficient real-time estimate (it reaches the Cramer-Rao bound
+  as the record grows). A single record's error scatters around the ensemble bound (the
+  thesis wave, seeds 1-16: 1.5-3.6 % against 2.4 %); an estimator is judged on the same
+  record against this fit.
 
 All bounds are relative: error RMS / heave RMS [-]. A sea is given by name (``"moderate"``), as a
 :class:`~redundancy.motion.SeaState`, or as a callable ``S(f)`` [m^2/Hz]; a JONSWAP state is cut to
@@ -46,6 +52,7 @@ __all__ = [
     "causal_bound",
     "fixed_lag_bound",
     "heave_spectrum",
+    "line_fit_reference",
     "prediction_bound",
     "wiener_bound",
 ]
@@ -307,3 +314,60 @@ def prediction_bound(
     return np.array(
         [math.sqrt(_causal_error(p_y, p_z, r_z0, int(round(h / dt))) / r_z0) for h in leads]
     )
+
+
+def line_fit_reference(
+    vertical_accel: object, dt: float, times: object, frequencies: object
+) -> np.ndarray:
+    r"""Heave at ``times`` from the causal least-squares fit of a regular wave to the record.
+
+    At each time ``t`` the record ``y_k`` (``k dt <= t``) is fitted by
+    ``a cos(w k dt) + b sin(w k dt) + c`` for every ``w = 2 pi f`` of the grid ``frequencies``;
+    the fit with the smallest residual gives the heave ``z(t) = -(a cos w t + b sin w t) / w^2``
+    (the acceleration's sinusoid integrated twice). It is the maximum-likelihood estimate of a
+    sinusoid of unknown amplitude, phase and frequency and a constant bias in white noise,
+    using all of the past and none of the future: the reference a real-time estimator of a
+    regular wave is held against on the same record. The grid must resolve the frequency to
+    well under ``1 / t`` (its likelihood peak is about that wide).
+
+    Args:
+        vertical_accel: ``(N,)`` vertical acceleration [m/s^2] sampled every ``dt``, gravity
+            removed or not (the constant absorbs it).
+        dt: Sample period [s], > 0.
+        times: Times [s] at which to estimate, each within the record and after its first
+            three samples.
+        frequencies: Candidate wave frequencies [Hz], > 0.
+
+    Returns:
+        ``(len(times),)`` heave estimates [m].
+    """
+    y = as_vector("vertical_accel", vertical_accel)
+    dt = as_scalar("dt", dt, positive=True)
+    t_out = np.atleast_1d(np.asarray(times, dtype=float))
+    index = np.rint(t_out / dt).astype(np.int64)
+    if t_out.ndim != 1 or np.any(index < 3) or np.any(index >= y.size):
+        raise InvalidInputError(
+            "times", f"expected times in [{3 * dt}, {(y.size - 1) * dt}] s, got {times!r}"
+        )
+    grid = np.atleast_1d(np.asarray(frequencies, dtype=float))
+    if grid.ndim != 1 or grid.size == 0 or not np.all(np.isfinite(grid)) or np.any(grid <= 0):
+        raise InvalidInputError(
+            "frequencies", f"expected frequencies > 0 [Hz], got {frequencies!r}"
+        )
+    t = np.arange(y.size) * dt
+    energy = np.cumsum(y * y)[index]
+    best = np.full(index.size, np.inf)
+    heave = np.zeros(index.size)
+    for f in grid:
+        w = 2.0 * math.pi * f
+        basis = np.stack([np.cos(w * t), np.sin(w * t), np.ones_like(t)])
+        gram = np.cumsum(basis[:, None, :] * basis[None, :, :], axis=2)[:, :, index]
+        moment = np.cumsum(basis * y, axis=1)[:, index]
+        theta = np.linalg.solve(gram.transpose(2, 0, 1), moment.T[:, :, None])[:, :, 0]
+        residual = energy - np.einsum("ki,ik->k", theta, moment)
+        better = residual < best
+        best[better] = residual[better]
+        at = t[index]
+        z = -(theta[:, 0] * np.cos(w * at) + theta[:, 1] * np.sin(w * at)) / (w * w)
+        heave[better] = z[better]
+    return heave

@@ -49,8 +49,10 @@ Structure (an error-state filter with wave-model states per axis):
   explains the motion), the heave, its rate, delay and forecast come from the line tracker:
   the least-squares fit of a sinusoid of unknown frequency, which approaches the Cramer-Rao
   bound of a regular wave. The tracker starts on the whole recorded acceleration (replayed
-  from the Wiener filters' ring), and its agreement with the broadband estimate is measured
-  only once it has settled.
+  from the Wiener filters' ring); once it has settled it fits the record again, linearised
+  along its own estimate (one iterated-EKF pass), and only then is its agreement with the
+  broadband estimate measured. Its error is then that of the record's least-squares fit
+  (:func:`redundancy.estimation.bounds.line_fit_reference`) to about 10 %.
 * **Delayed heave**: the steady-state fixed-lag smoother, ``z_{k-L|k} = z_{k-L|k-L-1} +
   sum_m beta_m nu_{k-L+m} / S``, ``beta_m = c P (Phi_cl^T)^m h`` (``Phi_cl = Phi (I - K h)``),
   for a lag of 0.1-2 s.
@@ -804,6 +806,7 @@ class MotionReferenceUnit:
         self._count = 0
         self._disagree = 0
         self._line_started = -1
+        self._line_std = 0.0  # [m] the heave std the line tracker was last started with
         self._line_settled = False
         self._forecast_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         guesses = (
@@ -962,15 +965,28 @@ class MotionReferenceUnit:
         if moments is None:
             return
         f, std = moments
-        omega = 2.0 * math.pi * f / self._crossing
-        var_z = std * std
+        self._fit_line(2.0 * math.pi * f / self._crossing, std)
+        self._reset_line_agreement()
+        self._line_started = self._count
+        self._line_settled = False
+
+    def _fit_line(self, omega: float, std: float, refit: bool = False) -> None:
+        """Fit the line tracker afresh to the record, linearised at ``omega`` [rad/s].
+
+        ``std`` [m] is the sea's heave standard deviation: the prior of the amplitude and the
+        scale of its process noise. A ``refit`` starts from the tracker's own phasor and bias
+        (turned back over the record with ``omega``), with the prior's uncertainty.
+        """
+        self._line_std = std
         x = self._x[kern.HEAVE]
         # The line's phase and amplitude start at zero, known to the sea's std: the replay
         # fits them to the recorded accelerations. (Started from the broadband estimate of
         # the moment, the fit inherits that estimate's error: on the thesis wave, seeds 1-8,
         # 3.9-100 %, median 7.7 %, against 1.7-3.6 %, median 2.7 %, from zero.)
-        self._line_x[:] = (0.0, 0.0, x[kern.EXTRA], omega)
-        std = math.sqrt(var_z)
+        if refit:
+            self._line_x[3] = omega
+        else:
+            self._line_x[:] = (0.0, 0.0, x[kern.EXTRA], omega)
         self._line_p[:] = np.diag(
             [
                 (0.5 * std) ** 2,
@@ -986,9 +1002,6 @@ class MotionReferenceUnit:
         par[kern.P_LINE_ON] = 1.0
         par[kern.P_LINE_MODE] = 0.0
         self._replay_line()
-        self._reset_line_agreement()
-        self._line_started = self._count
-        self._line_settled = False
 
     def _replay_line(self) -> None:
         """Start the line tracker on the recorded acceleration rather than from now.
@@ -1036,8 +1049,14 @@ class MotionReferenceUnit:
         if running < LINE_SETTLE:
             return
         if not self._line_settled:
-            # the agreement is measured from here on: the tracker's convergence so far
-            # would hold the ratio up for an averaging time
+            # Refit the record from the tracker's own estimate: the first fit was linearised
+            # at the broadband channel's frequency and at zero amplitude, and an extended
+            # Kalman filter keeps the error of its first linearisation. On the thesis wave,
+            # seeds 1-24, the error against that of the record's least-squares line fit
+            # (bounds.line_fit_reference) goes from 0.73-1.54x to 0.90-1.12x.
+            # The agreement is measured from here on: the tracker's convergence so far
+            # would hold the ratio up for an averaging time.
+            self._fit_line(float(self._line_x[3]), self._line_std, refit=True)
             self._line_settled = True
             self._reset_line_agreement()
             return

@@ -365,6 +365,7 @@ def test_moderate_sea_near_the_bounds_with_defaults():
     assert _rel(est.surge, truth.surge, mask) < 1.3 * surge_bound
     pitch = np.degrees(np.sqrt(np.mean((est.pitch - truth.pitch)[mask] ** 2)))
     assert pitch < 0.25
+    assert not est.line_mode.any()  # an irregular sea is never taken for a line
 
 
 @needs_jit
@@ -418,6 +419,21 @@ def test_regular_wave_with_defaults_is_the_least_squares_fit_of_its_record():
     reference = np.sqrt(np.mean((fit - truth.heave[at]) ** 2)) / scale
     assert reference < 0.05  # the record is an ordinary one: the fit is near 2-3 %
     assert _rel(est.heave, truth.heave, mask) < 1.25 * reference
+
+
+@needs_jit
+@pytest.mark.parametrize("grade", ["modern", "tactical"])
+def test_a_slow_regular_wave_is_tracked_with_a_low_noise_imu(grade):
+    """A line is recognised by its own innovations: whiter than noise plus a little. Before,
+    line mode waited for the broadband channel to agree within its reported error, which with
+    these grades it reports far too small: on the grid's 0.05 Hz, 1 m wave the heave error over
+    120-600 s was 15.7 % (modern) and 58 % (tactical), the line entered at 200-470 s."""
+    motion, imu, data, truth = _case(200.0, grade=grade, spectrum=SeaSpectrum.regular(0.05, 1.0))
+    mru = MotionReferenceUnit(DT, grade=imu)
+    est = mru.run(data.gyro, data.accel)
+    assert mru.line_mode and mru.line_frequency == pytest.approx(0.05, rel=1e-3)
+    assert est.line_mode[data.time >= 140.0].all()
+    assert _rel(est.heave, truth.heave, data.time >= 140.0) < 0.01
 
 
 def test_kernel_layout_constants():

@@ -14,7 +14,9 @@ sway channels, ``[[1, -dt], [0, 1]]``). Unused states have zero transition and n
 * ``att`` (:data:`ATT_SIZE`,): quaternion body -> nominal frame, gyro bias, last rate, counters.
 * ``x (C, S)``, ``p (C, S, S)``, ``phi (C, 6, 2, 2)``, ``q (C, S, S)``, ``h (C, S)``,
   ``r (C,)``, ``rows (C, 2, S)`` (position and velocity output rows).
-* ``stats (C + 1, 4)``: exponential averages for the adaptation.
+* ``stats (C + 1, 4)``: exponential averages for the adaptation; row ``C``: the line tracker's
+  agreement with the heave channel (columns 0, 1) and the mean of its normalised innovations
+  (over ``P_NIS_ALPHA``'s memory) with their count (columns 2, 3), since the agreement's reset.
 * ``bank (K, 3)`` coefficients, ``bank_state (K, 2)``, ``bank_power (K,)``: a constant-Q
   resonator bank on the vertical acceleration, for acquiring the wave frequency from scratch.
 * ``line_x (4,)``, ``line_p (4, 4)``: the line tracker (an extended Kalman filter on
@@ -69,7 +71,8 @@ P_LINE_QW = 13
 P_LINE_R = 14
 P_FIR_ON = 15
 P_LEVEL_PULL = 16  # dt / time constant of the levelling quaternion's pull to the attitude
-PAR_SIZE = 17
+P_NIS_ALPHA = 17  # dt / memory of the line tracker's mean normalised innovation
+PAR_SIZE = 18
 
 # out layout
 O_ROLL = 0
@@ -260,6 +263,9 @@ def _line_step(line_x, line_p, par, y, valid, work4):
     r"""Extended Kalman filter of a line: heave ``u1`` rotating at ``omega``, bias ``b``.
 
     .. math:: u_{k+1} = R(\omega dt) u_k, \qquad y_k = -\omega^2 u_{1,k} + b_k + n_k
+
+    Returns the normalised innovation squared ``nu^2 / S`` of the sample (``-1`` when it is
+    not valid): about one on average when a line explains the measurement to its noise.
     """
     dt = par[P_DT]
     u1 = line_x[0]
@@ -289,7 +295,7 @@ def _line_step(line_x, line_p, par, y, valid, work4):
     line_p[2, 2] += par[P_LINE_QB]
     line_p[3, 3] += par[P_LINE_QW]
     if not valid:
-        return
+        return -1.0
     w = line_x[3]
     h0 = -w * w
     h3 = -2.0 * w * line_x[0]
@@ -309,6 +315,7 @@ def _line_step(line_x, line_p, par, y, valid, work4):
             line_p[i, i] = 0.0
     if line_x[3] < 1e-3:
         line_x[3] = 1e-3
+    return nu * nu / s_var if s_var > 0.0 else -1.0
 
 
 @njit
@@ -527,7 +534,11 @@ def step(
     _fir_step(1, ux, hist, ma, wts, fpar, fout, fir_on)
     _fir_step(2, uy, hist, ma, wts, fpar, fout, fir_on)
     if par[P_LINE_ON] != 0.0:
-        _line_step(line_x, line_p, par, an2, acc_ok, work)
+        nis = _line_step(line_x, line_p, par, an2, acc_ok, work)
+        if nis >= 0.0:  # the mean of the line's normalised innovations since the reset
+            stats[CHANNELS, 3] += 1.0
+            weight = max(par[P_NIS_ALPHA], 1.0 / stats[CHANNELS, 3])
+            stats[CHANNELS, 2] += weight * (nis - stats[CHANNELS, 2])
     # ---------------------------------------------------------------- error-state feedback
     dtx = x[SWAY, EXTRA]
     dbx = x[SWAY, EXTRA + 1]

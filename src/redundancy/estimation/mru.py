@@ -119,6 +119,12 @@ LINE_SETTLE = 60.0  # [s] the line tracker runs before it may be used
 LINE_ENTER = 3.0  # line mode when var(z_line - z_bb) < LINE_ENTER (err_line + err_bb)
 LINE_LEAVE = 8.0
 LINE_MEMORY = 2.0e5  # [s] memory of the line tracker's amplitude and frequency
+LINE_WHITE = 1.5
+"""Line mode is also entered when the line tracker's mean normalised innovation (innovation
+squared over its predicted variance) is below this: the line then explains the measured
+acceleration down to the sensor's noise, whatever the broadband channel reports. It is
+0.92-0.98 on regular waves and 160-10000 on irregular seas (the grid's tune split, seed 1)."""
+LINE_WHITE_TIME = 20.0  # [s] of innovations before that test counts, and their memory
 STD_TOLERANCE = 0.08
 ANCHOR_TIME = 0.05
 """Time constant [s] over which the forecast's join to the reported estimate fades
@@ -790,6 +796,7 @@ class MotionReferenceUnit:
         par[kern.P_G] = GRAVITY
         par[kern.P_STRIDE] = self._stride
         par[kern.P_ALPHA] = min(1.0, self._stride * self.dt / self.adaptation_time)
+        par[kern.P_NIS_ALPHA] = self.dt / LINE_WHITE_TIME
         par[kern.P_LAG] = self._lag_steps
         par[kern.P_LEVER : kern.P_LEVER + 3] = self.lever_arm
         par[kern.P_BANK_ALPHA] = min(1.0, self.dt / BANK_TIME)
@@ -1039,10 +1046,12 @@ class MotionReferenceUnit:
         err_bb, _ = self._errors(kern.HEAVE)
         err_line = float(self._line_p[0, 0])
         ratio = self._stats[kern.CHANNELS, 0] / max(err_bb + err_line, 1e-30)
+        innovations = self._stats[kern.CHANNELS, 3] * self.dt >= LINE_WHITE_TIME
+        white = innovations and self._stats[kern.CHANNELS, 2] < LINE_WHITE
         omega_bb = 2.0 * math.pi * self.frequency[kern.HEAVE] / self._crossing
         drift = abs(self._line_x[3] / omega_bb - 1.0)
         if par[kern.P_LINE_MODE] != 0.0:
-            if ratio > LINE_LEAVE or drift > 0.3:
+            if not white and (ratio > LINE_LEAVE or drift > 0.3):
                 par[kern.P_LINE_MODE] = 0.0
                 self._start_line(time)
             return
@@ -1060,9 +1069,11 @@ class MotionReferenceUnit:
             self._line_settled = True
             self._reset_line_agreement()
             return
-        if ratio < LINE_ENTER and drift < 0.2:
+        if white or (ratio < LINE_ENTER and drift < 0.2):
             par[kern.P_LINE_MODE] = 1.0
-        elif running > 3.0 * LINE_SETTLE or drift > 0.2:
+        elif innovations and (running > 3.0 * LINE_SETTLE or drift > 0.2):
+            # restarted only once its innovations have been judged: a line whose
+            # frequency differs from a broadband channel's that has not converged is kept
             self._start_line(time)
 
     def _after(self, done: int) -> None:

@@ -22,7 +22,12 @@ products, so a solve takes well under a microsecond compiled.
 
 Bounds are constraints of their own (``x_i <= ub_i``, ``-x_i <= -lb_i``), handled without
 forming their rows; an infinite bound or a row with ``h = +inf`` never binds. The functions
-are written for :func:`redundancy._jit.njit`: one source, compiled or interpreted.
+are written for :func:`redundancy._jit.njit`: one source, compiled or interpreted. The small
+helpers the loops call are inlined by numba (``inline="always"``): compiled as functions of
+their own, each call of one that branches on the kind of constraint paid two atomic
+reference-count updates per array argument, more than its arithmetic (inlined: the task-exact
+methods' relaxed steps about 15 % faster, ``benchmarks/bench_resolvers.py``; the same results
+to the bit).
 """
 
 from __future__ import annotations
@@ -104,7 +109,7 @@ def cholesky_inverse(H: np.ndarray, out: np.ndarray, work: np.ndarray) -> bool:
     return True
 
 
-@njit
+@njit(inline="always")
 def _cholesky(M: np.ndarray, k: int, L: np.ndarray) -> bool:
     """Lower Cholesky factor of the leading ``k x k`` block of SPD ``M`` into ``L``.
 
@@ -129,7 +134,7 @@ def _cholesky(M: np.ndarray, k: int, L: np.ndarray) -> bool:
     return True
 
 
-@njit
+@njit(inline="always")
 def _solve_spd(M: np.ndarray, k: int, V: np.ndarray, L: np.ndarray) -> bool:
     """Solve the leading ``k x k`` SPD system ``M V[1] = V[2]`` by Cholesky (into ``V[1]``).
 
@@ -150,7 +155,7 @@ def _solve_spd(M: np.ndarray, k: int, V: np.ndarray, L: np.ndarray) -> bool:
     return True
 
 
-@njit
+@njit(inline="always")
 def _dot_vector(lb: np.ndarray, G: np.ndarray, A: np.ndarray, c: int, v: np.ndarray) -> float:
     """``c^T v`` for constraint ``c`` (numbered: equalities, upper, lower bounds, rows)."""
     n = lb.shape[0]
@@ -172,7 +177,7 @@ def _dot_vector(lb: np.ndarray, G: np.ndarray, A: np.ndarray, c: int, v: np.ndar
     return s
 
 
-@njit
+@njit(inline="always")
 def _dot(lb: np.ndarray, G: np.ndarray, A: np.ndarray, c: int, V: np.ndarray, r: int) -> float:
     """``c^T V[r]`` for constraint ``c`` and row ``r`` of a matrix ``V``."""
     n = lb.shape[0]
@@ -194,7 +199,7 @@ def _dot(lb: np.ndarray, G: np.ndarray, A: np.ndarray, c: int, V: np.ndarray, r:
     return s
 
 
-@njit
+@njit(inline="always")
 def _rhs(lb: np.ndarray, ub: np.ndarray, h: np.ndarray, b: np.ndarray, c: int) -> float:
     """Right-hand side of constraint ``c`` (``+inf`` for an absent bound or inactive row)."""
     n = lb.shape[0]
@@ -209,7 +214,7 @@ def _rhs(lb: np.ndarray, ub: np.ndarray, h: np.ndarray, b: np.ndarray, c: int) -
     return h[j - 2 * n]
 
 
-@njit
+@njit(inline="always")
 def _fill(
     Hinv: np.ndarray, lb: np.ndarray, G: np.ndarray, A: np.ndarray, c: int, HR: np.ndarray,
     flags: np.ndarray,

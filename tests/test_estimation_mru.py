@@ -436,6 +436,18 @@ def test_a_slow_regular_wave_is_tracked_with_a_low_noise_imu(grade):
     assert _rel(est.heave, truth.heave, data.time >= 140.0) < 0.01
 
 
+@needs_jit
+def test_a_weak_swell_under_a_noisy_sensor_is_not_taken_for_a_line():
+    """The line's innovations are near white here too (the swell's acceleration is small
+    against the thesis sensor's 0.2 m/s^2), but the unexplained part is a large share of the
+    line's own power: without that share test line mode was on for 60 % of the record."""
+    motion, imu, data, truth = _case(
+        300.0, grade="thesis", spectrum=SeaSpectrum.jonswap(1.5, 20.0, 1.0)
+    )
+    est = MotionReferenceUnit(DT, grade=imu).run(data.gyro, data.accel)
+    assert not est.line_mode.any()
+
+
 def test_kernel_layout_constants():
     assert kern.STATES == 2 * kern.BLOCKS and kern.EXTRA == kern.WAVE == kern.STATES - 2
 

@@ -120,10 +120,16 @@ LINE_ENTER = 3.0  # line mode when var(z_line - z_bb) < LINE_ENTER (err_line + e
 LINE_LEAVE = 8.0
 LINE_MEMORY = 2.0e5  # [s] memory of the line tracker's amplitude and frequency
 LINE_WHITE = 1.5
-"""Line mode is also entered when the line tracker's mean normalised innovation (innovation
-squared over its predicted variance) is below this: the line then explains the measured
-acceleration down to the sensor's noise, whatever the broadband channel reports. It is
-0.92-0.98 on regular waves and 160-10000 on irregular seas (the grid's tune split, seed 1)."""
+"""Line mode is also entered when the line tracker's mean normalised innovation ``N``
+(innovation squared over its predicted variance) is below this: the line then explains the
+measured acceleration down to the sensor's noise, whatever the broadband channel reports.
+``N`` is 0.92-0.99 on the grid's regular waves with every grade, 160-10000 on its irregular
+seas with MEMS grades and 1.9-31 with the thesis test's noisy sensor (seed 1). The unexplained
+acceleration power is ``(N - 1) R``; it must also be under :data:`LINE_WHITE_SHARE` of the
+line's own (a weak irregular swell under a noisy sensor keeps ``N`` near one without being a
+line), or within :data:`LINE_WHITE_FLOOR` of one, the statistic's own scatter."""
+LINE_WHITE_SHARE = 0.3
+LINE_WHITE_FLOOR = 0.1
 LINE_WHITE_TIME = 20.0  # [s] of innovations before that test counts, and their memory
 STD_TOLERANCE = 0.08
 ANCHOR_TIME = 0.05
@@ -1047,7 +1053,10 @@ class MotionReferenceUnit:
         err_line = float(self._line_p[0, 0])
         ratio = self._stats[kern.CHANNELS, 0] / max(err_bb + err_line, 1e-30)
         innovations = self._stats[kern.CHANNELS, 3] * self.dt >= LINE_WHITE_TIME
-        white = innovations and self._stats[kern.CHANNELS, 2] < LINE_WHITE
+        u1, u2, _, w = self._line_x
+        snr = 0.5 * w**4 * (u1 * u1 + u2 * u2) / max(float(par[kern.P_LINE_R]), 1e-30)
+        threshold = min(LINE_WHITE, 1.0 + max(LINE_WHITE_FLOOR, LINE_WHITE_SHARE * snr))
+        white = innovations and self._stats[kern.CHANNELS, 2] < threshold
         omega_bb = 2.0 * math.pi * self.frequency[kern.HEAVE] / self._crossing
         drift = abs(self._line_x[3] / omega_bb - 1.0)
         if par[kern.P_LINE_MODE] != 0.0:

@@ -437,6 +437,24 @@ def test_a_slow_regular_wave_is_tracked_with_a_low_noise_imu(grade):
 
 
 @needs_jit
+def test_surge_of_a_regular_wave_is_a_line_at_the_heave_lines_frequency():
+    """In line mode surge is fitted at the wave's own frequency (the heave line's phasor times
+    a complex gain, least squares over the record, a slow tilt error taken by a constant and
+    a ramp). Worked check: the reported surge and surge rate are a line, ``rate = -w Im``
+    of the same phasor, so ``surge^2 + (rate / w)^2`` is constant; and the error is small
+    (10.5 % with the broadband Wiener filters on this 0.5 Hz wave, modern grade)."""
+    motion, imu, data, truth = _case(200.0, grade="modern", spectrum=SeaSpectrum.regular(0.5, 0.05))
+    mru = MotionReferenceUnit(DT, grade=imu)
+    est = mru.run(data.gyro, data.accel)
+    later = data.time >= 150.0
+    assert est.line_mode[later].all()
+    assert _rel(est.surge, truth.surge, later) < 0.03
+    w = 2.0 * math.pi * mru.line_frequency
+    envelope = np.hypot(est.surge, est.surge_rate / w)[later]
+    assert np.ptp(envelope) < 0.02 * envelope.mean()
+
+
+@needs_jit
 def test_a_weak_swell_under_a_noisy_sensor_is_not_taken_for_a_line():
     """The line's innovations are near white here too (the swell's acceleration is small
     against the thesis sensor's 0.2 m/s^2), but the unexplained part is a large share of the

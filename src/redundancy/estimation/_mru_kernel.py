@@ -72,7 +72,9 @@ P_LINE_R = 14
 P_FIR_ON = 15
 P_LEVEL_PULL = 16  # dt / time constant of the levelling quaternion's pull to the attitude
 P_NIS_ALPHA = 17  # dt / memory of the line tracker's mean normalised innovation
-PAR_SIZE = 18
+P_HLINE_ON = 18  # 1 when surge and sway come from lines at the heave line's frequency
+P_HLINE = 19  # 4: (alpha, beta) of surge, then of sway: their phasor = (alpha + i beta) z_heave
+PAR_SIZE = 23
 
 # out layout
 O_ROLL = 0
@@ -584,6 +586,17 @@ def step(
         surge_rate = fout[1, 1]
         sway = fout[2, 0]
         sway_rate = fout[2, 1]
+    if line_mode and par[P_HLINE_ON] != 0.0:
+        # a regular wave moves every axis at its frequency: surge and sway are the heave
+        # line's phasor z = u1 + i u2 times (alpha + i beta), fitted to their record
+        u1 = line_x[0]
+        u2 = line_x[1]
+        wl = line_x[3]
+        ax, bx, ay, by = par[P_HLINE], par[P_HLINE + 1], par[P_HLINE + 2], par[P_HLINE + 3]
+        surge = ax * u1 - bx * u2
+        surge_rate = -wl * (ax * u2 + bx * u1)
+        sway = ay * u1 - by * u2
+        sway_rate = -wl * (ay * u2 + by * u1)
     # lever arm: sensor displacement = point displacement + (R_M - I) r, R_M body -> M
     lx = par[P_LEVER]
     ly = par[P_LEVER + 1]

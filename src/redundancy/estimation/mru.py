@@ -52,7 +52,12 @@ Structure (an error-state filter with wave-model states per axis):
   from the Wiener filters' ring); once it has settled it fits the record again, linearised
   along its own estimate (one iterated-EKF pass), and only then is its agreement with the
   broadband estimate measured. Its error is then that of the record's least-squares fit
-  (:func:`redundancy.estimation.bounds.line_fit_reference`) to about 10 %.
+  (:func:`redundancy.estimation.bounds.line_fit_reference`) to about 10 %. Line mode is also
+  entered when the tracker's own innovations are white (its line explains the acceleration to
+  the sensor's noise): with a low-noise IMU the broadband channel's reported error is too small
+  for the agreement test. In line mode surge and sway are lines too, at the heave line's
+  frequency: their levelled accelerations over the record are fitted by least squares to the
+  heave line's phasor times a complex gain, plus a constant and a ramp for the slow tilt error.
 * **Delayed heave**: the steady-state fixed-lag smoother, ``z_{k-L|k} = z_{k-L|k-L-1} +
   sum_m beta_m nu_{k-L+m} / S``, ``beta_m = c P (Phi_cl^T)^m h`` (``Phi_cl = Phi (I - K h)``),
   for a lag of 0.1-2 s.
@@ -1014,6 +1019,7 @@ class MotionReferenceUnit:
         par[kern.P_LINE_QW] = (1e-3 * omega) ** 2 * self.dt / LINE_MEMORY
         par[kern.P_LINE_ON] = 1.0
         par[kern.P_LINE_MODE] = 0.0
+        par[kern.P_HLINE_ON] = 0.0
         self._replay_line()
 
     def _replay_line(self) -> None:
@@ -1062,7 +1068,10 @@ class MotionReferenceUnit:
         if par[kern.P_LINE_MODE] != 0.0:
             if not white and (ratio > LINE_LEAVE or drift > 0.3):
                 par[kern.P_LINE_MODE] = 0.0
+                par[kern.P_HLINE_ON] = 0.0
                 self._start_line(time)
+                return
+            self._fit_horizontal_lines()
             return
         if running < LINE_SETTLE:
             return
@@ -1080,10 +1089,41 @@ class MotionReferenceUnit:
             return
         if white or (ratio < LINE_ENTER and drift < 0.2):
             par[kern.P_LINE_MODE] = 1.0
+            self._fit_horizontal_lines()
         elif innovations and (running > 3.0 * LINE_SETTLE or drift > 0.2):
             # restarted only once its innovations have been judged: a line whose
             # frequency differs from a broadband channel's that has not converged is kept
             self._start_line(time)
+
+    def _fit_horizontal_lines(self) -> None:
+        """Surge and sway of a regular wave: lines at the heave line's frequency.
+
+        Their levelled accelerations over the record (the Wiener filters' ring) are fitted
+        by least squares with ``Re((alpha + i beta) (-w^2) z_j) + c + d t_j``, where
+        ``z_j`` is the heave line's phasor at sample ``j`` (the present one turned back at
+        the line's frequency ``w``) and ``c + d t`` takes the slow tilt error ``g dtheta``;
+        the kernel then reports ``Re((alpha + i beta) z)``. The Wiener filters' broadband
+        design leaves a regular wave's surge 25-50 % wrong (their band lets the tilt error
+        through); the fit takes only the wave's own frequency.
+        """
+        nh = self._hist.shape[1] // 2
+        available = min(self._count, nh)
+        if available < 2:
+            return
+        u1, u2, _, w = (float(v) for v in self._line_x)
+        lags = np.arange(available - 1, -1, -1) * self.dt  # oldest first, newest 0
+        z = (u1 + 1j * u2) * np.exp(-1j * w * lags)
+        v = -(w * w) * z
+        basis = np.stack([v.real, -v.imag, np.ones(available), lags], axis=1)
+        coefficients = []
+        for channel in (kern.SURGE, kern.SWAY):
+            newest = int(self._fpar[channel, kern.F_POS]) + nh
+            record = self._hist[channel, newest - available + 1 : newest + 1]
+            solution, *_ = np.linalg.lstsq(basis, record, rcond=None)
+            coefficients.extend(solution[:2])
+        if np.all(np.isfinite(coefficients)):
+            self._par[kern.P_HLINE : kern.P_HLINE + 4] = coefficients
+            self._par[kern.P_HLINE_ON] = 1.0
 
     def _after(self, done: int) -> None:
         """Adaptation checks due at sample count ``done`` (called after each sample)."""

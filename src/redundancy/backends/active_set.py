@@ -25,8 +25,9 @@ forming their rows; an infinite bound or a row with ``h = +inf`` never binds. Th
 are written for :func:`redundancy._jit.njit`: one source, compiled or interpreted. The small
 helpers the loops call are inlined by numba (``inline="always"``): compiled as functions of
 their own, each call of one that branches on the kind of constraint paid two atomic
-reference-count updates per array argument, more than its arithmetic (inlined: the task-exact
-methods' relaxed steps about 15 % faster, ``benchmarks/bench_resolvers.py``; the same results
+reference-count updates per array argument, more than its arithmetic (inlined, in three runs
+alternating with the outlined version: qp-pinv's hard-workload p99 29 us against 34-40 us and
+the batch about 15 % faster, the timing of ``benchmarks/bench_resolvers.py``; the same results
 to the bit).
 """
 

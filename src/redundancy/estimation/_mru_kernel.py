@@ -537,7 +537,7 @@ def step(
     _fir_step(2, uy, hist, ma, wts, fpar, fout, fir_on)
     if par[P_LINE_ON] != 0.0:
         nis = _line_step(line_x, line_p, par, an2, acc_ok, work)
-        if nis >= 0.0:  # the mean of the line's normalised innovations since the reset
+        if nis >= 0.0:  # the line's mean normalised innovation (memory: P_NIS_ALPHA)
             stats[CHANNELS, 3] += 1.0
             weight = max(par[P_NIS_ALPHA], 1.0 / stats[CHANNELS, 3])
             stats[CHANNELS, 2] += weight * (nis - stats[CHANNELS, 2])

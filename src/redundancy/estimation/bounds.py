@@ -356,6 +356,7 @@ def line_fit_reference(
         )
     t = np.arange(y.size) * dt
     energy = np.cumsum(y * y)[index]
+    at = t[index]
     best = np.full(index.size, np.inf)
     heave = np.zeros(index.size)
     for f in grid:
@@ -367,7 +368,6 @@ def line_fit_reference(
         residual = energy - np.einsum("ki,ik->k", theta, moment)
         better = residual < best
         best[better] = residual[better]
-        at = t[index]
         z = -(theta[:, 0] * np.cos(w * at) + theta[:, 1] * np.sin(w * at)) / (w * w)
         heave[better] = z[better]
     return heave

@@ -686,9 +686,7 @@ class MotionReferenceUnit:
             segment *= 2
         if available < 2 * segment:
             return
-        nh = self._hist.shape[1] // 2
-        newest = int(self._fpar[kern.HEAVE, kern.F_POS]) + nh
-        record = self._hist[kern.HEAVE, newest - available + 1 : newest + 1]
+        record = self._recent(kern.HEAVE, available)
         freq, power = signal.welch(
             record,
             fs=1.0 / self.dt,
@@ -997,10 +995,10 @@ class MotionReferenceUnit:
         """
         self._line_std = std
         x = self._x[kern.HEAVE]
-        # The line's phase and amplitude start at zero, known to the sea's std: the replay
-        # fits them to the recorded accelerations. (Started from the broadband estimate of
-        # the moment, the fit inherits that estimate's error: on the thesis wave, seeds 1-8,
-        # 3.9-100 %, median 7.7 %, against 1.7-3.6 %, median 2.7 %, from zero.)
+        # A first fit starts the line's phase and amplitude at zero, known to the sea's std:
+        # the replay fits them to the recorded accelerations. (Started from the broadband
+        # estimate of the moment, the fit inherits that estimate's error: on the thesis wave,
+        # seeds 1-8, 3.9-100 %, median 7.7 %, against 1.7-3.6 %, median 2.7 %, from zero.)
         if refit:
             self._line_x[3] = omega
         else:
@@ -1025,7 +1023,8 @@ class MotionReferenceUnit:
     def _replay_line(self) -> None:
         """Start the line tracker on the recorded acceleration rather than from now.
 
-        The start state (now: zero amplitude, the heave channel's bias) is turned back over
+        The start state (zero amplitude and the heave channel's bias, or on a refit the
+        tracker's own) is turned back over
         the record with the tracker's frequency and the tracker then runs over the recorded
         vertical accelerations (the ring of the Wiener filters: up to ``FIR_MEMORY``), so that
         a line found after ``LINE_AFTER`` seconds is fitted to all of them.
@@ -1038,9 +1037,13 @@ class MotionReferenceUnit:
         angle = -x[3] * available * self.dt
         c, s = math.cos(angle), math.sin(angle)
         x[0], x[1] = c * x[0] - s * x[1], s * x[0] + c * x[1]
-        newest = int(self._fpar[kern.HEAVE, kern.F_POS]) + nh
-        record = self._hist[kern.HEAVE, newest - available + 1 : newest + 1]
+        record = self._recent(kern.HEAVE, available)
         kern.line_replay(x, self._line_p, self._par, np.ascontiguousarray(record), self._work)
+
+    def _recent(self, channel: int, samples: int) -> np.ndarray:
+        """The newest ``samples`` inputs of a Wiener channel's ring, oldest first (a view)."""
+        newest = int(self._fpar[channel, kern.F_POS]) + self._hist.shape[1] // 2
+        return self._hist[channel, newest - samples + 1 : newest + 1]
 
     def _reset_line_agreement(self) -> None:
         """Restart the line tracker's agreement statistic as a running mean from now."""
@@ -1103,11 +1106,10 @@ class MotionReferenceUnit:
         ``z_j`` is the heave line's phasor at sample ``j`` (the present one turned back at
         the line's frequency ``w``) and ``c + d t`` takes the slow tilt error ``g dtheta``;
         the kernel then reports ``Re((alpha + i beta) z)``. The Wiener filters' broadband
-        design leaves a regular wave's surge 25-50 % wrong (their band lets the tilt error
+        design leaves a regular wave's surge 3.5-55 % wrong (their band lets the tilt error
         through); the fit takes only the wave's own frequency.
         """
-        nh = self._hist.shape[1] // 2
-        available = min(self._count, nh)
+        available = min(self._count, self._hist.shape[1] // 2)
         if available < 2:
             return
         u1, u2, _, w = (float(v) for v in self._line_x)
@@ -1117,9 +1119,7 @@ class MotionReferenceUnit:
         basis = np.stack([v.real, -v.imag, np.ones(available), lags], axis=1)
         coefficients = []
         for channel in (kern.SURGE, kern.SWAY):
-            newest = int(self._fpar[channel, kern.F_POS]) + nh
-            record = self._hist[channel, newest - available + 1 : newest + 1]
-            solution, *_ = np.linalg.lstsq(basis, record, rcond=None)
+            solution, *_ = np.linalg.lstsq(basis, self._recent(channel, available), rcond=None)
             coefficients.extend(solution[:2])
         if np.all(np.isfinite(coefficients)):
             self._par[kern.P_HLINE : kern.P_HLINE + 4] = coefficients

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import redundancy as rd
@@ -211,6 +211,10 @@ def _check_plan_inside(mpc: MPCController, q0: np.ndarray, limits) -> None:
     st.floats(-1.5, 2.5),
     st.floats(-0.5, 2.5),
 )
+# Joints 1 and 2 at their lower limits, target out of reach: daqp's warm start leaves a limit
+# by 4e-9 on a horizon QP (Hessian condition ~5e8) the exact solver cannot solve to 1e-9 either;
+# daqp started cold can, and the repair falls back to it.
+@example(fractions=[1e-05, 0.0, 0.37890625], tx=0.0, ty=0.0)
 def test_the_plan_never_leaves_the_hard_limits(fractions, tx, ty):
     q0 = LOWER + np.array(fractions) * (UPPER - LOWER)
     mpc = patient_mpc(ARM, CYL)

@@ -17,8 +17,9 @@ Around every solve the base class adds what the solvers do not all do:
   for the KKT conditions with the solver's multipliers; a violation beyond
   :attr:`~redundancy.backends.Tolerances.verify` is repaired by projecting onto the bounds, and
   if rows are still violated, or the point is not stationary (a solver reporting success at a
-  wrong point, as ProxQP 0.8 does on duplicated rows), by re-solving with the exact solver; what
-  was done is in :attr:`~redundancy.backends.QPSolution.message`;
+  wrong point, as ProxQP 0.8 does on duplicated rows), by re-solving with the exact solver, and
+  if that fails, with the same solver from a cold start; what was done is in
+  :attr:`~redundancy.backends.QPSolution.message`;
 * no exceptions and no NaN: a solver error becomes ``FAILED`` with a zero solution.
 """
 
@@ -234,7 +235,34 @@ class Workspace(ABC):
         if solution.found:
             duals = (solution.z, solution.y, solution.z_box)
             return solution.x, f"{self.name}: {why}; re-solved exactly", duals
-        return None, f"{self.name}: {why}, and the exact re-solve failed", None
+        if self.warm_starts:
+            cold = self._cold_verified(problem)
+            if cold is not None:
+                return cold[0], f"{self.name}: {why}; re-solved cold", cold[1]
+        return None, f"{self.name}: {why}, and the exact and cold re-solves failed", None
+
+    def _cold_verified(self, problem: QPProblem) -> tuple[np.ndarray, tuple] | None:
+        """This backend's solve from a cold start, if it passes verification unrepaired.
+
+        The last fallback of :meth:`_repair`: a warm start can end a solve at a point that
+        leaves a limit by round-off, on a problem too ill-conditioned for the exact solver
+        (an MPC horizon with the joints at their limits, Hessian condition ~5e8), which the
+        same solver started cold solves inside the tolerances.
+        """
+        self.reset()
+        try:
+            with quiet_output(self.prints):
+                x, status, _, z, y, z_box = self._solve()
+        except Exception:
+            return None
+        if status is not QPStatus.SOLVED:
+            return None
+        x = np.array(x, dtype=float)
+        duals = _clean(z, y, z_box)
+        finite, worst, stationary = problem.check(x, *duals)
+        if not finite or worst > TOLERANCES.verify or not stationary:
+            return None
+        return x, duals
 
 
 def _dims(problem: QPProblem) -> tuple[int, int, int]:

@@ -14,6 +14,7 @@ Usage::
 
     python benchmarks/bench_resolvers.py            # quick (a few minutes on a small machine)
     python benchmarks/bench_resolvers.py --steps 4000 --batch 1000000
+    python benchmarks/bench_resolvers.py --only-batch --batch 100000   # the batch table alone
 """
 
 from __future__ import annotations
@@ -164,18 +165,8 @@ def run_pink(name: str, steps: int):
     return times, errors, outside
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=400, help="steps per path")
-    parser.add_argument("--paths", default="circle,square,line")
-    parser.add_argument("--batch", type=int, default=200_000, help="problems for resolve_batch")
-    parser.add_argument("--hard", type=int, default=2000, help="single steps, hard workload")
-    parser.add_argument(
-        "--check", type=int, default=2000, help="problems compared batch against single"
-    )
-    args = parser.parse_args()
-    warnings.simplefilter("ignore")
-    precompile()  # compile (or load) the kernels first: no timed step may include it
+def step_tables(args: argparse.Namespace) -> None:
+    """Per-step times along the paths and on the hard workload, every method x backend."""
     paths = args.paths.split(",")
     rows = []
     for method in available_methods():
@@ -255,6 +246,25 @@ def main() -> None:
                 f"{method:<14}{backend:<18}{np.median(t):>10.1f}{np.percentile(t, 99):>10.1f}"
                 f"{100.0 * busy / args.hard:>11.1f}"
             )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=400, help="steps per path")
+    parser.add_argument("--paths", default="circle,square,line")
+    parser.add_argument("--batch", type=int, default=200_000, help="problems for resolve_batch")
+    parser.add_argument("--hard", type=int, default=2000, help="single steps, hard workload")
+    parser.add_argument(
+        "--check", type=int, default=2000, help="problems compared batch against single"
+    )
+    parser.add_argument(
+        "--only-batch", action="store_true", help="only the resolve_batch table"
+    )
+    args = parser.parse_args()
+    warnings.simplefilter("ignore")
+    precompile()  # compile (or load) the kernels first: no timed step may include it
+    if not args.only_batch:
+        step_tables(args)
 
     B = args.batch
     print(f"\nresolve_batch, {B} problems per workload, best of 3, one thread")

@@ -153,38 +153,47 @@ def njit(function: F | None = None, **options: Any) -> Any:
     return wrap(function) if function is not None else wrap
 
 
-def overload(python_function: Callable[..., Any]) -> Callable[[F], F]:
+def overload(python_function: Callable[..., Any], inline: str = "never") -> Callable[[F], F]:
     """Register the decorated factory as the compiled implementation of ``python_function``.
 
     The factory receives the argument types and returns the implementation (numba's
     ``numba.extending.overload`` protocol). Without numba the factory is not used.
+    ``inline="always"`` compiles the implementation into each compiled caller (no call, so no
+    reference counting of its array arguments; see :func:`dual`).
     """
 
     def register(factory: F) -> F:
         if _numba_overload is not None:
-            _numba_overload(python_function)(factory)
+            _numba_overload(python_function, inline=inline)(factory)
         return factory
 
     return register
 
 
-def dual(function: F) -> F:
+def dual(function: F | None = None, *, inline: str = "never") -> Any:
     """Keep ``function`` a plain Python function, and give it itself as compiled implementation.
 
     Interpreted callers run it as Python (so it can take Python objects, e.g. a solver
     workspace); compiled callers compile its body. The resolvers' drivers that hand a QP to a
     backend are written this way, once, for both the compiled and the interpreted path.
+    Usable bare (``@dual``) or as ``@dual(inline="always")``: the body is then compiled into
+    each compiled caller. A compiled call whose array arguments have more than one last use in
+    the callee costs two atomic reference-count updates per argument; inlining removes them.
     """
-    if _numba_overload is not None:
 
-        @functools.wraps(function)  # numba reads the parameters through __wrapped__
-        def implementation(*args: Any) -> F:
-            return function
+    def register(func: F) -> F:
+        if _numba_overload is not None:
 
-        _numba_overload(function, jit_options={"nogil": True, "error_model": "numpy"})(
-            implementation
-        )
-    return function
+            @functools.wraps(func)  # numba reads the parameters through __wrapped__
+            def implementation(*args: Any) -> F:
+                return func
+
+            _numba_overload(
+                func, inline=inline, jit_options={"nogil": True, "error_model": "numpy"}
+            )(implementation)
+        return func
+
+    return register(function) if function is not None else register
 
 
 prange = _numba.prange if _numba is not None else range

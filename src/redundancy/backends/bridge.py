@@ -27,7 +27,7 @@ _TIME_LIMIT = 4
 CODES[QPStatus.TIME_LIMIT] = _TIME_LIMIT
 
 
-@njit
+@njit(inline="always")
 def _exact(
     H: np.ndarray, f: np.ndarray, lb: np.ndarray, ub: np.ndarray, G: np.ndarray, h: np.ndarray,
     A: np.ndarray, b: np.ndarray, warm: np.ndarray, max_iter: int, x: np.ndarray,
@@ -103,7 +103,7 @@ def qp_solve(
     return CODES.get(solution.status, 3), solution.iterations, iwork[:0]
 
 
-@overload(qp_solve)
+@overload(qp_solve, inline="always")
 def _qp_solve_compiled(  # noqa: ANN202
     workspace, H, f, lb, ub, G, h, A, b, warm, max_iter, x, z_box, z, work, iwork  # noqa: ANN001
 ):

@@ -68,7 +68,7 @@ def lexicographic_scratch_size(n: int, m: int, k: int) -> tuple[int, int]:
     return 2 * n * n + 7 * n + k + m + floats, 2 * (n + k) + ints
 
 
-@dual
+@dual(inline="always")
 def lexicographic(
     workspace: object,
     J: np.ndarray,

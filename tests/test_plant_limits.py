@@ -179,6 +179,67 @@ def test_the_strict_command_window_has_neither_the_band_nor_the_stop():
         lim.set_strict([True, False, True])
 
 
+def test_a_stop_limited_window_slows_at_the_stop_acceleration_hand_worked():
+    # a = 2, s = 10, r = 0.05, dt = 0.01: a change of a dt = 0.02 away from rest, at most
+    # s dt = 0.1 toward it, and inside [-r, r] at once
+    lim = CommandAccelLimit([2.0, 2.0], recovery=0.05, stop_accel=[10.0, 10.0])
+    assert lim.limits_stops
+    lim.observe(PlantSignals(np.zeros(2), np.zeros(2), np.array([0.5, -0.001])))
+    lo, hi = lim.bounds([0.0, 0.0], DT)
+    np.testing.assert_allclose(lo[0], [0.4, -0.05])  # 0.5 - 0.1; the band for the slow one
+    np.testing.assert_allclose(hi[0], [0.52, 0.05])
+    lim.observe(PlantSignals(np.zeros(2), np.zeros(2), np.array([-0.3, 0.2])))
+    lo, hi = lim.bounds([0.0, 0.0], DT)
+    np.testing.assert_allclose(lo[0], [-0.32, 0.1])
+    np.testing.assert_allclose(hi[0], [-0.2, 0.22])
+    lim.set_stops_limited(False)  # a stop within one period again: the band is reachable
+    assert not lim.limits_stops
+    lo, hi = lim.bounds([0.0, 0.0], DT)
+    np.testing.assert_allclose(lo[0], [-0.32, -0.05])
+    np.testing.assert_allclose(hi[0], [0.05, 0.22])
+    lim.set_stops_limited(True)
+    lim.set_strict(True)  # the strict window does not depend on s
+    lo, hi = lim.bounds([0.0, 0.0], DT)
+    np.testing.assert_allclose(lo[0], [-0.32, 0.18])
+    np.testing.assert_allclose(hi[0], [-0.28, 0.22])
+
+
+def test_the_stop_acceleration_must_reach_the_window_acceleration():
+    with pytest.raises(InvalidInputError, match="stop_accel"):
+        CommandAccelLimit([2.0, 2.0], stop_accel=[10.0, 1.0])
+    assert not CommandAccelLimit([2.0, 2.0]).limits_stops  # default: s infinite
+
+
+def test_plant_limits_stop_at_the_servo_acceleration_limit(arm, cylinders):
+    servo = _servo()
+    (window,) = [
+        lim for lim in plant_limits(arm, cylinders, servo, DT)
+        if isinstance(lim, CommandAccelLimit)
+    ]
+    np.testing.assert_allclose(window.stop_accel, servo.accel_limit)
+    assert np.all(window.accel <= window.stop_accel)
+
+
+def test_the_controller_allows_the_stop_when_the_stop_limited_step_is_infeasible(arm):
+    # joint 1 moving up at 0.3 rad/s and 1 mrad below its upper limit: the position box
+    # asks for qdot1 <= 0.1 rad/s, which a window stopping at s = 10 rad/s^2 (>= 0.2) cannot
+    # reach; the controller solves again with the stop allowed instead of failing
+    window = CommandAccelLimit(np.full(3, 2.0), recovery=0.05, stop_accel=np.full(3, 10.0))
+    limits = [*rd.limits.default_limits(arm), window]
+    ctrl = ResolverController("qp-dls", arm, limits=limits)
+    q = 0.5 * (arm.lower + arm.upper)
+    q[0] = arm.upper[0] - 0.001
+    last = np.array([0.3, 0.0, 0.0])
+    signals = PlantSignals(np.full(3, 35e5), np.zeros(3), last)
+    window.observe(signals)
+    assert ctrl.resolver.step(q, np.zeros(2), DT).status is Status.FAILED
+    target = np.asarray(arm.forward(q))
+    cmd = ctrl.command(Observation(0.0, DT, q, target, np.zeros(2), signals=signals))
+    assert cmd.status is not Status.FAILED
+    assert cmd.qdot[0] <= 0.1 + 1e-9
+    assert window.limits_stops  # restored for the next period
+
+
 # ---------------------------------------------------------------- commands never outside
 _OFFSETS = st.lists(st.floats(-0.3, 0.3), min_size=3, max_size=3)
 _RATES = st.lists(st.floats(-5.0, 5.0), min_size=3, max_size=3)
@@ -383,6 +444,22 @@ def test_short_stretched_episode_keeps_the_machine_inside(method, controller):
     assert m["cmd_violation_steps"] == 0
     assert m["pump_peak_ratio"] <= 1.0
     assert result.excursions == []
+    assert m["failed_steps"] == 0
+
+
+def test_a_corner_of_the_stretched_square_stays_inside_the_pump():
+    # At t = 10.5 s the pump rows become active and the step stops joint 1 (0.35 rad/s);
+    # stopped within one period, the coupled second joint swung to 2.3x its command and the
+    # pump reached 1.048x its capacity; slowed at the servo's acceleration limit, 0.925x.
+    from redundancy.episode import run_episode
+
+    scenario = Scenario(
+        method="qp-dls", controller="reactive", plant="hydraulic", trajectory="square",
+        size="stretched", sea_state="rough", seed=4, duration=11.0,
+    )
+    m = run_episode(scenario).metrics
+    assert m["pump_peak_ratio"] <= 0.95
+    assert m["violation_steps"] == 0 and m["cmd_violation_steps"] == 0
     assert m["failed_steps"] == 0
 
 

@@ -287,7 +287,13 @@ class ResolverController(Controller):
         self.resolver.reset()
 
     def command(self, obs: Observation) -> Command:
-        """Resolve ``xdot = target_velocity + gain (target - forward(q))`` into joint rates."""
+        """Resolve ``xdot = target_velocity + gain (target - forward(q))`` into joint rates.
+
+        A step the resolver cannot solve (``FAILED``) with stop-limited command windows among
+        its limits is solved once more with the stops allowed (:meth:`_with_stops_allowed`).
+        """
+        from .resolvers import Status
+
         q = obs.q
         if obs.dt * self.gain >= 1.0:
             raise InvalidInputError("gain", f"gain * dt = {obs.dt * self.gain} must be < 1")
@@ -299,18 +305,41 @@ class ResolverController(Controller):
                 self.guard.observe(obs.signals)
         xdot = obs.target_velocity + self.gain * (obs.target - self.arm.forward(q))
         res = self.resolver.step(q, xdot, obs.dt)
+        if res.status is Status.FAILED:
+            res = self._with_stops_allowed(q, xdot, obs.dt, res)
         qdot = np.asarray(res.qdot, dtype=float)
         status = res.status
         if self.guard is None:
             q_ref = q + qdot * obs.dt
         else:
-            from .resolvers import Status
-
             qdot, q_ref, recovering = self.guard.apply(q, qdot, obs.dt)
             if recovering:
                 status = Status.RECOVERING
         elapsed = _time.perf_counter() - start
         return Command(qdot=qdot, q_ref=q_ref, status=status, solve_time=elapsed)
+
+    def _with_stops_allowed(self, q: np.ndarray, xdot: np.ndarray, dt: float, failed: Any) -> Any:
+        """The step again with the command windows' stops allowed within one period.
+
+        Every stop-limited :class:`~redundancy.limits.CommandAccelLimit` among the limits is
+        relaxed (:meth:`~redundancy.limits.CommandAccelLimit.set_stops_limited`) for this
+        solve and restored after; with none, ``failed`` is returned as it is.
+        """
+        from .limits import CommandAccelLimit
+
+        windows = [
+            lim for lim in self.resolver.limits
+            if isinstance(lim, CommandAccelLimit) and lim.limits_stops
+        ]
+        if not windows:
+            return failed
+        for window in windows:
+            window.set_stops_limited(False)
+        try:
+            return self.resolver.step(q, xdot, dt)
+        finally:
+            for window in windows:
+                window.set_stops_limited(True)
 
 
 def check_observation(obs: Observation, n: int = 3) -> None:

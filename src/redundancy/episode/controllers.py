@@ -224,12 +224,13 @@ def _plant_limits(
     pump_headroom: float = PUMP_HEADROOM,
     position_margin: object = 0.0,
     transient_factor: float = 1.0,
+    limit_stops: bool = True,
 ) -> list:
     """:func:`redundancy.limits.plant_limits` with the episodes' headrooms."""
     return plant_limits(
         arm, cylinders, thesis_servo_model(), scenario.dt, valve_headroom=VALVE_HEADROOM,
         pump_headroom=pump_headroom, position_margin=position_margin,
-        transient_factor=transient_factor,
+        transient_factor=transient_factor, limit_stops=limit_stops,
     )
 
 
@@ -268,9 +269,12 @@ def build_controller(
             # with it (seeds 0-1, still and moderate seas). The servo margin is widened by
             # the model's prediction error: braking toward a joint limit in the moderate sea,
             # the second joint ran up to 10 mrad ahead of its prediction and 2-2.5 mrad past
-            # the limit (3 of 84 episodes) without it.
+            # the limit (3 of 84 episodes) without it. Its stops are not held to the servo's
+            # acceleration (limit_stops): the model predicts them, and held, the pump reached
+            # 1.06x on the stretched square-corners (still and moderate seas, seeds 0-2).
             every = _plant_limits(
-                scenario, arm, cylinders, SERVO_MPC_PUMP_HEADROOM, dynamics.prediction_error
+                scenario, arm, cylinders, SERVO_MPC_PUMP_HEADROOM, dynamics.prediction_error,
+                limit_stops=False,
             )
             window = [lim for lim in every if isinstance(lim, CommandAccelLimit)]
             limits = [lim for lim in every if not isinstance(lim, CommandAccelLimit)]
@@ -287,7 +291,7 @@ def build_controller(
         # commanded interval only. (The one-period command window at every node would hold
         # the whole plan to the last command's neighbourhood: the tracking error grew 5x on
         # the stretched paths and 200x on the nominal horizontal line.)
-        every = _plant_limits(scenario, arm, cylinders)
+        every = _plant_limits(scenario, arm, cylinders, limit_stops=False)
         mpc = make_mpc(
             scenario.controller, arm, cylinders=cylinders, dt=scenario.dt,
             limits=[lim for lim in every if not lim.observes],

@@ -129,6 +129,7 @@ def plant_limits(
     accel: bool = True,
     position_margin: object = 0.0,
     transient_factor: float = 1.0,
+    limit_stops: bool = True,
 ) -> list[Limit]:
     """The limits that hold on the hydraulic machine, from its identified servo model.
 
@@ -139,7 +140,8 @@ def plant_limits(
     valve flow at the reported load pressure (:class:`LoadValveFlowLimit`), the pump
     budget with the servos' correction flow (:class:`ServoPumpFlowLimit`) and, with
     ``accel``, the command acceleration window (:class:`CommandAccelLimit`) at the braking
-    deceleration.
+    deceleration, with ``limit_stops`` its stops at the servo's identified acceleration
+    limit.
 
     Args:
         arm: The arm.
@@ -158,6 +160,10 @@ def plant_limits(
         transient_factor: Factor ``>= 1`` on the servo's identified overshoot in the pump
             rows' allowance for a change of command (:class:`ServoPumpFlowLimit`): the
             transients after a joint reverses overshoot by more than a step response.
+        limit_stops: Slow the command toward rest at most at the servo's acceleration limit
+            (:class:`CommandAccelLimit`'s ``stop_accel``), for a reactive controller: a stop
+            within one period swings the coupled joints past their commands. A planner that
+            predicts the servos passes ``False`` (the stop is then allowed at once).
 
     Raises:
         InvalidInputError: Out-of-range fractions, or a margin larger than a range allows.
@@ -169,6 +175,7 @@ def plant_limits(
     recovery = RECOVERY_FRACTION * arm.velocity_limit
     margin = scale * servo.margin(arm.velocity_limit, dt)
     braking = servo.braking_accel(braking_fraction)
+    stop = np.maximum(servo.accel_limit, braking) if limit_stops else None
     limits: list[Limit] = [
         *default_limits(arm, cylinders),
         ServoMarginLimit(
@@ -185,5 +192,5 @@ def plant_limits(
         ),
     ]
     if accel:
-        limits.append(CommandAccelLimit(braking, recovery=recovery))
+        limits.append(CommandAccelLimit(braking, recovery=recovery, stop_accel=stop))
     return limits

@@ -348,6 +348,31 @@ def test_surge_is_levelled_with_the_gyros_not_with_the_tilt_corrections(monkeypa
 
 
 @needs_jit
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_the_attitude_turns_by_the_mean_rate_of_each_step(seed):
+    """The gyros sample the rate at the sample times; a step turned by the newer rate alone
+    leads the attitude by half a period. With a quiet, unbiased sensor (tactical, noise /10)
+    the roll and pitch errors were 0.014-0.038 deg in the moderate sea (the rates times 5 ms),
+    with the trapezoidal rule 0.0005-0.0027 deg; the surge error 6.8-11 % -> 0.7-2.8 %."""
+    import dataclasses
+
+    motion = synthesize_motion(MODERATE, 200.0, DT, seed=seed)
+    truth = motion_truth(motion.samples)
+    quiet = dataclasses.replace(
+        Imu.grade("tactical").spec, accel_noise=1e-4, gyro_noise=2e-5, accel_bias=0.0,
+        gyro_bias=0.0, accel_bias_instability=0.0, gyro_bias_instability=0.0,
+    )
+    imu = Imu.grade(quiet, seed=seed)
+    data = imu.measure(motion.samples)
+    est = MotionReferenceUnit(DT, grade=imu).run(data.gyro, data.accel)
+    later = data.time > 100.0
+    for angle in ("roll", "pitch"):
+        miss = (getattr(est, angle) - getattr(truth, angle))[later]
+        assert np.degrees(np.sqrt(np.mean(miss**2))) < 0.005, angle
+    assert _rel(est.surge, truth.surge, later) < 0.04
+
+
+@needs_jit
 @pytest.mark.slow
 def test_moderate_sea_near_the_bounds_with_defaults():
     """Regression guard at the measured level: on the continuous-spectrum sea (seed of

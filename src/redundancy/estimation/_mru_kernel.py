@@ -429,10 +429,21 @@ def step(
             att[A_QG + i] = att[A_Q + i]
         att[A_INIT] = 1.0
     # ---------------------------------------------------------------- attitude propagation
+    # The gyros sample the rate at the sample times: the step from the last sample to this
+    # one turns by the mean of the two rates (trapezoidal rule). The rate of this sample alone
+    # would lead the attitude by half a period (0.02-0.03 deg in the lab seas), and its
+    # product with the vertical specific force moves the levelled horizontal acceleration at
+    # the wave groups' difference frequencies, below the sea's band.
     if gyro_ok:
         w0 = gyro0 - att[A_BG]
         w1 = gyro1 - att[A_BG + 1]
         w2 = gyro2 - att[A_BG + 2]
+        if att[A_GYRO_OK] != 0.0:
+            m0 = 0.5 * (att[A_W] + w0)
+            m1 = 0.5 * (att[A_W + 1] + w1)
+            m2 = 0.5 * (att[A_W + 2] + w2)
+        else:
+            m0, m1, m2 = w0, w1, w2
         att[A_W] = w0
         att[A_W + 1] = w1
         att[A_W + 2] = w2
@@ -441,7 +452,8 @@ def step(
         w0 = att[A_W]
         w1 = att[A_W + 1]
         w2 = att[A_W + 2]
-    angle = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2) * dt
+        m0, m1, m2 = w0, w1, w2
+    angle = math.sqrt(m0 * m0 + m1 * m1 + m2 * m2) * dt
     if angle > 0.0:
         half = 0.5 * angle
         k = math.sin(half) / (angle / dt)
@@ -451,9 +463,9 @@ def step(
             att[A_Q + 2],
             att[A_Q + 3],
             math.cos(half),
-            k * w0,
-            k * w1,
-            k * w2,
+            k * m0,
+            k * m1,
+            k * m2,
         )
         _set_quaternion(att, q0, q1, q2, q3)
         g0, g1, g2, g3 = _quat_multiply(
@@ -462,9 +474,9 @@ def step(
             att[A_QG + 2],
             att[A_QG + 3],
             math.cos(half),
-            k * w0,
-            k * w1,
-            k * w2,
+            k * m0,
+            k * m1,
+            k * m2,
         )
         att[A_QG] = g0
         att[A_QG + 1] = g1

@@ -9,7 +9,12 @@ regular wave) are found on line.
 
 Structure (an error-state filter with wave-model states per axis):
 
-* **Strapdown attitude.** A quaternion integrates the bias-corrected gyro. Its tilt error
+* **Strapdown attitude.** A quaternion integrates the bias-corrected gyro, each step turned
+  by the mean of its two end samples' rates (the gyros sample the rate at the sample times:
+  the newer rate alone leads the attitude by half a period, 0.02-0.03 deg in the lab seas,
+  and its product with the vertical specific force puts a slow error into the levelled
+  horizontal acceleration; tactical surge in the lab seas 1.31-1.95x -> 1.09-1.17x its
+  bound, roll/pitch 0.015 -> 0.005 deg). Its tilt error
   ``delta theta`` and the gyro-bias error are states of the surge and sway channels, fed back
   after every sample (error-state reset), so the nominal attitude stays exact and the channels
   stay linear. Levelled with the attitude, the accelerometer reads
@@ -82,7 +87,7 @@ Structure (an error-state filter with wave-model states per axis):
   the unit's over ``LEVEL_TIME``: its tilt error is the gyros' slow drift, which the filters
   reject, where the unit's own attitude carries the tilt channels' wave-frequency corrections
   (moderate sea, surge: legacy 1.16x -> 1.00x its bound, modern 1.31x -> 1.09x, tactical
-  1.88x -> 1.75x).
+  1.88x -> 1.75x, measured before the trapezoidal attitude step).
 
 Per-sample cost: five 12-state Kalman filters on block-diagonal transitions, the line tracker,
 the resonator bank and the smoother's dot product, compiled by numba (:mod:`redundancy._jit`;

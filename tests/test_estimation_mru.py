@@ -373,6 +373,51 @@ def test_the_attitude_turns_by_the_mean_rate_of_each_step(seed):
 
 
 @needs_jit
+def test_the_wiener_filters_are_laid_out_for_the_tracked_frequency():
+    """On the lab rough sea the bank's first peak is 0.78 Hz and moment matching brings the
+    heave frequency to 0.40 Hz within 30 s; laid out for the first, the filters' memory was 7
+    of the sea's periods and their design error 1.095x the causal bound of their own design
+    spectrum (tactical). Laid out again when the frequency moves past RELAYOUT_RATIO: 1.02x."""
+    import redundancy.estimation.mru as unit
+
+    rough = SeaSpectrum.jonswap(0.25, 2.53)
+    motion, imu, data, truth = _case(150.0, grade="tactical", spectrum=rough)
+    mru = MotionReferenceUnit(DT, grade=imu)
+    mru.run(data.gyro, data.accel)
+    f, std = mru.frequency[kern.HEAVE], mru.std[kern.HEAVE]
+    assert f == pytest.approx(1.0 / 2.53, rel=0.1)
+    block, head, tail = mru._fir_shape
+    memory = (head + tail * block) * DT * f  # in periods of the tracked frequency
+    assert memory == pytest.approx(unit.MEMORY_PERIODS, rel=unit.RELAYOUT_RATIO - 1.0)
+    design = unit._jonswap_at(f, std, cut=mru._cut(f))
+    bound = causal_bound(design, imu.spec.accel_sigma, DT, bias_drift=mru._fir_drift(kern.HEAVE))
+    assert math.sqrt(mru._fir_error[kern.HEAVE, 0]) / std < 1.05 * bound
+
+
+@needs_jit
+def test_the_wiener_filters_never_reach_past_the_record():
+    """The history before the first sample is zeros: a memory longer than the record sees a
+    step from zero to the accelerometer's bias, double-integrated (heave errors of 25x the
+    heave on a JONSWAP Tp 7 s sea, 40-100 s). At the acquisition (40 s) a long sea's filters
+    are cut to the record, and grow with it."""
+    sea = SeaSpectrum.jonswap(1.5, 7.0, 5.0)
+    motion, imu, data, truth = _case(200.0, grade="tactical", seed=2, spectrum=sea)
+    mru = MotionReferenceUnit(DT, grade=imu)
+    memories = []
+    for start in range(0, len(data.time), 1000):
+        mru.run(data.gyro[start : start + 1000], data.accel[start : start + 1000])
+        block, head, tail = mru._fir_shape
+        memories.append(head + tail * block)
+        if mru.acquisitions:
+            assert memories[-1] <= mru._count + block
+    assert mru.acquisitions >= 1
+    assert memories[-1] > memories[4]  # grown since the acquisition (40-50 s)
+    later = (data.time > 40.0) & (data.time < 100.0)
+    est = MotionReferenceUnit(DT, grade=imu).run(data.gyro, data.accel)
+    assert _rel(est.heave, truth.heave, later) < 0.5
+
+
+@needs_jit
 @pytest.mark.slow
 def test_moderate_sea_near_the_bounds_with_defaults():
     """Regression guard at the measured level: on the continuous-spectrum sea (seed of

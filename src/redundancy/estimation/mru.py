@@ -80,8 +80,10 @@ Structure (an error-state filter with wave-model states per axis):
 * **Real-time heave, surge and sway** (``wiener=True``, the default): the optimal finite
   filters of the tracked spectrum (JONSWAP, no heave above 12 peak frequencies) on the
   levelled acceleration, :func:`redundancy.estimation._wiener.mixed_fir`: full-rate weights
-  over a quarter period and weights on moving means of 4 % of a period over 14 periods, a
-  constant (surge, sway: and a ramp) rejected exactly. Their error is within a few per cent of
+  over a quarter period and weights on moving means of 4 % of a period over 14 periods
+  (surge and sway: 0.75 of that, :data:`HORIZONTAL_MEMORY`), never longer than the record and
+  laid out again when the tracked frequency moves by :data:`RELAYOUT_RATIO`, a constant
+  (surge, sway: and a ramp) rejected exactly. Their error is within a few per cent of
   the causal bound for the design spectrum. Surge and sway take the heave's peak frequency,
   and their input is levelled with a second attitude, the gyros integrated and pulled toward
   the unit's over ``LEVEL_TIME``: its tilt error is the gyros' slow drift, which the filters
@@ -156,6 +158,20 @@ them is their cubic-spline interpolation: under 0.1 % of the heave at 32 per per
 BLOCK_FRACTION = 0.04  # block of the two-rate filters, in peak periods
 HEAD_PERIODS = 0.25  # full-rate head of the two-rate filters, in peak periods
 MEMORY_PERIODS = 14.0  # memory of the Wiener filters, in peak periods
+HORIZONTAL_MEMORY = 0.75
+"""Memory of the surge and sway Wiener filters, a fraction of the heave filters'. Their input
+is levelled with the gyros, whose slow error (a tilt wander of ~2e-4 rad over tens of seconds
+with the tactical grade, which their design's random walk does not describe) a longer memory
+lets through: rough sea, tactical, surge 1.29x its bound with the heave's memory (14 periods),
+1.19x at 0.75 (chosen from 0.5 / 0.75 / 1 on the tuning seas' cells: JONSWAP Tp 4 s and
+Pierson-Moskowitz Tp 3 s, worst surge or sway 1.48 / 1.34 / 1.33x, modern MEMS best at 0.75)."""
+RELAYOUT_RATIO = 1.2
+"""Factor between the tracked heave frequency and the one the Wiener filters' layout (block,
+head and memory, :data:`BLOCK_FRACTION`, :data:`HEAD_PERIODS`, :data:`MEMORY_PERIODS`) was
+sized for past which a re-tune lays them out again. Laid out only at the acquisition, the
+filters kept its layout: on the lab rough sea the bank's first peak was 0.78 Hz, moment
+matching brought the frequency to 0.40 Hz within 30 s, and the filters' memory stayed at
+7 periods instead of 14 (tactical: their design error 1.02x -> 1.10x the causal bound)."""
 MODEL_CUT = 12.0
 """[peak frequencies] above which the filters' design spectrum has no heave, until the band
 edge is measured (:meth:`MotionReferenceUnit._check_edge`)."""
@@ -635,6 +651,9 @@ class MotionReferenceUnit:
             ((0, 0), (1, 0), (0, self._lag_steps)) if channel == kern.HEAVE else ((0, 0), (1, 0))
         )
         block, head, tail = self._fir_shape
+        if channel != kern.HEAVE:
+            memory = HORIZONTAL_MEMORY * (head + tail * block)
+            tail = max(1, min(tail, int(math.ceil((memory - head) / block))))
         leads = self._forecast_leads(f) if channel in _FORECAST_FIR else np.zeros(0, int)
         fir = mixed_fir(
             _jonswap_at(f, std, cut=self._cut(f)),
@@ -647,13 +666,15 @@ class MotionReferenceUnit:
             targets=targets + tuple((0, -int(lead)) for lead in leads),
             moments=1 if channel == kern.HEAVE else 2,
         )
+        weights = np.zeros((fir.weights.shape[0], self._wts.shape[2]))
+        weights[:, : fir.weights.shape[1]] = fir.weights  # the oldest blocks unweighted
         count = len(targets)
         self._fir_error[channel, :count] = fir.error[:count]
-        self._wts[channel, :count] = fir.weights[:count]
+        self._wts[channel, :count] = weights[:count]
         self._fpar[channel, kern.F_COUNT] = count
         if leads.size:
             self._predictors[channel] = _Predictor.design(
-                leads, fir.weights[count:], fir.error[0], fir.error[count:], self._horizon_steps
+                leads, weights[count:], fir.error[0], fir.error[count:], self._horizon_steps
             )
 
     def _cut(self, frequency: float) -> float:
@@ -746,14 +767,36 @@ class MotionReferenceUnit:
             )
         )
 
+    def _recorded(self) -> int:
+        """Samples in the Wiener filters' full-rate history."""
+        return min(self._count, self._hist.shape[1] // 2)
+
+    def _layout_stale(self, frequency: float) -> bool:
+        """Whether the filters' layout is to be made again for a heave ``frequency`` [Hz].
+
+        When the frequency has moved by more than :data:`RELAYOUT_RATIO` from the layout's,
+        or the layout was cut to a short record that has since grown by that factor.
+        """
+        ratio = frequency / self._layout_frequency
+        if max(ratio, 1.0 / ratio) > RELAYOUT_RATIO:
+            return True
+        block, head, tail = self._fir_shape
+        return self._layout_capped and self._recorded() > RELAYOUT_RATIO * (head + tail * block)
+
     def _fir_layout(self, frequency: float) -> None:
         """Block length, head and tail sizes for a peak ``frequency``; rebuild the block means."""
         samples = 1.0 / (frequency * self.dt)  # samples per peak period
         block = max(1, int(round(BLOCK_FRACTION * samples)))
         head = max(2 * block, int(round(HEAD_PERIODS * samples)))
-        memory = min(MEMORY_PERIODS * samples, FIR_MEMORY / self.dt)
+        wanted = min(MEMORY_PERIODS * samples, FIR_MEMORY / self.dt)
+        # never longer than the record: the history before the first sample is zeros, and a
+        # step from zero to the accelerometer's bias, double-integrated over a memory longer
+        # than the record, is a transient of metres
+        memory = min(wanted, float(self._recorded()))
         tail = max(1, int(math.ceil((memory - head) / block)))
         self._fir_shape = (block, head, tail)
+        self._layout_frequency = frequency
+        self._layout_capped = memory < wanted
         self._wts = np.zeros((3, 3, head + tail))
         # moving means of the new block length over the full-rate history (ring order kept)
         nh = self._hist.shape[1] // 2
@@ -950,7 +993,12 @@ class MotionReferenceUnit:
             f = self.frequency[kern.HEAVE]
         std = min(max(std, self.std[channel] / 1.5), self.std[channel] * 1.5)
         moved = abs(f / self.frequency[channel] - 1.0) > self.retune_tolerance
-        if moved or abs(std / self.std[channel] - 1.0) > STD_TOLERANCE:
+        relayout = channel == kern.HEAVE and self._fir_enabled and self._layout_stale(f)
+        if relayout:
+            self._fir_layout(f)
+            for other in (kern.SURGE, kern.SWAY):  # the heave's by the re-tune below
+                self._design_fir(other)
+        if relayout or moved or abs(std / self.std[channel] - 1.0) > STD_TOLERANCE:
             self._tune(channel, f, std)
             self.retunes += 1
             if channel == kern.HEAVE:

@@ -418,6 +418,22 @@ def test_the_wiener_filters_never_reach_past_the_record():
 
 
 @needs_jit
+def test_a_long_sea_is_not_re_acquired_on_the_banks_scatter():
+    """On a Pierson-Moskowitz Tp 20 s sea the bank's peak scatters by a factor of two (a few
+    periods of averaging); a disagreement held for three checks (30 s) re-acquired the sea at
+    the wrong frequency at 450 and 510 s (heave error 152 % and 21 % over the next 30 s).
+    Held for ten tracked periods, the first acquisition stands."""
+    sea = SeaSpectrum.pierson_moskowitz(3.0, 20.0)
+    motion, imu, data, truth = _case(600.0, grade="tactical", spectrum=sea)
+    mru = MotionReferenceUnit(DT, grade=imu)
+    est = mru.run(data.gyro, data.accel)
+    assert mru.acquisitions == 1
+    assert mru.frequency[kern.HEAVE] == pytest.approx(0.05, rel=0.25)
+    later = data.time > 120.0
+    assert _rel(est.heave, truth.heave, later) < 0.15
+
+
+@needs_jit
 @pytest.mark.slow
 def test_moderate_sea_near_the_bounds_with_defaults():
     """Regression guard at the measured level: on the continuous-spectrum sea (seed of

@@ -124,6 +124,11 @@ BANK_TIME = 60.0  # [s] averaging time of the bank's powers
 ACQUIRE_AFTER = 40.0  # [s] before the bank's first frequency acquisition
 REACQUIRE_RATIO = 2.0  # bank peak / tracked frequency that counts as a disagreement
 REACQUIRE_CHECKS = 3  # consecutive disagreements (heave checks) before a re-acquisition
+REACQUIRE_PERIODS = 10.0
+"""... and at least this many tracked periods of them: the bank's powers average over
+``BANK_TIME``, a few periods of a long sea, and scatter by a factor of two there (Pierson-
+Moskowitz Tp 20 s: its peak between 0.067 and 0.124 Hz); three checks (30 s) re-acquired
+the sea at the wrong frequency twice in 600 s, the heave error 21-152 % for 30 s each time."""
 ACCEL_PEAK_RATIO = 1.08  # acceleration-spectrum peak / heave peak of a JONSWAP (gamma 3.3) sea
 MAX_STEP = 1.25  # largest factor of one re-tune of the peak frequency (1.5 for the std)
 LINE_AFTER = 40.0  # [s] before the line tracker starts
@@ -1017,7 +1022,8 @@ class MotionReferenceUnit:
             self._disagree += 1
         else:
             self._disagree = 0
-        if first or self._disagree >= REACQUIRE_CHECKS:
+        periods = REACQUIRE_PERIODS / (self.frequency[kern.HEAVE] * self.check_interval)
+        if first or self._disagree >= max(REACQUIRE_CHECKS, math.ceil(periods)):
             self._disagree = 0
             self.acquisitions += 1
             std = self.std[kern.HEAVE]  # the bank's height is rough; moment matching refines

@@ -434,6 +434,20 @@ def test_a_long_sea_is_not_re_acquired_on_the_banks_scatter():
 
 
 @needs_jit
+def test_a_bank_peak_twice_the_sea_does_not_re_acquire_it():
+    """Legacy MEMS on a JONSWAP Tp 7 s sea: the bank's peak stays at ~2x the sea's; counted as
+    a disagreement (ratio 2) it re-acquired the sea at 0.21 Hz at 120 s and the heave error
+    over 120-180 s was 40 %."""
+    sea = SeaSpectrum.jonswap(1.5, 7.0, 5.0)
+    motion, imu, data, truth = _case(300.0, grade="legacy", seed=2, spectrum=sea)
+    mru = MotionReferenceUnit(DT, grade=imu)
+    est = mru.run(data.gyro, data.accel)
+    assert mru.acquisitions == 1
+    window = (data.time >= 120.0) & (data.time < 180.0)
+    assert _rel(est.heave, truth.heave, window) < 0.15
+
+
+@needs_jit
 @pytest.mark.slow
 def test_moderate_sea_near_the_bounds_with_defaults():
     """Regression guard at the measured level: on the continuous-spectrum sea (seed of

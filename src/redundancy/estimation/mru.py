@@ -122,7 +122,12 @@ BANK_SIZE = 28
 BANK_Q = 4.0
 BANK_TIME = 60.0  # [s] averaging time of the bank's powers
 ACQUIRE_AFTER = 40.0  # [s] before the bank's first frequency acquisition
-REACQUIRE_RATIO = 2.0  # bank peak / tracked frequency that counts as a disagreement
+REACQUIRE_RATIO = 3.0
+"""Bank peak / tracked frequency that counts as a disagreement. With legacy MEMS on a
+JONSWAP Tp 7 s sea (seed 2) the bank's peak sat 1.9-2.2x above the sea's for 80 s, its noise
+subtraction weighing its lowest bins down; at 2.0 that re-acquired the sea at 0.21 Hz (the
+sea 0.14 Hz) and the heave error was 40 % over 120-180 s, 7.7 % at 3.0. A change of sea by 3x
+(a lab sea to a full-scale one) is still found."""
 REACQUIRE_CHECKS = 3  # consecutive disagreements (heave checks) before a re-acquisition
 REACQUIRE_PERIODS = 10.0
 """... and at least this many tracked periods of them: the bank's powers average over

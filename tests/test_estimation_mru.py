@@ -397,7 +397,7 @@ def test_the_wiener_filters_are_laid_out_for_the_tracked_frequency():
 @needs_jit
 def test_the_wiener_filters_never_reach_past_the_record():
     """The history before the first sample is zeros: a memory longer than the record sees a
-    step from zero to the accelerometer's bias, double-integrated (heave errors of 25x the
+    step from zero to the accelerometer's bias, double-integrated (heave errors of 27x the
     heave on a JONSWAP Tp 7 s sea, 40-100 s). At the acquisition (40 s) a long sea's filters
     are cut to the record, and grow with it."""
     sea = SeaSpectrum.jonswap(1.5, 7.0, 5.0)

@@ -26,7 +26,7 @@ from __future__ import annotations
 import time as _time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -34,6 +34,9 @@ from ._jit import njit
 from ._validation import as_scalar, as_vector, check_bounds
 from .arm import PlanarArm
 from .errors import InvalidInputError
+
+if TYPE_CHECKING:
+    from .resolvers.result import Resolution
 
 __all__ = [
     "Command",
@@ -318,7 +321,9 @@ class ResolverController(Controller):
         elapsed = _time.perf_counter() - start
         return Command(qdot=qdot, q_ref=q_ref, status=status, solve_time=elapsed)
 
-    def _with_stops_allowed(self, q: np.ndarray, xdot: np.ndarray, dt: float, failed: Any) -> Any:
+    def _with_stops_allowed(
+        self, q: np.ndarray, xdot: np.ndarray, dt: float, failed: Resolution
+    ) -> Resolution:
         """The step again with the command windows' stops allowed within one period.
 
         Every stop-limited :class:`~redundancy.limits.CommandAccelLimit` among the limits is

@@ -119,11 +119,7 @@ class Workspace(ABC):
             raise RuntimeError(f"{self.name}: solve() before setup()")
         start = time.perf_counter()
         try:
-            if self.prints:
-                with quiet_output():
-                    x, status, iterations, z, y, z_box = self._solve()
-            else:
-                x, status, iterations, z, y, z_box = self._solve()
+            x, status, iterations, z, y, z_box = self._solve_quietly()
         except Exception as error:  # solvers raise their own types on bad data
             self.reset()
             return _failure(
@@ -201,6 +197,11 @@ class Workspace(ABC):
     def _solve(self) -> RawSolution:
         """Solve the current problem; may raise (the base class catches)."""
 
+    def _solve_quietly(self) -> RawSolution:
+        """:meth:`_solve`, with the solver's own output silenced when it :attr:`prints`."""
+        with quiet_output(self.prints):
+            return self._solve()
+
     def _reset(self) -> None:  # noqa: B027  (stateless backends keep it empty)
         """Forget the warm start."""
 
@@ -251,8 +252,7 @@ class Workspace(ABC):
         """
         self.reset()
         try:
-            with quiet_output(self.prints):
-                x, status, _, z, y, z_box = self._solve()
+            x, status, _, z, y, z_box = self._solve_quietly()
         except Exception:
             return None
         if status is not QPStatus.SOLVED:

@@ -431,7 +431,7 @@ def step(
     # ---------------------------------------------------------------- attitude propagation
     # The gyros sample the rate at the sample times: the step from the last sample to this
     # one turns by the mean of the two rates (trapezoidal rule). The rate of this sample alone
-    # would lead the attitude by half a period (0.02-0.03 deg in the lab seas), and its
+    # would lead the attitude by half a period (0.015-0.038 deg, moderate sea), and its
     # product with the vertical specific force moves the levelled horizontal acceleration at
     # the wave groups' difference frequencies, below the sea's band.
     if gyro_ok:

@@ -11,7 +11,7 @@ Structure (an error-state filter with wave-model states per axis):
 
 * **Strapdown attitude.** A quaternion integrates the bias-corrected gyro, each step turned
   by the mean of its two end samples' rates (the gyros sample the rate at the sample times:
-  the newer rate alone leads the attitude by half a period, 0.02-0.03 deg in the lab seas,
+  the newer rate alone leads the attitude by half a period, 0.015-0.038 deg in the moderate sea,
   and its product with the vertical specific force puts a slow error into the levelled
   horizontal acceleration; tactical surge in the lab seas 1.31-1.95x -> 1.09-1.17x its
   bound, roll/pitch 0.015 -> 0.005 deg). Its tilt error
@@ -124,10 +124,10 @@ BANK_TIME = 60.0  # [s] averaging time of the bank's powers
 ACQUIRE_AFTER = 40.0  # [s] before the bank's first frequency acquisition
 REACQUIRE_RATIO = 3.0
 """Bank peak / tracked frequency that counts as a disagreement. With legacy MEMS on a
-JONSWAP Tp 7 s sea (seed 2) the bank's peak sat 1.9-2.2x above the sea's for 80 s, its noise
-subtraction weighing its lowest bins down; at 2.0 that re-acquired the sea at 0.21 Hz (the
-sea 0.14 Hz) and the heave error was 40 % over 120-180 s, 7.7 % at 3.0. A change of sea by 3x
-(a lab sea to a full-scale one) is still found."""
+JONSWAP Tp 7 s sea (seed 2) the bank's peak sat at 1.8-2.0x the sea's (2.1-2.3x the tracked
+frequency) for 80 s; at 2.0 that re-acquired the sea at 0.21 Hz (the sea 0.14 Hz) and the
+heave error was 40 % over 120-180 s, 7.7 % at 3.0. A change of sea by 3x (a lab sea to a
+full-scale one) is still found."""
 REACQUIRE_CHECKS = 3  # consecutive disagreements (heave checks) before a re-acquisition
 REACQUIRE_PERIODS = 10.0
 """... and at least this many tracked periods of them: the bank's powers average over
@@ -173,8 +173,8 @@ HORIZONTAL_MEMORY = 0.75
 is levelled with the gyros, whose slow error (a tilt wander of ~2e-4 rad over tens of seconds
 with the tactical grade, which their design's random walk does not describe) a longer memory
 lets through: rough sea, tactical, surge 1.29x its bound with the heave's memory (14 periods),
-1.19x at 0.75 (chosen from 0.5 / 0.75 / 1 on the tuning seas' cells: JONSWAP Tp 4 s and
-Pierson-Moskowitz Tp 3 s, worst surge or sway 1.48 / 1.34 / 1.33x, modern MEMS best at 0.75)."""
+1.19x at 0.75. Chosen on the tuning seas' cells (JONSWAP Tp 4 s, Pierson-Moskowitz Tp 3 s):
+worst surge or sway 1.48 / 1.34 / 1.33x at 1 / 0.75 / 0.5, modern MEMS best at 0.75."""
 RELAYOUT_RATIO = 1.2
 """Factor between the tracked heave frequency and the one the Wiener filters' layout (block,
 head and memory, :data:`BLOCK_FRACTION`, :data:`HEAD_PERIODS`, :data:`MEMORY_PERIODS`) was
@@ -662,7 +662,7 @@ class MotionReferenceUnit:
         )
         block, head, tail = self._fir_shape
         if channel != kern.HEAVE:
-            memory = HORIZONTAL_MEMORY * (head + tail * block)
+            memory = HORIZONTAL_MEMORY * self._fir_memory()
             tail = max(1, min(tail, int(math.ceil((memory - head) / block))))
         leads = self._forecast_leads(f) if channel in _FORECAST_FIR else np.zeros(0, int)
         fir = mixed_fir(
@@ -790,8 +790,12 @@ class MotionReferenceUnit:
         ratio = frequency / self._layout_frequency
         if max(ratio, 1.0 / ratio) > RELAYOUT_RATIO:
             return True
+        return self._layout_capped and self._recorded() > RELAYOUT_RATIO * self._fir_memory()
+
+    def _fir_memory(self) -> int:
+        """Samples the heave filters' layout spans (full-rate head and block tail)."""
         block, head, tail = self._fir_shape
-        return self._layout_capped and self._recorded() > RELAYOUT_RATIO * (head + tail * block)
+        return head + tail * block
 
     def _fir_layout(self, frequency: float) -> None:
         """Block length, head and tail sizes for a peak ``frequency``; rebuild the block means."""

@@ -232,6 +232,44 @@ def test_the_identified_prediction_error_bounds_held_out_predictions(plant_servo
     assert np.argmax(error) == 1  # the second joint, whose hydraulic mode the model lacks
 
 
+def test_servo_dynamics_rate_limits_default_to_the_rate_limit_both_ways():
+    np.testing.assert_array_equal(SERVO.rate_limits, np.tile(SERVO.rate_limit, (2, 1)))
+    for bad in ([[0.3, 0.7, 0.09]], [[0.3, 0.7, 0.09], [0.3, 0.0, 0.09]]):
+        with pytest.raises(InvalidInputError, match="rate_limits"):
+            ServoDynamics(
+                SERVO.natural_frequency, SERVO.damping, SERVO.rate_limit, SERVO.accel_limit,
+                SERVO.resolution, rate_limits=np.array(bad),
+            )
+
+
+def test_the_plan_moves_each_way_within_that_ways_rate_limit():
+    """A servo twice as fast toward its lower bounds: the planned commands use the faster
+    way where the targets ask for it and never exceed either way's limit."""
+    down = 2.0 * SERVO.rate_limit
+    servo = ServoDynamics(
+        SERVO.natural_frequency, SERVO.damping, SERVO.rate_limit, SERVO.accel_limit,
+        SERVO.resolution, rate_limits=np.stack([down, SERVO.rate_limit]),
+    )
+    fastest_down = np.zeros(3)
+    for seed in range(6):
+        rng = np.random.default_rng(seed)
+        mpc = make_mpc("mpc-servo", ARM, CYL, dt=DT, dynamics=servo)
+        q = LOWER + rng.uniform(0.2, 0.8, 3) * (UPPER - LOWER)
+        mpc.reset(q)
+        target = rng.uniform([-1.5, -0.5], [2.5, 2.5])
+        s = np.stack([q, q, np.zeros(3)], axis=1)
+        for k in range(40):
+            cmd = mpc.command(Observation(k * DT, DT, s[:, 1], target, np.zeros(2), None, None))
+            plan = mpc.plan
+            assert plan is not None
+            tol = 1e-9
+            assert np.all(plan.qdot <= servo.rate_limits[1] + tol)
+            assert np.all(plan.qdot >= -servo.rate_limits[0] - tol)
+            fastest_down = np.maximum(fastest_down, -plan.qdot.min(axis=0))
+            s = servo.simulate(s, cmd.qdot[None], np.array([DT]))[-1]
+    assert np.any(fastest_down > 1.2 * SERVO.rate_limit), fastest_down
+
+
 def test_servo_dynamics_refuses_a_negative_prediction_error():
     assert np.all(SERVO.prediction_error == 0.0)
     with pytest.raises(InvalidInputError, match="prediction_error"):

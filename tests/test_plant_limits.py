@@ -429,6 +429,43 @@ def test_identified_servo_matches_the_plant(arm, cylinders):
     assert np.all(model.margin(arm.velocity_limit, DT) > model.resolution)
 
 
+def test_the_identified_rate_limits_are_the_plants_speeds_each_way():
+    """The thesis plant's joints are faster toward their lower bounds (the load helps): the
+    plant follows a ramp with feed-forward at the slower way's rate limit either way and at
+    0.8 of the faster way's limit in that way, and falls behind one at the faster way's
+    limit in the slower way. (The limits are a step's peak speeds: the first joint sustains
+    ~0.73 of its downward peak.)"""
+    from redundancy.episode.controllers import thesis_servo_model
+
+    model = thesis_servo_model()
+    assert model.rate_limits.shape == (2, 3)
+    np.testing.assert_array_equal(model.rate_limit, model.rate_limits.min(axis=0))
+    assert np.all(model.rate_limits[0] > 1.5 * model.rate_limits[1])
+    plant = rd.plant.HydraulicPlant.thesis()
+    lower, upper = working_box(plant.arm, plant.cylinders)
+    q0 = 0.5 * (lower + upper)  # where the steps were identified: the speeds vary with q
+
+    def followed(j: int, speed: float) -> float:
+        """Mean actual over commanded speed over the last 0.1 s of a 0.25 s ramp."""
+        plant.reset(q0)
+        r, t, u = q0.copy(), plant.t, np.zeros(3)
+        u[j] = speed
+        speeds = []
+        for _ in range(25):
+            r = r + u * DT
+            sample = plant.advance(t, DT, r, u)
+            t = sample.t
+            speeds.append(sample.qdot[j])
+        return float(np.mean(speeds[-10:]) / speed)
+
+    for j in range(3):
+        slow, fast = model.rate_limits[1, j], model.rate_limits[0, j]
+        assert followed(j, slow) == pytest.approx(1.0, abs=0.1)
+        assert followed(j, -slow) == pytest.approx(1.0, abs=0.1)
+        assert followed(j, -0.8 * fast) > 0.9
+        assert followed(j, fast) < 0.6
+
+
 # ---------------------------------------------------------------- closed loop
 @pytest.mark.parametrize("method, controller", [("qp-dls", "reactive"), ("mpc", "mpc")])
 def test_short_stretched_episode_keeps_the_machine_inside(method, controller):

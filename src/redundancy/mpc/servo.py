@@ -120,13 +120,17 @@ class ServoDynamics:
     Attributes:
         natural_frequency: ``omega_n`` [rad/s].
         damping: ``zeta`` [-].
-        rate_limit: Largest actual joint speed the model is used for [rad/s or m/s].
+        rate_limit: Largest actual joint speed the model is used for [rad/s or m/s], both
+            ways unless ``rate_limits`` says otherwise.
         accel_limit: Largest actual joint acceleration [rad/s^2 or m/s^2].
         resolution: Position sensor resolution [rad or m] (the observer's measurement noise).
         prediction_error: The model's largest error predicting the plant's position one
             horizon interval ahead [rad or m] (:func:`identify_command_response` measures it;
             zeros when not measured). The episodes widen the machine-aware MPC's servo
             margin by it (``position_margin`` of :func:`redundancy.limits.plant_limits`).
+        rate_limits: ``(2, n)`` largest actual speed toward the lower bound (row 0) and toward
+            the upper bound (row 1) [rad/s or m/s], both positive; default ``rate_limit``
+            both ways. A hydraulic joint is faster one way (:class:`~redundancy.plant.ServoModel`).
     """
 
     natural_frequency: np.ndarray
@@ -135,6 +139,7 @@ class ServoDynamics:
     accel_limit: np.ndarray
     resolution: np.ndarray
     prediction_error: np.ndarray | None = None
+    rate_limits: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = np.asarray(self.natural_frequency).shape[0]
@@ -153,6 +158,17 @@ class ServoDynamics:
             )
         error.flags.writeable = False
         object.__setattr__(self, "prediction_error", error)
+        limits = (
+            np.tile(self.rate_limit, (2, 1))
+            if self.rate_limits is None
+            else np.array(self.rate_limits, dtype=float)
+        )
+        if limits.shape != (2, n) or not np.all(np.isfinite(limits)) or np.any(limits <= 0.0):
+            raise InvalidInputError(
+                "rate_limits", f"expected (2, {n}) finite speeds > 0, got {self.rate_limits!r}"
+            )
+        limits.flags.writeable = False
+        object.__setattr__(self, "rate_limits", limits)
 
     @property
     def n(self) -> int:
@@ -192,6 +208,7 @@ class ServoDynamics:
             rate * np.asarray(model.rate_limit, dtype=float),
             accel * np.asarray(model.accel_limit, dtype=float),
             np.asarray(model.resolution, dtype=float),
+            rate_limits=rate * np.asarray(model.rate_limits, dtype=float),
         )
 
     def continuous(self) -> tuple[np.ndarray, np.ndarray]:
@@ -393,9 +410,10 @@ class ServoHorizonQP(HorizonQP):
       ``\bar y_k`` (exact for these affine bounds), which for a box of gain 1 is
       ``y(t_k + \tau) \le q_{hi}``. Where several such limits bound the same joint and side
       the tightest at ``\bar y_k`` is kept (their bounds are parallel in ``y``);
-    * the commands are kept within the rate limit too, ``|u_k| \le \dot y_{max}`` (simple
-      bounds: what the feed-forward asks of a valve it can deliver);
-    * the validity rows: ``|\dot y_k| \le \dot y_{max}`` at the nodes 2..N and
+    * the commands are kept within the rate limits too,
+      ``-\dot y_{max}^- \le u_k \le \dot y_{max}^+`` (simple bounds: what the feed-forward
+      asks of a valve it can deliver; each direction its own, :attr:`ServoDynamics.rate_limits`);
+    * the validity rows: ``-\dot y_{max}^- \le \dot y_k \le \dot y_{max}^+`` at the nodes 2..N and
       ``|\dot y_{k+1} - \dot y_k| \le \ddot y_{max} d_k`` over the intervals 1..N-1 (node
       1 and the first interval follow from the measured state within one period, and a
       row there would only make the QP infeasible on the observer's noise; the mean, not the
@@ -460,8 +478,11 @@ class ServoHorizonQP(HorizonQP):
         self._accel_s0 = (pred.node_s0[2:, :, V, :] - pred.node_s0[1:-1, :, V, :]) * inv
         accel_z = ((pred.node_z[2:, :, V, :] - pred.node_z[1:-1, :, V, :]) * inv).reshape(-1, nz)
         self._validity_A = np.vstack([rate_z, -rate_z, accel_z, -accel_z])
-        self._rate_limit = np.tile(dynamics.rate_limit, N - 1)
-        self._command_cap = np.tile(dynamics.rate_limit, N) / self.scale
+        down, up = np.asarray(dynamics.rate_limits)  # set in __post_init__
+        self._rate_lower = np.tile(down, N - 1)
+        self._rate_upper = np.tile(up, N - 1)
+        self._command_lower = np.tile(down, N) / self.scale
+        self._command_upper = np.tile(up, N) / self.scale
         self._accel_limit = np.tile(dynamics.accel_limit, N - 1)
         P = pred.P
         base = len(self.names)
@@ -513,7 +534,7 @@ class ServoHorizonQP(HorizonQP):
         self.M, self.c = M, c
         nodes = self._node_configurations(rbar[:N])
         lb, ub = self._simple_bounds(rbar, nodes)
-        lb, ub = np.maximum(lb, -self._command_cap), np.minimum(ub, self._command_cap)
+        lb, ub = np.maximum(lb, -self._command_lower), np.minimum(ub, self._command_upper)
         A, b = self._rows(r0, rbar, lb, ub, True, nodes)
         if not actual:
             return QPData(H, f, A, b, lb, ub, self.row_key)
@@ -557,8 +578,8 @@ class ServoHorizonQP(HorizonQP):
         A[rows:] = self._validity_A
         b[rows:] = np.concatenate(
             [
-                self._rate_limit - rate0,
-                self._rate_limit + rate0,
+                self._rate_upper - rate0,
+                self._rate_lower + rate0,
                 self._accel_limit - accel0,
                 self._accel_limit + accel0,
             ]
@@ -899,7 +920,9 @@ def identify_command_response(
                 "identify_command_response fit", float(fit.cost), int(fit.nfev), fit.x
             )
         wn[j], zeta[j] = fit.x
-    fitted = ServoDynamics(wn, zeta, base.rate_limit, base.accel_limit, base.resolution)
+    fitted = ServoDynamics(
+        wn, zeta, base.rate_limit, base.accel_limit, base.resolution, rate_limits=base.rate_limits
+    )
     # The largest error of a prediction over `hold` seconds from each true state of the test,
     # all starts propagated together: u[k + j] drives the start k in its step j.
     M = K - per + 1
@@ -909,5 +932,6 @@ def identify_command_response(
         ahead = np.einsum("nij,bnj->bni", Phi, ahead) + Gamma * u[j : j + M][:, :, None]
     error = np.max(np.abs(ahead[:, :, Y] - actual[per : per + M]), axis=0)
     return ServoDynamics(
-        wn, zeta, base.rate_limit, base.accel_limit, base.resolution, prediction_error=error
+        wn, zeta, base.rate_limit, base.accel_limit, base.resolution, prediction_error=error,
+        rate_limits=base.rate_limits,
     )

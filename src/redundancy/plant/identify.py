@@ -12,9 +12,13 @@ r"""Identify the joint servos of a plant: step and chirp tests, a second-order m
   which gives the natural frequency ``omega_n`` [rad/s], the damping ``zeta`` and the delay
   ``T_d`` [s]; the measured overshoot ``OS`` (largest excess over the step, as a fraction of
   it) and the steady error at the end of the test are kept as measured;
-* a **large step** of ``large_step`` of the range, which saturates the valve: the largest
-  joint speed is the rate limit, the largest acceleration (averaged over ``3`` samples,
-  reached as the valve opens fully) the acceleration limit of valve and load;
+* a **large step** of ``large_step`` of the range each way, which saturates the valve: the
+  largest joint speed in each direction is that direction's rate limit (a hydraulic joint
+  is not symmetric: the load helps one way and the piston areas differ; on the thesis plant,
+  from the middle of the range, 0.33 / 0.80 rad/s and 0.11 m/s up against 0.89 / 2.41 rad/s
+  and 0.19 m/s down; these are the steps' peaks: a ramp at the first joint's downward peak
+  is followed at ~0.73 of it), the largest acceleration (averaged over ``3`` samples, reached as the
+  valve opens fully) of the slower step the acceleration limit of valve and load;
 * a **chirp** ``q_0 + A \sin(2\pi (f_0 t + (f_1 - f_0) t^2 / (2 T)))`` tracked with its
   velocity feed-forward: the tracking lag [s] is the time shift of the reference that best
   matches the response (least squares over shifts of one sample), and the RMS tracking
@@ -56,13 +60,18 @@ class ServoModel:
         delay: Dead time ``T_d`` [s].
         overshoot: Small-step overshoot as a fraction of the step [-] (0 when none).
         steady_error: Small-step error left at the end of the test [rad or m].
-        rate_limit: Largest joint speed reached in the large step [rad/s or m/s].
-        accel_limit: Largest acceleration reached in the large step [rad/s^2 or m/s^2].
+        rate_limit: Largest joint speed reached in the slower direction's large step
+            [rad/s or m/s]: the speed every direction can reach.
+        accel_limit: Largest acceleration reached in the slower direction's large step
+            [rad/s^2 or m/s^2].
         lag: Chirp tracking lag [s].
         resolution: Position sensor resolution [rad or m].
         step_fit_error: RMS misfit of the model on the small step, over the step [-].
         chirp_error: RMS chirp tracking error over the chirp amplitude [-].
         bandwidth: Position-loop crossover the servos were designed for [rad/s].
+        rate_limits: ``(2, 3)`` largest joint speed reached in the large step toward the
+            lower bound (row 0) and toward the upper bound (row 1) [rad/s or m/s], both
+            positive; ``None`` (a model built by hand) means :attr:`rate_limit` both ways.
     """
 
     natural_frequency: np.ndarray
@@ -77,6 +86,20 @@ class ServoModel:
     step_fit_error: np.ndarray
     chirp_error: np.ndarray
     bandwidth: np.ndarray
+    rate_limits: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        limits = (
+            np.tile(np.asarray(self.rate_limit, dtype=float), (2, 1))
+            if self.rate_limits is None
+            else np.array(self.rate_limits, dtype=float)
+        )
+        if limits.shape != (2, 3) or not np.all(np.isfinite(limits)) or np.any(limits <= 0.0):
+            raise InvalidInputError(
+                "rate_limits", f"expected (2, 3) finite speeds > 0, got {self.rate_limits!r}"
+            )
+        limits.flags.writeable = False
+        object.__setattr__(self, "rate_limits", limits)
 
     def margin(self, speed: object, dt: float) -> np.ndarray:
         r"""Distance ``(3,)`` [rad or m] a position reference must keep from a bound.
@@ -247,6 +270,8 @@ def identify_servo(
     bandwidth = float(params.servo.bandwidth)
     out = {name: np.zeros(3) for name in (
         "wn", "zeta", "delay", "os", "ess", "rate", "accel", "lag", "fit", "chirp")}
+    rates = np.zeros((2, 3))  # toward the lower bound, toward the upper bound
+    accels = np.zeros((2, 3))
     for j in range(3):
         # Small step (large enough to clear friction and the sensor resolution).
         plant.reset(q0)
@@ -259,17 +284,21 @@ def identify_servo(
         out["wn"][j], out["zeta"][j], out["delay"][j], out["fit"][j] = wn, zeta, delay, fit
         out["os"][j] = max(float(y.max()) - 1.0, 0.0)
         out["ess"][j] = s * (1.0 - float(np.mean(y[-max(n_step // 10, 1):])))
-        # Large step: saturated valve.
-        start = q0.copy()
-        start[j] = lower[j] + (0.5 - 0.5 * large_step) * span[j]
-        plant.reset(start)
-        ref = np.tile(start, (n_step, 1))
-        ref[:, j] += large_step * span[j]
-        _, qd = _record(plant, ref, zero)
-        speed = qd[:, j]
-        out["rate"][j] = float(np.max(np.abs(speed)))
-        accel = (speed[_SMOOTH:] - speed[:-_SMOOTH]) / (_SMOOTH * dt)
-        out["accel"][j] = float(np.abs(accel).max())
+        # Large steps both ways: saturated valve.
+        for side, sign in ((0, -1.0), (1, 1.0)):
+            start = q0.copy()
+            start[j] = lower[j] + (0.5 - sign * 0.5 * large_step) * span[j]
+            plant.reset(start)
+            ref = np.tile(start, (n_step, 1))
+            ref[:, j] += sign * large_step * span[j]
+            _, qd = _record(plant, ref, zero)
+            speed = qd[:, j]
+            rates[side, j] = float(np.max(np.abs(speed)))
+            accel = (speed[_SMOOTH:] - speed[:-_SMOOTH]) / (_SMOOTH * dt)
+            accels[side, j] = float(np.abs(accel).max())
+        slower = int(np.argmin(rates[:, j]))
+        out["rate"][j] = rates[slower, j]
+        out["accel"][j] = accels[slower, j]
         # Chirp with velocity feed-forward.
         plant.reset(q0)
         n_chirp = max(int(round(chirp_duration / dt)), 10)
@@ -289,6 +318,6 @@ def identify_servo(
         overshoot=out["os"], steady_error=out["ess"], rate_limit=out["rate"],
         accel_limit=out["accel"], lag=out["lag"], resolution=resolution,
         step_fit_error=out["fit"], chirp_error=out["chirp"],
-        bandwidth=np.full(3, bandwidth),
+        bandwidth=np.full(3, bandwidth), rate_limits=rates,
     )
 

@@ -80,8 +80,9 @@ allowance of :data:`PUMP_TRANSIENT` removes it).
 """
 
 PUMP_TRANSIENT = 3.0
-"""Factor on the identified servo overshoot in the reactive methods' pump rows
-(``transient_factor`` of :func:`redundancy.limits.plant_limits`).
+"""Factor on the identified servo overshoot in the plant-aware pump rows, the reactive
+methods' and the machine-aware MPC's (``transient_factor`` of
+:func:`redundancy.limits.plant_limits`).
 
 After a joint reverses at a corner the servo overshoots the change of command by more than
 its step response does (a joint-2 transient at the stretched square's corner, moderate sea,
@@ -93,20 +94,23 @@ sea, seed 4, the same with 1), C 0 / 0 / 0 (1.000 / 0.92 / 0.917x); the RMS erro
 under 1.5 %.
 """
 
-SERVO_MPC_PUMP_HEADROOM = 0.65
+SERVO_MPC_PUMP_HEADROOM = 0.7
 """Share of the pump capacity the machine-aware MPC's pump rows give the feed-forward.
 
 The MPC runs the joints at their speed limits on the stretched paths and the servo transients
-it excites draw more on top of the feed-forward than the reactive methods' do. Measured with
-its strict command windows and prediction margin (:class:`redundancy.mpc.ServoMPCController`)
-on three grids of 84 hydraulic episodes each (every path, both sizes; A: still and moderate
-seas, seeds 0-2, where it was chosen; B: calm, rough and thesis-regular seas, seeds 3-4;
-C: calm, moderate and rough seas, seeds 5-6), the episodes over the pump or a limit:
-0.75 (:data:`PUMP_HEADROOM`): 0 / 1 / 4 (pump up to 1.003 / 1.18x); 0.7: 0 / 0 / 1 (1.015x);
-0.65: 0 / 0 / 0 (largest peaks 0.996 / 0.964 / 0.985x); without the strict windows and the
-margin, 0.55: 0 / 0 / 2 (1.054x), and 0.75: 30 / 24 on A / B. The price is tracking where
-the pump binds (the stretched paths): on A the RMS error of the stretched circle is 100 mm at
-0.75, 112 mm at 0.65 (130 mm at 0.55 without the strict windows).
+it excites draw more on top of the feed-forward than the reactive methods' do; its pump rows
+carry the reactive methods' allowance for a change of command (:data:`PUMP_TRANSIENT`).
+Measured with its strict command windows, prediction margin and each way's rate limit
+(:class:`redundancy.mpc.ServoMPCController`) on grids of hydraulic episodes (every path, both
+sizes; A: still and moderate seas, seeds 0-2; B: calm, rough and thesis-regular seas, seeds
+3-4; A and B chose it; held out, C: calm, moderate and rough seas, seeds 5-6, and D: calm,
+moderate, rough and thesis-regular seas, seeds 7-8), the episodes over the pump or a limit:
+0.7 with the allowance: A / B / C / D 0 / 0 / 0 / 0 (largest peaks 0.958 / 0.969 / 0.929 /
+0.993x); 0.75 with it: A 0, B 3 (1.084x: joint 2 ringing at start-up on the nominal line in
+the regular sea); without it, 0.75 (before each way's rate limit): A 4, B 4 (up to
+1.088x), 0.7: A 0, B 2 (1.103x), 0.65: A / B / C 0 / 0 / 0 (0.940 / 0.992 / 0.860x). The
+price of a lower share is tracking where the pump binds: the stretched circle on A 87 mm at
+0.7 with the allowance, 107 mm at 0.65 without it (the best reactive method 98 mm).
 """
 
 
@@ -274,7 +278,7 @@ def build_controller(
             # 1.06x on the stretched square-corners (still and moderate seas, seeds 0-2).
             every = _plant_limits(
                 scenario, arm, cylinders, SERVO_MPC_PUMP_HEADROOM, dynamics.prediction_error,
-                limit_stops=False,
+                transient_factor=PUMP_TRANSIENT, limit_stops=False,
             )
             window = [lim for lim in every if isinstance(lim, CommandAccelLimit)]
             limits = [lim for lim in every if not isinstance(lim, CommandAccelLimit)]

@@ -1,7 +1,7 @@
 """The motion reference unit on every sea x IMU grade cell, with the bound next to each figure.
 
 Run: ``python benchmarks/bench_estimation.py [--duration 600] [--seed 1] [--grades ...]
-[--seas ...] [--split tune|held-out] [--quick] [--thesis-seeds 8]``.
+[--seas ...] [--split tune|held-out] [--quick] [--seeds 6] [--thesis-seeds 8]``.
 
 Signals: :mod:`redundancy.estimation.signals` (continuous-spectrum FFT synthesis to the Nyquist
 frequency, cos-2s spreading, the platform's response operators), measured by
@@ -18,6 +18,11 @@ each is printed next to its bound for the spectrum simulated and the grade used:
   the Cramer-Rao figure of DESIGN.md (2.4 %, an ensemble figure) and against the same record's
   least-squares line fit (:func:`~redundancy.estimation.bounds.line_fit_reference`, the
   efficient real-time estimate of that record).
+
+With ``--seeds N`` every cell is run on ``N`` records (seeds from ``--seed``) and each figure
+is the RMS over them of the records' errors (the bounds are those of the spectrum, the same for
+every record), with the range of the records' heave ratios after it: one record's ratio
+scatters about the ensemble's (on the lab seas, seeds 1-6, 0.95-1.26x about 1.01-1.09x).
 
 Then the update cost per 100 Hz sample (median, p99) of the whole estimator.
 """
@@ -185,6 +190,31 @@ def thesis_regular(duration, seed):
     return rel(est.heave, truth.heave, mask), reference, mru
 
 
+def ensemble(records):
+    """One cell's figures over its records: the RMS of each error, the bounds as they are."""
+    out = {}
+    for key, value in records[0].items():
+        values = np.array([r[key] for r in records], dtype=float)
+        if key == "line":
+            out[key] = bool(np.all(values))
+        elif key.startswith("b_"):
+            out[key] = value
+        else:
+            out[key] = float(np.sqrt(np.mean(values**2)))
+    if "b_heave" in out:
+        ratios = [r["heave"] / r["b_heave"] for r in records]
+        out["records"] = (min(ratios), max(ratios))
+    return out
+
+
+def spread(figures, records):
+    """The range of the records' heave ratios, when there are several (else nothing)."""
+    if records < 2 or "records" not in figures:
+        return ""
+    low, high = figures["records"]
+    return f"  records {low:.2f}-{high:.2f}"
+
+
 def fmt(value, bound):
     if bound is None or not np.isfinite(bound):
         return f"{100 * value:7.2f}%        "
@@ -198,6 +228,9 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=600.0)
     parser.add_argument("--settle", type=float, default=120.0)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument(
+        "--seeds", type=int, default=1, help="records per cell, from --seed (figures: their RMS)"
+    )
     parser.add_argument("--grades", nargs="*", default=["legacy", "modern", "tactical"])
     parser.add_argument("--seas", nargs="*", default=None)
     parser.add_argument("--split", default=None, choices=["tune", "held-out"])
@@ -216,6 +249,7 @@ def main() -> None:
         "error / bound (ratio) in % of the true RMS; roll/pitch in deg vs the best complementary"
         f" filter of a {len(CF_TAUS) * 2}-setting grid; duration {args.duration:g} s, settle "
         f"{args.settle:g} s, seed {args.seed}"
+        + (f", RMS over seeds {args.seed}-{args.seed + args.seeds - 1}" if args.seeds > 1 else "")
     )
     header = (
         f"{'sea':<15}{'grade':<9}{'split':<9}{'heave':>20}{'delayed 0.5 s':>20}"
@@ -226,7 +260,11 @@ def main() -> None:
     print("-" * len(header))
     for cell in cells:
         t0 = time.time()
-        r, mru = run_cell(cell.spectrum, cell.grade, args.duration, args.seed, args.settle)
+        runs = [
+            run_cell(cell.spectrum, cell.grade, args.duration, seed, args.settle)
+            for seed in range(args.seed, args.seed + max(args.seeds, 1))
+        ]
+        r, mru = ensemble([record for record, _ in runs]), runs[-1][1]
         b = r.get
         line = (
             f"{cell.name:<15}{cell.grade:<9}{cell.split:<9}{fmt(r['heave'], b('b_heave')):>20}"
@@ -235,7 +273,7 @@ def main() -> None:
             f"{fmt(r['forecast0.5'], b('b_forecast0.5')):>20}"
             f"{fmt(r['surge'], b('b_surge')):>20}{fmt(r['sway'], b('b_sway')):>20}"
             f"{r['roll']:>7.3f}/{r['pitch']:.3f} ({r['cf_best']:.3f})"
-            f"{'  line' if r['line'] else ''}  [{time.time() - t0:.0f} s]"
+            f"{'  line' if r['line'] else ''}{spread(r, len(runs))}  [{time.time() - t0:.0f} s]"
         )
         print(line, flush=True)
     errors, references = [], []

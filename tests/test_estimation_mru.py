@@ -270,8 +270,9 @@ def test_forecast_continues_the_reported_estimate():
 def test_band_edge_is_measured_and_the_forecast_reaches_its_bound():
     """The sea ends at 10 peak frequencies (the simulated band): the unit finds that edge in
     the acceleration spectrum and designs its filters to it, so that with a low-noise sensor
-    the 0.25 s heave forecast comes to its prediction bound (2.6x with a design edge 0.2 %
-    too low, 1.6x with the 12 peak frequencies assumed before the edge is measured). The
+    the 0.25 s heave forecast comes near its prediction bound (2.6x with a design edge 0.2 %
+    too low, 1.6x with the 12 peak frequencies assumed before the edge is measured; 1.12x
+    here with the design edge 3 % and two bins above the measured one, 1.04x at 1 %). The
     forecast between the predictors' nodes is their spline, equal to the exact predictor at
     every lead."""
     motion, imu, data, truth = _case(300.0, grade="tactical", seed=2)
@@ -279,7 +280,7 @@ def test_band_edge_is_measured_and_the_forecast_reaches_its_bound():
     start = 24000
     mru.run(data.gyro[:start], data.accel[:start])
     edge = 10.0 / 2.21
-    assert edge < mru.band_edge < 1.04 * edge  # 1 % and two bins of margin above it
+    assert edge < mru.band_edge < 1.06 * edge  # 3 % and two bins of margin above it
     lead = 25
     errors, gaps = [], []
     exact = mixed_fir(
@@ -296,8 +297,33 @@ def test_band_edge_is_measured_and_the_forecast_reaches_its_bound():
     bound = causal_bound(
         motion.heave_spectrum, imu.spec.accel_sigma, DT, bias_drift=2e-6, lead=lead * DT
     )
-    assert np.sqrt(np.mean(np.square(errors))) / scale < 1.1 * bound
+    assert np.sqrt(np.mean(np.square(errors))) / scale < 1.15 * bound
     assert np.sqrt(np.mean(np.square(gaps))) < 1e-3 * scale
+
+
+def test_a_band_edge_measured_a_little_low_does_not_break_the_forecast():
+    """Calm lab sea, tactical grade, seed 4: the record's Welch spectrum puts the edge of the
+    sea's band (10 peak frequencies) about 2 % low. With a design edge 1 % and two bins above
+    it the filters were designed for a band narrower than the sea's: the 0.25 s forecast was
+    3.8x its bound over 120-600 s and the real-time heave 1.27x; with the 3 % margin 1.03x
+    and 1.06x."""
+    spectrum = SeaSpectrum.jonswap(0.1, 1.9)
+    motion, imu, data, truth = _case(600.0, grade="tactical", seed=4, spectrum=spectrum)
+    mru = MotionReferenceUnit(DT, grade=imu, horizon=0.5)
+    start, lead = 12000, 25
+    mru.run(data.gyro[:start], data.accel[:start])
+    assert mru.band_edge > 10.0 / 1.9
+    errors, heave = [], []
+    for k in range(start, len(data.gyro) - lead - 10, 10):
+        part = mru.run(data.gyro[k : k + 10], data.accel[k : k + 10])
+        heave.append(part.heave - truth.heave[k : k + 10])
+        errors.append(mru.forecast(lead).mean[-1, 0] - truth.heave[k + 9 + lead])
+    scale = truth.heave[start:].std()
+    sigma, drift = imu.spec.accel_sigma, 2e-6
+    ahead = causal_bound(motion.heave_spectrum, sigma, DT, bias_drift=drift, lead=lead * DT)
+    assert np.sqrt(np.mean(np.square(errors))) / scale < 1.25 * ahead
+    now = causal_bound(motion.heave_spectrum, sigma, DT, bias_drift=drift)
+    assert np.sqrt(np.mean(np.square(np.concatenate(heave)))) / scale < 1.15 * now
 
 
 def _design_spectrum(mru):
@@ -314,7 +340,7 @@ def test_band_edge_follows_a_wider_band():
     mru = MotionReferenceUnit(DT, grade=imu)
     mru.run(data.gyro, data.accel)
     edge = 20.0 / 2.21
-    assert edge < mru.band_edge < 1.04 * edge  # 1 % and two bins of margin above it
+    assert edge < mru.band_edge < 1.06 * edge  # 3 % and two bins of margin above it
 
 
 @needs_jit

@@ -110,19 +110,29 @@ def _servo_mpc(**options) -> ServoMPCController:
     return make_mpc("mpc-servo", ARM, CYL, dt=DT, dynamics=SERVO, **options)
 
 
-@pytest.mark.parametrize("seed", range(6))
-def test_the_plan_keeps_the_predicted_actual_positions_inside(seed):
-    """Targets far outside the reach pull toward the bounds; the predicted motion stays in."""
+def _pulled_to_the_bounds(mpc, servo, seed, steps, spread=(0.05, 0.95)):
+    """Drive ``mpc`` toward a random target far outside the reach from a random start, the
+    "plant" being the servo model itself; yields each command with the servo state before it
+    and after it."""
     rng = np.random.default_rng(seed)
-    mpc = _servo_mpc()
-    q = LOWER + rng.uniform(0.05, 0.95, 3) * (UPPER - LOWER)
+    q = LOWER + rng.uniform(*spread, 3) * (UPPER - LOWER)
     mpc.reset(q)
     target = rng.uniform([-1.5, -0.5], [2.5, 2.5])
     s = np.stack([q, q, np.zeros(3)], axis=1)
-    for k in range(30):
+    for k in range(steps):
         cmd = mpc.command(Observation(k * DT, DT, s[:, 1], target, np.zeros(2), None, None))
+        assert mpc.plan is not None
+        after = servo.simulate(s, cmd.qdot[None], np.array([DT]))[-1]
+        yield cmd, after
+        s = after
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_plan_keeps_the_predicted_actual_positions_inside(seed):
+    """Targets far outside the reach pull toward the bounds; the predicted motion stays in."""
+    mpc = _servo_mpc()
+    for cmd, after in _pulled_to_the_bounds(mpc, SERVO, seed, 30):
         plan = mpc.plan
-        assert plan is not None
         solved = mpc.workspace.problem  # presolved: its rows keyed, one key per row
         assert solved.row_keys.shape == solved.h.shape and np.all(np.diff(solved.row_keys) > 0)
         tol = 1e-9
@@ -135,8 +145,7 @@ def test_the_plan_keeps_the_predicted_actual_positions_inside(seed):
         assert np.all(points[:, :, 1] >= LOWER - tol) and np.all(points[:, :, 1] <= UPPER + tol)
         assert np.all(cmd.q_ref >= LOWER) and np.all(cmd.q_ref <= UPPER)
         # The "plant" is the model itself: the predicted actual motion is the actual one.
-        s = SERVO.simulate(s, cmd.qdot[None], np.array([DT]))[-1]
-        assert np.all(s[:, 1] >= LOWER - 1e-9) and np.all(s[:, 1] <= UPPER + 1e-9)
+        assert np.all(after[:, 1] >= LOWER - 1e-9) and np.all(after[:, 1] <= UPPER + 1e-9)
 
 
 def test_the_strict_command_window_gives_way_when_only_a_stop_keeps_the_limit():
@@ -252,21 +261,12 @@ def test_the_plan_moves_each_way_within_that_ways_rate_limit():
     )
     fastest_down = np.zeros(3)
     for seed in range(6):
-        rng = np.random.default_rng(seed)
         mpc = make_mpc("mpc-servo", ARM, CYL, dt=DT, dynamics=servo)
-        q = LOWER + rng.uniform(0.2, 0.8, 3) * (UPPER - LOWER)
-        mpc.reset(q)
-        target = rng.uniform([-1.5, -0.5], [2.5, 2.5])
-        s = np.stack([q, q, np.zeros(3)], axis=1)
-        for k in range(40):
-            cmd = mpc.command(Observation(k * DT, DT, s[:, 1], target, np.zeros(2), None, None))
-            plan = mpc.plan
-            assert plan is not None
-            tol = 1e-9
-            assert np.all(plan.qdot <= servo.rate_limits[1] + tol)
-            assert np.all(plan.qdot >= -servo.rate_limits[0] - tol)
-            fastest_down = np.maximum(fastest_down, -plan.qdot.min(axis=0))
-            s = servo.simulate(s, cmd.qdot[None], np.array([DT]))[-1]
+        for _ in _pulled_to_the_bounds(mpc, servo, seed, 40, spread=(0.2, 0.8)):
+            planned = mpc.plan.qdot
+            assert np.all(planned <= servo.rate_limits[1] + 1e-9)
+            assert np.all(planned >= -servo.rate_limits[0] - 1e-9)
+            fastest_down = np.maximum(fastest_down, -planned.min(axis=0))
     assert np.any(fastest_down > 1.2 * SERVO.rate_limit), fastest_down
 
 

@@ -193,11 +193,12 @@ EDGE_SEGMENT = 4096  # [samples] shortest Welch segment of the band-edge spectru
 EDGE_MARGIN = 0.03
 """The design edge lies this fraction and two Welch bins above the measured one. The measured
 edge scatters by a few bins from record to record (lab calm sea, seeds 1-6: the design edge
-at 1% landed 0.2 % below to 1.7 % above the sea's true edge); below it the predictors fail
+at 1 % landed 0.2 % below to 1.7 % above the sea's true edge); below it the predictors fail
 (at 1 %: calm, tactical, seed 4, 0.25 s forecast 3.8x its bound, heave 1.26x; held out,
 rough, tactical, seed 7: 5.6x and 1.50x, surge 3.1x; at 3 %: 1.03x / 1.05x and 1.08x /
 1.05x / 1.11x). The price elsewhere is a 0.25 s forecast 0.03-0.06 of its bound higher
-(moderate and rough seas, modern and tactical MEMS, seeds 1-12), heave unchanged."""
+(moderate and rough seas, modern and tactical MEMS, seeds 1-6; tactical also on 7-12),
+heave unchanged."""
 EDGE_ROUGH = 0.05  # measured / model acceleration spectrum of the rough first edge
 EDGE_TOLERANCE = 0.03  # relative change of the band edge that re-designs the Wiener filters
 CHANNEL_NAMES = ("heave", "surge", "sway", "yaw", "pitch")

@@ -326,6 +326,26 @@ def test_a_band_edge_measured_a_little_low_does_not_break_the_forecast():
     assert np.sqrt(np.mean(np.square(np.concatenate(heave)))) / scale < 1.15 * now
 
 
+def test_a_low_first_frequency_does_not_design_the_filters_narrower_than_the_sea():
+    """Calm lab sea (band to 10 peak frequencies, 5.3 Hz), tactical grade, seed 12: acquired
+    at 0.45 Hz, the design cut at 12 tracked peak frequencies fell below the sea's band until
+    the edge was measured; the 4-5 Hz error it let through dragged the moment matching to
+    0.27 Hz (heave error 130-200 % at 60-90 s, 0.33 Hz at 120 s, 1.27x its bound over
+    120-600 s). Cut at 12 times the higher of the tracked and the bank's peak, it converges
+    by 120 s."""
+    spectrum = SeaSpectrum.jonswap(0.1, 1.9)
+    motion, imu, data, truth = _case(600.0, grade="tactical", seed=12, spectrum=spectrum)
+    mru = MotionReferenceUnit(DT, grade=imu)
+    start = 12000
+    est = mru.run(data.gyro[:start], data.accel[:start])
+    assert mru.frequency[kern.HEAVE] == pytest.approx(1.0 / 1.9, rel=0.05)
+    rest = mru.run(data.gyro[start:], data.accel[start:])
+    error = np.sqrt(np.mean((rest.heave - truth.heave[start:]) ** 2)) / truth.heave[start:].std()
+    bound = causal_bound(motion.heave_spectrum, imu.spec.accel_sigma, DT, bias_drift=2e-6)
+    assert error < 1.15 * bound
+    assert np.all(np.isfinite(est.heave))
+
+
 def _design_spectrum(mru):
     from redundancy.estimation.mru import _jonswap_at
 

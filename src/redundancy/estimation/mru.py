@@ -78,7 +78,8 @@ Structure (an error-state filter with wave-model states per axis):
   short-lead predictors depend on where the sea's spectrum ends.
 
 * **Real-time heave, surge and sway** (``wiener=True``, the default): the optimal finite
-  filters of the tracked spectrum (JONSWAP, no heave above 12 peak frequencies) on the
+  filters of the tracked spectrum (JONSWAP, no heave above the measured band edge; until it
+  is measured, above 12 times the higher of the tracked and the bank's peak) on the
   levelled acceleration, :func:`redundancy.estimation._wiener.mixed_fir`: full-rate weights
   over a quarter period and weights on moving means of 4 % of a period over 14 periods
   (surge and sway: 0.75 of that, :data:`HORIZONTAL_MEMORY`), never longer than the record and
@@ -184,7 +185,8 @@ matching brought the frequency to 0.40 Hz within 30 s, and the filters' memory s
 7 periods instead of 14 (tactical: their design error 1.02x -> 1.10x the causal bound)."""
 MODEL_CUT = 12.0
 """[peak frequencies] above which the filters' design spectrum has no heave, until the band
-edge is measured (:meth:`MotionReferenceUnit._check_edge`)."""
+edge is measured (:meth:`MotionReferenceUnit._check_edge`); of the higher of the tracked and
+the bank's peak frequency (:meth:`MotionReferenceUnit._cut`)."""
 EDGE_AFTER = 60.0  # [s] of record before the band edge is first measured
 EDGE_VISIBLE = 10.0
 """Model acceleration spectrum / sensor noise floor above which the sea's motion at a
@@ -696,9 +698,24 @@ class MotionReferenceUnit:
             )
 
     def _cut(self, frequency: float) -> float:
-        """The design spectrum's cut in multiples of ``frequency`` (3 significant digits)."""
+        """The design spectrum's cut in multiples of ``frequency`` (3 significant digits).
+
+        Without a measured band edge, ``MODEL_CUT`` times ``frequency``; before the record
+        is long enough to look for the edge, times the higher of ``frequency`` and the
+        bank's peak: a design narrower than the sea's band fails with a low-noise sensor (its
+        error a few hertz oscillation that also drags the moment matching), one wider loses
+        little, and a first frequency can be low (calm lab sea, tactical, seed 12: 0.45 Hz
+        at the acquisition, the sea 0.53 Hz, its band to 5.3 Hz: heave 1.27 -> 1.10x its
+        bound over 120-600 s). The early design also changes the path of the two-peak seas,
+        whose edge is never found: swell + wind sea A 3.4 / 14.8 / 50x -> 3.5 / 17.4 / 63x,
+        B modern 11.2 -> 11.9x (legacy / modern / tactical MEMS, seed 1; far from their
+        bounds either way).
+        """
         if self.band_edge is None:
-            return MODEL_CUT
+            early = self.acquisitions and not self._edge_looked
+            peak = self._bank_peak() if early else None
+            higher = max(frequency, peak[0]) if peak is not None else frequency
+            return float(f"{MODEL_CUT * higher / frequency:.3g}")
         return float(f"{max(self.band_edge / frequency, 1.5):.3g}")
 
     def _check_edge(self, time: float) -> None:
@@ -730,6 +747,7 @@ class MotionReferenceUnit:
             segment *= 2
         if available < 2 * segment:
             return
+        self._edge_looked = True
         record = self._recent(kern.HEAVE, available)
         freq, power = signal.welch(
             record,
@@ -859,6 +877,7 @@ class MotionReferenceUnit:
         self._fir_error = np.zeros((3, 3))
         self._predictors: dict[int, _Predictor] = {}
         self.band_edge: float | None = None
+        self._edge_looked = False  # the record has been long enough to look for the edge
         self._join_profiles: tuple[np.ndarray, np.ndarray] | None = None
         self._fir_enabled = False
         self._count = 0

@@ -185,8 +185,9 @@ matching brought the frequency to 0.40 Hz within 30 s, and the filters' memory s
 7 periods instead of 14 (tactical: their design error 1.02x -> 1.10x the causal bound)."""
 MODEL_CUT = 12.0
 """[peak frequencies] above which the filters' design spectrum has no heave, until the band
-edge is measured (:meth:`MotionReferenceUnit._check_edge`); of the higher of the tracked and
-the bank's peak frequency (:meth:`MotionReferenceUnit._cut`)."""
+edge is measured (:meth:`MotionReferenceUnit._check_edge`); until the record is long enough
+to look for it, of the higher of the tracked and the bank's peak frequency
+(:meth:`MotionReferenceUnit._cut`)."""
 EDGE_AFTER = 60.0  # [s] of record before the band edge is first measured
 EDGE_VISIBLE = 10.0
 """Model acceleration spectrum / sensor noise floor above which the sea's motion at a
@@ -712,7 +713,7 @@ class MotionReferenceUnit:
         bounds either way).
         """
         if self.band_edge is None:
-            early = self.acquisitions and not self._edge_looked
+            early = self.acquisitions > 0 and not self._edge_looked
             peak = self._bank_peak() if early else None
             higher = max(frequency, peak[0]) if peak is not None else frequency
             return float(f"{MODEL_CUT * higher / frequency:.3g}")
@@ -741,7 +742,7 @@ class MotionReferenceUnit:
         if time < EDGE_AFTER or self.acquisitions == 0 or not self._fir_enabled:
             return
         f_p, std = self.frequency[kern.HEAVE], self.std[kern.HEAVE]
-        available = min(self._count, self._hist.shape[1] // 2)
+        available = self._recorded()
         segment = EDGE_SEGMENT
         while segment < 8.0 / (f_p * self.dt) and 2 * segment <= available // 2:
             segment *= 2
@@ -1124,8 +1125,7 @@ class MotionReferenceUnit:
         vertical accelerations (the ring of the Wiener filters: up to ``FIR_MEMORY``), so that
         a line found after ``LINE_AFTER`` seconds is fitted to all of them.
         """
-        nh = self._hist.shape[1] // 2
-        available = min(self._count, nh) - 1
+        available = self._recorded() - 1
         if available <= 0:
             return
         x = self._line_x
@@ -1204,7 +1204,7 @@ class MotionReferenceUnit:
         design leaves a regular wave's surge 3.5-55 % wrong (their band lets the tilt error
         through); the fit takes only the wave's own frequency.
         """
-        available = min(self._count, self._hist.shape[1] // 2)
+        available = self._recorded()
         if available < 2:
             return
         u1, u2, _, w = (float(v) for v in self._line_x)

@@ -269,7 +269,7 @@ def identify_servo(
     )
     bandwidth = float(params.servo.bandwidth)
     out = {name: np.zeros(3) for name in (
-        "wn", "zeta", "delay", "os", "ess", "rate", "accel", "lag", "fit", "chirp")}
+        "wn", "zeta", "delay", "os", "ess", "lag", "fit", "chirp")}
     rates = np.zeros((2, 3))  # toward the lower bound, toward the upper bound
     accels = np.zeros((2, 3))
     for j in range(3):
@@ -296,9 +296,6 @@ def identify_servo(
             rates[side, j] = float(np.max(np.abs(speed)))
             accel = (speed[_SMOOTH:] - speed[:-_SMOOTH]) / (_SMOOTH * dt)
             accels[side, j] = float(np.abs(accel).max())
-        slower = int(np.argmin(rates[:, j]))
-        out["rate"][j] = rates[slower, j]
-        out["accel"][j] = accels[slower, j]
         # Chirp with velocity feed-forward.
         plant.reset(q0)
         n_chirp = max(int(round(chirp_duration / dt)), 10)
@@ -313,10 +310,12 @@ def identify_servo(
         q, _ = _record(plant, ref, qdot_ref)
         out["lag"][j] = _lag(t, ref[:, j], q[:, j], dt, 0.2)
         out["chirp"][j] = float(np.sqrt(np.mean((q[:, j] - ref[:, j]) ** 2)) / a)
+    slower = np.argmin(rates, axis=0)  # the slower way of each joint
+    joints = np.arange(3)
     return ServoModel(
         natural_frequency=out["wn"], damping=out["zeta"], delay=out["delay"],
-        overshoot=out["os"], steady_error=out["ess"], rate_limit=out["rate"],
-        accel_limit=out["accel"], lag=out["lag"], resolution=resolution,
+        overshoot=out["os"], steady_error=out["ess"], rate_limit=rates[slower, joints],
+        accel_limit=accels[slower, joints], lag=out["lag"], resolution=resolution,
         step_fit_error=out["fit"], chirp_error=out["chirp"],
         bandwidth=np.full(3, bandwidth), rate_limits=rates,
     )

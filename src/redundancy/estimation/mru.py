@@ -676,8 +676,9 @@ class MotionReferenceUnit:
             memory = HORIZONTAL_MEMORY * self._fir_memory()
             tail = max(1, min(tail, int(math.ceil((memory - head) / block))))
         leads = self._forecast_leads(f) if channel in _FORECAST_FIR else np.zeros(0, int)
+        self._design_cut[channel] = cut = self._cut(f)
         fir = mixed_fir(
-            _jonswap_at(f, std, cut=self._cut(f)),
+            _jonswap_at(f, std, cut=cut),
             self.accel_noise,
             self.dt,
             head=head,
@@ -876,6 +877,7 @@ class MotionReferenceUnit:
         self._fpar = np.zeros((3, kern.F_SIZE))
         self._fout = np.zeros((3, 3))
         self._fir_error = np.zeros((3, 3))
+        self._design_cut = np.full(3, MODEL_CUT)  # per Wiener channel, as last designed
         self._predictors: dict[int, _Predictor] = {}
         self.band_edge: float | None = None
         self._edge_looked = False  # the record has been long enough to look for the edge
@@ -974,8 +976,8 @@ class MotionReferenceUnit:
             return None
         period = 2.0 * math.pi * math.sqrt(var_z / var_v)
         low, high = self.frequency_range
-        if col == 2:
-            crossing = _design_crossing(self._cut(self.frequency[channel]))
+        if col == 2:  # the filters' own design spectrum: its cut as designed
+            crossing = _design_crossing(float(self._design_cut[channel]))
         else:
             crossing = self._crossing
         f = min(max(crossing / period, low), high)
